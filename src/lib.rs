@@ -1,7 +1,19 @@
 //! dronesim: a physics-backed multi-drone simulator for 3D multirobot target
 //! enclosing (Aranda, López-Nicolás, Sagüés & Zavlanos).
 //!
-//! Data flows world file → validated [`scenario::Scenario`] → controller →
-//! dynamics (integrator or rapier) → recorder → outputs.
+//! Data flows world file → [`config`] (serde mirror) → validated
+//! [`scenario::Scenario`] → [`control`] → dynamics ([`sim`]: integrator or
+//! rapier) → [`record`] and [`metrics`] → [`output`] files.
 
+pub mod cli;
+pub mod config;
+pub mod control;
 pub mod error;
+pub mod formation;
+pub mod geometry;
+pub mod metrics;
+pub mod output;
+pub mod record;
+pub mod scenario;
+pub mod sim;
+pub mod target;

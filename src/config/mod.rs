@@ -1,0 +1,3 @@
+//! Serde mirrors of the input files.
+
+pub mod world;

@@ -1,0 +1,189 @@
+//! Serde mirror of `worlds/*.ron`. Field names here are the file format;
+//! every default is named in a `default_*` function and in README.
+
+use serde::Deserialize;
+
+pub type Vec3File = [f64; 3];
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WorldFile {
+    pub name: String,
+    /// s
+    pub duration: f64,
+    /// s, integration (or physics) step.
+    #[serde(default = "default_dt")]
+    pub dt: f64,
+    /// Hz. `None`: Integrator evaluates the law continuously (at every RK4
+    /// stage); Rigid runs it at 100 Hz.
+    #[serde(default)]
+    pub control_rate: Option<f64>,
+    #[serde(default)]
+    pub dynamics: DynamicsFile,
+    #[serde(default)]
+    pub controller: ControllerFile,
+    pub formation: FormationFile,
+    pub target: TargetFile,
+    /// m, the target's collision sphere.
+    #[serde(default = "default_target_radius")]
+    pub target_radius: f64,
+    pub robots: RobotsFile,
+    #[serde(default)]
+    pub record: RecordFile,
+    /// m; when set, the summary reports proximity-graph connectivity (§V-B).
+    #[serde(default)]
+    pub comm_radius: Option<f64>,
+    #[serde(default)]
+    pub sensing: SensingFile,
+    /// End the run at the first counted contact (Rigid) or first overlap
+    /// closer than 2r (Integrator with `robot_radius`).
+    #[serde(default)]
+    pub stop_on_collision: bool,
+    /// m, robot sphere radius for the Integrator (Rigid takes it from the
+    /// vehicle file); used for overlap counting and prediction.
+    #[serde(default)]
+    pub robot_radius: Option<f64>,
+}
+
+pub fn default_dt() -> f64 {
+    1e-3
+}
+
+pub fn default_target_radius() -> f64 {
+    0.05
+}
+
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub enum DynamicsFile {
+    /// Single integrator (1): the robots move exactly as commanded.
+    #[default]
+    Integrator,
+    /// rapier rigid bodies; `vehicle` is relative to the world file.
+    Rigid { vehicle: String },
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ControllerFile {
+    #[serde(default = "default_gain")]
+    pub gain: f64,
+    #[serde(default)]
+    pub cyclic_pursuit: f64,
+    #[serde(default)]
+    pub target_feedforward: bool,
+    #[serde(default)]
+    pub max_speed: Option<f64>,
+    #[serde(default)]
+    pub frames: FramesFile,
+}
+
+pub fn default_gain() -> f64 {
+    1.0
+}
+
+impl Default for ControllerFile {
+    fn default() -> Self {
+        Self {
+            gain: default_gain(),
+            cyclic_pursuit: 0.0,
+            target_feedforward: false,
+            max_speed: None,
+            frames: FramesFile::Global,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub enum FramesFile {
+    #[default]
+    Global,
+    Local {
+        seed: u64,
+    },
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub enum FormationFile {
+    Octahedron { radius: f64 },
+    Cube { edge: f64 },
+    Line { length: f64 },
+    Tetrahedron { radius: f64 },
+    Icosahedron { radius: f64 },
+    Ring { radius: f64, count: usize },
+    Offsets(Vec<Vec3File>),
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub enum TargetFile {
+    Static(Vec3File),
+    Sinusoid {
+        center: Vec3File,
+        #[serde(default)]
+        drift: Vec3File,
+        #[serde(default)]
+        amplitude: Vec3File,
+        #[serde(default)]
+        omega: Vec3File,
+        #[serde(default)]
+        phase: Vec3File,
+    },
+    Waypoints {
+        points: Vec<Vec3File>,
+        speed: f64,
+    },
+    None,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub enum RobotsFile {
+    Positions(Vec<Vec3File>),
+    /// Uniform in the box center ± half_extent (per axis), from `seed`.
+    Random {
+        count: usize,
+        seed: u64,
+        center: Vec3File,
+        half_extent: Vec3File,
+    },
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RecordFile {
+    /// s between trajectory rows (a multiple of dt); the final state is
+    /// always written too.
+    #[serde(default = "default_record_every")]
+    pub every: f64,
+    /// Add quaternion, body rates, rotor thrusts and commanded velocity per
+    /// robot (Rigid only).
+    #[serde(default)]
+    pub attitude: bool,
+}
+
+pub fn default_record_every() -> f64 {
+    0.01
+}
+
+impl Default for RecordFile {
+    fn default() -> Self {
+        Self {
+            every: default_record_every(),
+            attitude: false,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SensingFile {
+    /// m, standard deviation of Gaussian noise added per axis to every
+    /// position the controller reads (0 = exact).
+    #[serde(default)]
+    pub noise_std: f64,
+    #[serde(default)]
+    pub seed: u64,
+}

@@ -1,0 +1,387 @@
+//! The enclosing law (6) of Aranda et al., its formation-only variant (23),
+//! and the paper's extensions (cyclic pursuit, target feed-forward, speed
+//! saturation), in a global frame or in each robot's own frame.
+//!
+//! Conventions (used for q and c alike): q_ij = q_i − q_j and
+//! c_ij = c_i − c_j, agents 1…N−1 are robots and agent N the target, whose
+//! desired position is the origin of the layout (c_N = 0). A robot's offset
+//! is c_i, so c_Ni = −c_i and law (6) reads
+//! u_i = K_i (q_Ni − R c_Ni) = K_i (q_N − q_i + R c_i).
+
+use super::kabsch::{self, Kabsch};
+use nalgebra::{Matrix3, UnitQuaternion, Vector3, Vector4};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, StandardNormal};
+
+/// In which frame each robot measures and computes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Frames {
+    /// One common frame; R is computed once per update for everyone.
+    Global,
+    /// Each robot sees relative positions rotated into its own randomly
+    /// oriented frame P_i ∈ SO(3) (drawn from `seed`) and computes its own R
+    /// there, as a real robot without a common frame would.
+    Local { seed: u64 },
+}
+
+/// Which control law.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Law {
+    /// Law (6): enclose the target (agent N).
+    Enclosing,
+    /// Law (23): reach the formation with no target. Its relative vectors
+    /// decay at rate K·(N−1) (see [`Controller::relative_rate`]).
+    FormationOnly,
+}
+
+/// Fixed controller settings (validated, SI units).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ControllerParams {
+    /// K_c (1/s): every robot's nominal gain.
+    pub gain: f64,
+    /// K_p (1/s): cyclic-pursuit gain on q_{i+1} − q_i (Fig. 7); 0 disables.
+    pub cyclic_pursuit: f64,
+    /// Add the target's broadcast velocity to each command (friendly target, §VI).
+    pub target_feedforward: bool,
+    /// Clamp each command's norm (m/s), keeping its direction.
+    pub max_speed: Option<f64>,
+    pub frames: Frames,
+}
+
+/// What the robots measure at one control update. Positions may be in any
+/// common frame: only differences are used.
+#[derive(Debug, Clone, Copy)]
+pub struct Measurement<'a> {
+    pub robots: &'a [Vector3<f64>],
+    pub target: Option<Vector3<f64>>,
+    /// Used only with `target_feedforward`.
+    pub target_velocity: Option<Vector3<f64>>,
+}
+
+/// The controller: fixed layout plus per-robot gains (which collision
+/// avoidance may modulate).
+#[derive(Debug, Clone)]
+pub struct Controller {
+    params: ControllerParams,
+    law: Law,
+    offsets: Vec<Vector3<f64>>,
+    /// Desired positions of the agents that enter A (robots, then the target
+    /// for law (6)), centred on their centroid: the rows of C_o.
+    desired_centred: Vec<Vector3<f64>>,
+    gains: Vec<f64>,
+    frame_rotations: Vec<Matrix3<f64>>,
+    scratch: Vec<Vector3<f64>>,
+}
+
+impl Controller {
+    pub fn new(params: ControllerParams, law: Law, offsets: Vec<Vector3<f64>>) -> Self {
+        let mut layout = offsets.clone();
+        if law == Law::Enclosing {
+            layout.push(Vector3::zeros());
+        }
+        let mean = layout.iter().sum::<Vector3<f64>>() / layout.len().max(1) as f64;
+        let desired_centred = layout.iter().map(|c| c - mean).collect();
+        let n = offsets.len();
+        let frame_rotations = match params.frames {
+            Frames::Global => Vec::new(),
+            Frames::Local { seed } => random_rotations(n, seed),
+        };
+        Self {
+            gains: vec![params.gain; n],
+            params,
+            law,
+            offsets,
+            desired_centred,
+            frame_rotations,
+            scratch: Vec::with_capacity(n + 1),
+        }
+    }
+
+    pub fn params(&self) -> &ControllerParams {
+        &self.params
+    }
+
+    pub fn law(&self) -> Law {
+        self.law
+    }
+
+    pub fn offsets(&self) -> &[Vector3<f64>] {
+        &self.offsets
+    }
+
+    pub fn robot_count(&self) -> usize {
+        self.offsets.len()
+    }
+
+    /// Current per-robot gains K_i.
+    pub fn gains(&self) -> &[f64] {
+        &self.gains
+    }
+
+    pub fn gains_mut(&mut self) -> &mut [f64] {
+        &mut self.gains
+    }
+
+    /// The frame rotations P_i (empty in `Global` mode).
+    pub fn frame_rotations(&self) -> &[Matrix3<f64>] {
+        &self.frame_rotations
+    }
+
+    /// Rate at which every relative vector q_ij − R c_ij decays with equal
+    /// gains K: law (6) gives q̇_ij = −K (q_ij − R c_ij) (eq. 10), so rate K;
+    /// law (23) gives q̇_i = K (N−1)(q̄ − q_i − R(c̄ − c_i)) over the N−1
+    /// robots, hence q̇_ij = −K (N−1)(q_ij − R c_ij), rate K (N−1). The cost
+    /// γ, quadratic in those vectors, decays at twice this rate.
+    pub fn relative_rate(&self) -> f64 {
+        match self.law {
+            Law::Enclosing => self.params.gain,
+            Law::FormationOnly => self.params.gain * self.offsets.len() as f64,
+        }
+    }
+
+    /// The Kabsch rotation for the given positions in their own frame (one
+    /// SVD, O(N)).
+    pub fn rotation(&self, robots: &[Vector3<f64>], target: Option<Vector3<f64>>) -> Kabsch {
+        kabsch::rotation(&self.cross_covariance(robots, target))
+    }
+
+    /// A = C_oᵀ Q_o over the agents the law uses.
+    fn cross_covariance(&self, robots: &[Vector3<f64>], target: Option<Vector3<f64>>) -> Matrix3<f64> {
+        let target = self.law_target(target);
+        let count = robots.len() + usize::from(target.is_some());
+        let mean = (robots.iter().sum::<Vector3<f64>>() + target.unwrap_or_default()) / count as f64;
+        let mut a = Matrix3::zeros();
+        for (c, q) in self.desired_centred.iter().zip(robots.iter().chain(target.iter())) {
+            kabsch::accumulate(&mut a, c, &(q - mean));
+        }
+        a
+    }
+
+    fn law_target(&self, target: Option<Vector3<f64>>) -> Option<Vector3<f64>> {
+        match self.law {
+            Law::Enclosing => target,
+            Law::FormationOnly => None,
+        }
+    }
+
+    /// The cost γ (2) for these positions with rotation `r`: the double sum
+    /// Σ_i Σ_j ‖q_ij − R c_ij‖² over all agents of the law, computed in O(N)
+    /// as 2n Σ_k ‖x_k − x̄‖² with x_k = q_k − R c_k.
+    pub fn cost(&self, robots: &[Vector3<f64>], target: Option<Vector3<f64>>, r: &Matrix3<f64>) -> f64 {
+        let target = self.law_target(target);
+        let n = robots.len() + usize::from(target.is_some());
+        let xs = robots
+            .iter()
+            .zip(&self.offsets)
+            .map(|(q, c)| q - r * c)
+            .chain(target.iter().copied());
+        let mut sum = Vector3::zeros();
+        let mut sum_sq = 0.0;
+        for x in xs {
+            sum += x;
+            sum_sq += x.norm_squared();
+        }
+        let n_f = n as f64;
+        (2.0 * n_f * (sum_sq - sum.norm_squared() / n_f)).max(0.0)
+    }
+
+    /// The minimum of γ over rotations, and the minimising R.
+    pub fn min_cost(&self, robots: &[Vector3<f64>], target: Option<Vector3<f64>>) -> (f64, Kabsch) {
+        let k = self.rotation(robots, target);
+        (self.cost(robots, target, &k.rotation), k)
+    }
+
+    /// Velocity commands for every robot, in the measurement's frame. Returns
+    /// the rotation used: in `Global` mode the one R; in `Local` mode robot
+    /// 0's own R expressed in the common frame (P_0ᵀ R_0), for reporting.
+    pub fn commands(&mut self, m: &Measurement, out: &mut [Vector3<f64>]) -> Kabsch {
+        assert_eq!(m.robots.len(), self.offsets.len(), "one position per robot");
+        assert_eq!(out.len(), self.offsets.len(), "one command per robot");
+        let target = self.law_target(m.target);
+        if self.frame_rotations.is_empty() {
+            let k = self.rotation(m.robots, target);
+            for (i, u) in out.iter_mut().enumerate() {
+                *u = self.command_in_frame(i, m.robots, target, m.target_velocity, &k.rotation);
+            }
+            return k;
+        }
+        let mut reported = None;
+        let mut local = std::mem::take(&mut self.scratch);
+        for i in 0..out.len() {
+            let p = self.frame_rotations[i];
+            let qi = m.robots[i];
+            local.clear();
+            local.extend(m.robots.iter().map(|q| p * (q - qi)));
+            let target_local = target.map(|q| p * (q - qi));
+            let vel_local = m.target_velocity.map(|v| p * v);
+            let k = self.rotation(&local, target_local);
+            let u_local = self.command_in_frame(i, &local, target_local, vel_local, &k.rotation);
+            out[i] = p.transpose() * u_local;
+            if i == 0 {
+                reported = Some(Kabsch {
+                    rotation: p.transpose() * k.rotation,
+                    ..k
+                });
+            }
+        }
+        self.scratch = local;
+        reported.unwrap_or_else(|| self.rotation(m.robots, target))
+    }
+
+    /// Robot i's command from positions all expressed in one frame.
+    fn command_in_frame(
+        &self,
+        i: usize,
+        robots: &[Vector3<f64>],
+        target: Option<Vector3<f64>>,
+        target_velocity: Option<Vector3<f64>>,
+        r: &Matrix3<f64>,
+    ) -> Vector3<f64> {
+        let k = self.gains[i];
+        let qi = robots[i];
+        let ci = self.offsets[i];
+        let mut u = match (self.law, target) {
+            // Law (6): K_i (q_Ni − R c_Ni) with c_Ni = −c_i.
+            (Law::Enclosing, Some(qn)) => k * (qn - qi + r * ci),
+            // Law (23): K_i [Σ_j q_ji − R Σ_j c_ji] = K_i M [(q̄ − q_i) − R (c̄ − c_i)].
+            _ => {
+                let m = robots.len() as f64;
+                let q_mean = robots.iter().sum::<Vector3<f64>>() / m;
+                let c_mean = self.offsets.iter().sum::<Vector3<f64>>() / m;
+                k * m * ((q_mean - qi) - r * (c_mean - ci))
+            }
+        };
+        if self.params.cyclic_pursuit != 0.0 {
+            let next = robots[(i + 1) % robots.len()];
+            u += self.params.cyclic_pursuit * (next - qi);
+        }
+        if self.params.target_feedforward {
+            if let Some(v) = target_velocity {
+                u += v;
+            }
+        }
+        if let Some(vmax) = self.params.max_speed {
+            let s = u.norm();
+            if s > vmax {
+                u *= vmax / s;
+            }
+        }
+        u
+    }
+}
+
+/// `n` rotations drawn uniformly from SO(3) (normalised Gaussian
+/// quaternions), reproducible from `seed`.
+pub fn random_rotations(n: usize, seed: u64) -> Vec<Matrix3<f64>> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    (0..n)
+        .map(|_| {
+            let g = Vector4::from_fn(|_, _| StandardNormal.sample(&mut rng));
+            let q = nalgebra::Quaternion::new(g[0], g[1], g[2], g[3]);
+            *UnitQuaternion::from_quaternion(q).to_rotation_matrix().matrix()
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+
+    fn params(frames: Frames) -> ControllerParams {
+        ControllerParams {
+            gain: 1.5,
+            cyclic_pursuit: 0.0,
+            target_feedforward: false,
+            max_speed: None,
+            frames,
+        }
+    }
+
+    fn octahedron() -> Vec<Vector3<f64>> {
+        crate::formation::Shape::Octahedron { radius: 1.0 }.offsets()
+    }
+
+    fn start() -> Vec<Vector3<f64>> {
+        vec![
+            Vector3::new(0.0, 0.0, 0.0),
+            Vector3::new(3.0, 0.5, 1.0),
+            Vector3::new(1.0, 2.5, -1.0),
+            Vector3::new(2.5, -1.0, 0.5),
+            Vector3::new(-0.5, 1.5, 2.0),
+            Vector3::new(1.5, 0.0, -2.0),
+        ]
+    }
+
+    #[test]
+    fn cost_equals_the_literal_double_sum() {
+        let c = Controller::new(params(Frames::Global), Law::Enclosing, octahedron());
+        let robots = start();
+        let target = Vector3::new(2.0, 1.0, 0.0);
+        let (gamma, k) = c.min_cost(&robots, Some(target));
+        let mut q = robots.clone();
+        q.push(target);
+        let mut cs = octahedron();
+        cs.push(Vector3::zeros());
+        let mut literal = 0.0;
+        for i in 0..q.len() {
+            for j in 0..q.len() {
+                literal += ((q[i] - q[j]) - k.rotation * (cs[i] - cs[j])).norm_squared();
+            }
+        }
+        assert_relative_eq!(gamma, literal, max_relative = 1e-12);
+    }
+
+    #[test]
+    fn commands_follow_law_6() {
+        let mut c = Controller::new(params(Frames::Global), Law::Enclosing, octahedron());
+        let robots = start();
+        let target = Vector3::new(2.0, 1.0, 0.0);
+        let mut u = vec![Vector3::zeros(); 6];
+        let k = c.commands(
+            &Measurement { robots: &robots, target: Some(target), target_velocity: None },
+            &mut u,
+        );
+        for i in 0..6 {
+            let q_ni = target - robots[i];
+            let c_ni = -octahedron()[i];
+            assert_relative_eq!(u[i], 1.5 * (q_ni - k.rotation * c_ni), epsilon = 1e-12);
+        }
+    }
+
+    #[test]
+    fn local_frames_give_the_global_commands() {
+        let robots = start();
+        let target = Some(Vector3::new(2.0, 1.0, 0.0));
+        let m = Measurement { robots: &robots, target, target_velocity: None };
+        let mut global = Controller::new(params(Frames::Global), Law::Enclosing, octahedron());
+        let mut local = Controller::new(params(Frames::Local { seed: 7 }), Law::Enclosing, octahedron());
+        let (mut ug, mut ul) = (vec![Vector3::zeros(); 6], vec![Vector3::zeros(); 6]);
+        let kg = global.commands(&m, &mut ug);
+        let kl = local.commands(&m, &mut ul);
+        for i in 0..6 {
+            assert_relative_eq!(ug[i], ul[i], epsilon = 1e-12);
+        }
+        assert_relative_eq!(kg.rotation, kl.rotation, epsilon = 1e-12);
+        // The frames really are rotated: robot 0's own R differs from the global one.
+        let p0 = local.frame_rotations()[0];
+        assert!((p0 - Matrix3::identity()).norm() > 0.1);
+    }
+
+    #[test]
+    fn saturation_keeps_direction() {
+        let mut p = params(Frames::Global);
+        p.max_speed = Some(0.1);
+        let mut c = Controller::new(p, Law::Enclosing, octahedron());
+        let robots = start();
+        let mut u = vec![Vector3::zeros(); 6];
+        c.commands(
+            &Measurement { robots: &robots, target: Some(Vector3::new(20.0, 1.0, 0.0)), target_velocity: None },
+            &mut u,
+        );
+        for v in &u {
+            assert_relative_eq!(v.norm(), 0.1, epsilon = 1e-12);
+        }
+    }
+}

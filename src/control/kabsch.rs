@@ -1,0 +1,132 @@
+//! The Kabsch rotation of the paper's eq. (5): the R ∈ SO(3) that minimises
+//! the cost (2), from one 3×3 SVD of A = C_oᵀ Q_o.
+//!
+//! **Degenerate geometry.** When rank A ≤ 1 (all agents, or all desired
+//! positions, on a line), when the two smallest singular values are equal,
+//! or when A = 0, the minimiser is not unique (Remark 1). R is then the
+//! rotation built from whatever singular vectors nalgebra's SVD returns for
+//! that A: still a proper rotation (det +1) that globally minimises γ, and a
+//! deterministic function of A. For A exactly zero (every agent at one
+//! point, or a formation that is a single point) R is the identity. R is
+//! never NaN for finite input.
+
+use nalgebra::{Matrix3, Vector3};
+
+/// Result of one Kabsch solve.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Kabsch {
+    /// R = V diag(1, 1, d) Uᵀ.
+    pub rotation: Matrix3<f64>,
+    /// Singular values of A, descending.
+    pub singular_values: Vector3<f64>,
+    /// d = sign(det(V Uᵀ)) ∈ {−1, +1}.
+    pub d: f64,
+}
+
+impl Kabsch {
+    /// Assumption A1 of the paper: rank A > 1 and the smallest singular value
+    /// nondegenerate (checked relative to the largest with `rel_tol`).
+    pub fn satisfies_a1(&self, rel_tol: f64) -> bool {
+        let s = self.singular_values;
+        let scale = s[0].max(f64::MIN_POSITIVE);
+        s[1] > rel_tol * scale && (s[1] - s[2]).abs() > rel_tol * scale
+    }
+}
+
+/// Accumulates A = Σ_k c_k q_kᵀ over centroid-centred pairs (c_k, q_k); the
+/// caller supplies centred vectors (O(N), one pass).
+pub fn accumulate(a: &mut Matrix3<f64>, c_centred: &Vector3<f64>, q_centred: &Vector3<f64>) {
+    *a += c_centred * q_centred.transpose();
+}
+
+/// Cross-covariance A = C_oᵀ Q_o of two equally long point sets, each centred
+/// on its own centroid.
+pub fn cross_covariance(desired: &[Vector3<f64>], current: &[Vector3<f64>]) -> Matrix3<f64> {
+    debug_assert_eq!(desired.len(), current.len());
+    let n = desired.len().max(1) as f64;
+    let c_mean = desired.iter().sum::<Vector3<f64>>() / n;
+    let q_mean = current.iter().sum::<Vector3<f64>>() / n;
+    let mut a = Matrix3::zeros();
+    for (c, q) in desired.iter().zip(current) {
+        accumulate(&mut a, &(c - c_mean), &(q - q_mean));
+    }
+    a
+}
+
+/// Kabsch rotation from A (eq. 5).
+pub fn rotation(a: &Matrix3<f64>) -> Kabsch {
+    if a.iter().all(|x| *x == 0.0) {
+        return Kabsch {
+            rotation: Matrix3::identity(),
+            singular_values: Vector3::zeros(),
+            d: 1.0,
+        };
+    }
+    // `svd` sorts singular values in descending order, so the last column
+    // of U and V belongs to the smallest one, which is where d goes.
+    let svd = a.svd(true, true);
+    let (Some(u), Some(v_t)) = (svd.u, svd.v_t) else {
+        unreachable!("SVD was asked for U and V")
+    };
+    let v = v_t.transpose();
+    let d = if (v * u.transpose()).determinant() < 0.0 { -1.0 } else { 1.0 };
+    let dm = Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, d));
+    Kabsch {
+        rotation: v * dm * u.transpose(),
+        singular_values: svd.singular_values,
+        d,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+    use nalgebra::{Rotation3, Unit};
+
+    fn cloud() -> Vec<Vector3<f64>> {
+        vec![
+            Vector3::new(1.0, 0.2, -0.3),
+            Vector3::new(-0.5, 1.4, 0.1),
+            Vector3::new(0.3, -0.8, 1.2),
+            Vector3::new(-1.1, 0.1, -0.7),
+            Vector3::new(0.0, 0.0, 0.0),
+        ]
+    }
+
+    #[test]
+    fn recovers_a_rotation_with_det_plus_one() {
+        let r = Rotation3::from_axis_angle(&Unit::new_normalize(Vector3::new(0.3, -1.0, 0.5)), 2.4);
+        let c = cloud();
+        let q: Vec<_> = c.iter().map(|p| r * p + Vector3::new(3.0, -2.0, 7.0)).collect();
+        let k = rotation(&cross_covariance(&c, &q));
+        assert_relative_eq!(k.rotation, *r.matrix(), epsilon = 1e-12);
+        assert_relative_eq!(k.rotation.determinant(), 1.0, epsilon = 1e-12);
+        assert!(k.satisfies_a1(1e-9));
+    }
+
+    #[test]
+    fn reflection_is_not_returned() {
+        // q is a mirror image of c: the best *rotation* needs d = −1.
+        let c = cloud();
+        let q: Vec<_> = c.iter().map(|p| Vector3::new(-p.x, p.y, p.z)).collect();
+        let k = rotation(&cross_covariance(&c, &q));
+        assert_eq!(k.d, -1.0);
+        assert_relative_eq!(k.rotation.determinant(), 1.0, epsilon = 1e-12);
+    }
+
+    #[test]
+    fn degenerate_inputs_give_finite_rotations() {
+        let c = cloud();
+        let line: Vec<_> = (0..5).map(|i| Vector3::new(i as f64, 2.0 * i as f64, 0.0)).collect();
+        let point = vec![Vector3::new(1.0, 1.0, 1.0); 5];
+        let plane: Vec<_> = c.iter().map(|p| Vector3::new(p.x, p.y, 0.0)).collect();
+        for q in [line, point, plane] {
+            let k = rotation(&cross_covariance(&c, &q));
+            assert!(k.rotation.iter().all(|x| x.is_finite()));
+            assert_relative_eq!(k.rotation.determinant(), 1.0, epsilon = 1e-9);
+            assert_relative_eq!(k.rotation * k.rotation.transpose(), Matrix3::identity(), epsilon = 1e-9);
+        }
+        assert_eq!(rotation(&Matrix3::zeros()).rotation, Matrix3::identity());
+    }
+}

@@ -1,0 +1,391 @@
+//! Run metrics, gathered while the run goes and turned into the
+//! [`Summary`] that is printed and written as `summary.json`.
+
+use crate::control::kabsch::Kabsch;
+use crate::geometry::{min_pair_distance, pairs_within};
+use nalgebra::{Rotation3, Vector3};
+use serde::Serialize;
+use std::collections::{BTreeMap, BTreeSet};
+
+/// "Converged" means γ < CONVERGED_RATIO · γ₀.
+pub const CONVERGED_RATIO: f64 = 1e-6;
+/// The exponential fit of γ uses samples down to this fraction of γ₀
+/// (below it floating-point round-off, not the dynamics, sets γ).
+pub const FIT_FLOOR_RATIO: f64 = 1e-12;
+
+/// One of the agents: a robot (0-based) or the target.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum Agent {
+    Robot(usize),
+    Target,
+}
+
+impl std::fmt::Display for Agent {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Agent::Robot(i) => write!(f, "r{i}"),
+            Agent::Target => write!(f, "target"),
+        }
+    }
+}
+
+impl Serialize for Agent {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.collect_str(self)
+    }
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RotationSummary {
+    pub angle_rad: f64,
+    /// Unit axis; `None` for the identity.
+    pub axis: Option<[f64; 3]>,
+    /// Row-major.
+    pub matrix: [[f64; 3]; 3],
+}
+
+impl RotationSummary {
+    pub fn from_kabsch(k: &Kabsch) -> Self {
+        let r = Rotation3::from_matrix_unchecked(k.rotation);
+        let (axis, angle) = match r.axis_angle() {
+            Some((axis, angle)) => (Some([axis.x, axis.y, axis.z]), angle),
+            None => (None, 0.0),
+        };
+        let m = k.rotation;
+        Self {
+            angle_rad: angle,
+            axis,
+            matrix: [0, 1, 2].map(|i| [m[(i, 0)], m[(i, 1)], m[(i, 2)]]),
+        }
+    }
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Connectivity {
+    pub comm_radius: f64,
+    /// Robot pairs closer than `comm_radius` in the desired formation.
+    pub desired_edges: usize,
+    pub desired_graph_connected: bool,
+    /// 𝓔_d ⊆ 𝓔_0: every desired edge is present at t = 0 (§V-B).
+    pub desired_subgraph_of_initial: bool,
+    /// Desired edges whose length reached `comm_radius` at some step.
+    pub lost_desired_edges: Vec<(usize, usize)>,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ContactPair {
+    pub a: Agent,
+    pub b: Agent,
+    /// Encounters (a pair that stays in contact counts once).
+    pub count: usize,
+    pub first_time: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Default)]
+pub struct Contacts {
+    /// Rigid: engine contacts with real touch; Integrator: ‖q_ij‖ < r_i + r_j.
+    pub source: &'static str,
+    pub robot_robot: usize,
+    pub robot_target: usize,
+    pub first_contact_time: Option<f64>,
+    pub pairs: Vec<ContactPair>,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Summary {
+    pub name: String,
+    pub dynamics: &'static str,
+    pub robots: usize,
+    /// "completed", "non_finite" or "collided".
+    pub outcome: String,
+    /// Simulated time reached (s).
+    pub simulated_time: f64,
+    pub steps: usize,
+    pub gamma_initial: f64,
+    pub gamma_final: f64,
+    /// First time γ < 1e-6 γ₀ (s); `None`: not converged.
+    pub time_to_converge: Option<f64>,
+    /// −slope of a least-squares fit of ln γ over the recorded rows (1/s).
+    pub fitted_gamma_rate: Option<f64>,
+    /// What Prop. 1 predicts for equal gains and a static target: 2K for
+    /// law (6), 2K(N−1) for law (23).
+    pub theoretical_gamma_rate: f64,
+    pub min_inter_robot_distance: Option<f64>,
+    pub min_inter_robot_pair: Option<(usize, usize)>,
+    pub min_robot_target_distance: Option<f64>,
+    /// Largest robot speed seen (m/s).
+    pub peak_speed: f64,
+    pub rotation_initial: RotationSummary,
+    pub connectivity: Option<Connectivity>,
+    pub contacts: Option<Contacts>,
+}
+
+/// Accumulates metrics step by step.
+pub struct Tracker {
+    gamma0: Option<f64>,
+    gamma_last: f64,
+    time_to_converge: Option<f64>,
+    fit: Vec<(f64, f64)>,
+    fit_open: bool,
+    min_inter: Option<(f64, usize, usize)>,
+    min_target: Option<f64>,
+    peak_speed: f64,
+    rotation0: Option<RotationSummary>,
+    comm: Option<CommTracker>,
+    overlap: Option<OverlapTracker>,
+    order: Vec<usize>,
+}
+
+struct CommTracker {
+    radius: f64,
+    desired: Vec<(usize, usize)>,
+    connected: bool,
+    subgraph: Option<bool>,
+    lost: BTreeSet<(usize, usize)>,
+}
+
+/// Integrator "collisions": sphere overlaps from positions, counted once per
+/// encounter (a pair counts again only after separating).
+struct OverlapTracker {
+    robot_radius: f64,
+    target_radius: f64,
+    active: BTreeSet<(Agent, Agent)>,
+    now: BTreeSet<(Agent, Agent)>,
+    log: Contacts,
+}
+
+impl Tracker {
+    /// `offsets` are the desired c_i (for the connectivity graph);
+    /// `overlap_radii` = (robot r, target r) to count Integrator overlaps.
+    pub fn new(offsets: &[Vector3<f64>], comm_radius: Option<f64>, overlap_radii: Option<(f64, f64)>) -> Self {
+        let comm = comm_radius.map(|radius| {
+            let n = offsets.len();
+            let mut desired = Vec::new();
+            for i in 0..n {
+                for j in i + 1..n {
+                    if (offsets[i] - offsets[j]).norm() < radius {
+                        desired.push((i, j));
+                    }
+                }
+            }
+            CommTracker { radius, connected: is_connected(n, &desired), desired, subgraph: None, lost: BTreeSet::new() }
+        });
+        Self {
+            gamma0: None,
+            gamma_last: 0.0,
+            time_to_converge: None,
+            fit: Vec::new(),
+            fit_open: true,
+            min_inter: None,
+            min_target: None,
+            peak_speed: 0.0,
+            rotation0: None,
+            comm,
+            overlap: overlap_radii.map(|(robot_radius, target_radius)| OverlapTracker {
+                robot_radius,
+                target_radius,
+                active: BTreeSet::new(),
+                now: BTreeSet::new(),
+                log: Contacts { source: "overlap", ..Default::default() },
+            }),
+            order: Vec::new(),
+        }
+    }
+
+    /// Observes one instant. `speed_max` is the largest robot speed now.
+    /// Returns the new overlaps that began at this instant (Integrator).
+    pub fn observe(
+        &mut self,
+        t: f64,
+        robots: &[Vector3<f64>],
+        target: Option<Vector3<f64>>,
+        gamma: f64,
+        rotation: &Kabsch,
+        speed_max: f64,
+    ) -> usize {
+        let gamma0 = *self.gamma0.get_or_insert(gamma);
+        if self.rotation0.is_none() {
+            self.rotation0 = Some(RotationSummary::from_kabsch(rotation));
+        }
+        self.gamma_last = gamma;
+        if self.time_to_converge.is_none() && gamma <= CONVERGED_RATIO * gamma0 {
+            self.time_to_converge = Some(t);
+        }
+        if let Some((d, i, j)) = min_pair_distance(robots, &mut self.order) {
+            if self.min_inter.is_none_or(|(b, _, _)| d < b) {
+                self.min_inter = Some((d, i, j));
+            }
+        }
+        if let Some(p) = target {
+            let d = robots.iter().map(|q| (q - p).norm()).fold(f64::INFINITY, f64::min);
+            self.min_target = Some(self.min_target.map_or(d, |b| b.min(d)));
+        }
+        self.peak_speed = self.peak_speed.max(speed_max);
+        if let Some(c) = &mut self.comm {
+            let present = |(i, j): (usize, usize)| (robots[i] - robots[j]).norm() < c.radius;
+            if c.subgraph.is_none() {
+                c.subgraph = Some(c.desired.iter().all(|&e| present(e)));
+            }
+            for &e in &c.desired {
+                if !present(e) {
+                    c.lost.insert(e);
+                }
+            }
+        }
+        let mut started = 0;
+        if let Some(o) = &mut self.overlap {
+            o.now.clear();
+            let now = &mut o.now;
+            pairs_within(robots, 2.0 * o.robot_radius, &mut self.order, |i, j, _| {
+                now.insert((Agent::Robot(i), Agent::Robot(j)));
+            });
+            if let Some(p) = target {
+                let limit = o.robot_radius + o.target_radius;
+                for (i, q) in robots.iter().enumerate() {
+                    if (q - p).norm() < limit {
+                        now.insert((Agent::Robot(i), Agent::Target));
+                    }
+                }
+            }
+            for &(a, b) in o.now.iter() {
+                if !o.active.contains(&(a, b)) {
+                    record_contact(&mut o.log, t, a, b);
+                    started += 1;
+                }
+            }
+            std::mem::swap(&mut o.active, &mut o.now);
+        }
+        started
+    }
+
+    /// Feeds a recorded row into the exponential fit of γ.
+    pub fn sample_for_fit(&mut self, t: f64, gamma: f64) {
+        let gamma0 = self.gamma0.unwrap_or(gamma);
+        if self.fit_open && gamma > 0.0 && gamma >= FIT_FLOOR_RATIO * gamma0 {
+            self.fit.push((t, gamma.ln()));
+        } else {
+            self.fit_open = false;
+        }
+    }
+
+    pub fn peak_speed(&self) -> f64 {
+        self.peak_speed
+    }
+
+    /// Builds the summary. `contacts` overrides the Integrator overlap log
+    /// (Rigid dynamics pass the engine's).
+    #[allow(clippy::too_many_arguments)]
+    pub fn finish(
+        self,
+        name: &str,
+        dynamics: &'static str,
+        robots: usize,
+        outcome: &str,
+        simulated_time: f64,
+        steps: usize,
+        theoretical_gamma_rate: f64,
+        contacts: Option<Contacts>,
+    ) -> Summary {
+        Summary {
+            name: name.to_string(),
+            dynamics,
+            robots,
+            outcome: outcome.to_string(),
+            simulated_time,
+            steps,
+            gamma_initial: self.gamma0.unwrap_or(0.0),
+            gamma_final: self.gamma_last,
+            time_to_converge: self.time_to_converge,
+            fitted_gamma_rate: fit_rate(&self.fit),
+            theoretical_gamma_rate,
+            min_inter_robot_distance: self.min_inter.map(|m| m.0),
+            min_inter_robot_pair: self.min_inter.map(|m| (m.1, m.2)),
+            min_robot_target_distance: self.min_target,
+            peak_speed: self.peak_speed,
+            rotation_initial: self.rotation0.unwrap_or(RotationSummary {
+                angle_rad: 0.0,
+                axis: None,
+                matrix: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+            }),
+            connectivity: self.comm.map(|c| Connectivity {
+                comm_radius: c.radius,
+                desired_edges: c.desired.len(),
+                desired_graph_connected: c.connected,
+                desired_subgraph_of_initial: c.subgraph.unwrap_or(false),
+                lost_desired_edges: c.lost.into_iter().collect(),
+            }),
+            contacts: contacts.or(self.overlap.map(|o| o.log)),
+        }
+    }
+}
+
+/// Adds one encounter of (a, b) at time t to a contact log.
+pub fn record_contact(log: &mut Contacts, t: f64, a: Agent, b: Agent) {
+    let (a, b) = if a <= b { (a, b) } else { (b, a) };
+    if b == Agent::Target {
+        log.robot_target += 1;
+    } else {
+        log.robot_robot += 1;
+    }
+    log.first_contact_time.get_or_insert(t);
+    match log.pairs.iter_mut().find(|p| p.a == a && p.b == b) {
+        Some(p) => p.count += 1,
+        None => log.pairs.push(ContactPair { a, b, count: 1, first_time: t }),
+    }
+}
+
+/// Least-squares slope of (t, ln γ), negated; `None` with < 2 samples.
+fn fit_rate(samples: &[(f64, f64)]) -> Option<f64> {
+    if samples.len() < 2 {
+        return None;
+    }
+    let n = samples.len() as f64;
+    let (st, sy) = samples.iter().fold((0.0, 0.0), |(a, b), (t, y)| (a + t, b + y));
+    let (mt, my) = (st / n, sy / n);
+    let (mut num, mut den) = (0.0, 0.0);
+    for (t, y) in samples {
+        num += (t - mt) * (y - my);
+        den += (t - mt) * (t - mt);
+    }
+    (den > 0.0).then(|| -num / den)
+}
+
+fn is_connected(n: usize, edges: &[(usize, usize)]) -> bool {
+    if n <= 1 {
+        return true;
+    }
+    let mut adj: BTreeMap<usize, Vec<usize>> = BTreeMap::new();
+    for &(i, j) in edges {
+        adj.entry(i).or_default().push(j);
+        adj.entry(j).or_default().push(i);
+    }
+    let mut seen = vec![false; n];
+    let mut stack = vec![0];
+    seen[0] = true;
+    while let Some(i) = stack.pop() {
+        for &j in adj.get(&i).into_iter().flatten() {
+            if !seen[j] {
+                seen[j] = true;
+                stack.push(j);
+            }
+        }
+    }
+    seen.into_iter().all(|s| s)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fit_recovers_an_exponential_rate() {
+        let s: Vec<_> = (0..50).map(|k| (k as f64 * 0.1, 3.0f64.ln() - 2.0 * k as f64 * 0.1)).collect();
+        assert!((fit_rate(&s).unwrap() - 2.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn connectivity_of_small_graphs() {
+        assert!(is_connected(3, &[(0, 1), (1, 2)]));
+        assert!(!is_connected(3, &[(0, 1)]));
+    }
+}

@@ -1,0 +1,87 @@
+//! The recorded trajectory and its CSV form.
+//!
+//! CSV contract: header `t,target_x,target_y,target_z,r0_x,r0_y,r0_z,r1_x,…,gamma`,
+//! one row every `record.every` seconds plus the final state, full f64
+//! precision (shortest round-trip text). Without a target its three cells
+//! are empty. With `record.attitude` per-robot columns are appended after
+//! `gamma`: `r{i}_qw,r{i}_qx,r{i}_qy,r{i}_qz,r{i}_wx,r{i}_wy,r{i}_wz,
+//! r{i}_f1..r{i}_f4,r{i}_cmd_x,r{i}_cmd_y,r{i}_cmd_z`.
+
+use nalgebra::{Matrix3, Vector3};
+use std::fmt::Write as _;
+
+/// Attitude-level state of one rigid robot at one instant.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AttitudeSample {
+    /// Body → world quaternion (w, x, y, z).
+    pub quaternion: [f64; 4],
+    /// Body rates (rad/s, body frame).
+    pub omega_b: Vector3<f64>,
+    /// Actual (lagged) rotor thrusts (N).
+    pub rotor_thrusts: [f64; 4],
+    /// Commanded velocity (m/s, world).
+    pub vel_cmd: Vector3<f64>,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Row {
+    pub t: f64,
+    pub target: Option<Vector3<f64>>,
+    pub robots: Vec<Vector3<f64>>,
+    /// Cost (2) at this instant, with the minimising R.
+    pub gamma: f64,
+    /// That minimising R (not in the CSV; for analysis and tests).
+    pub rotation: Matrix3<f64>,
+    pub attitude: Option<Vec<AttitudeSample>>,
+}
+
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Trajectory {
+    pub rows: Vec<Row>,
+}
+
+impl Trajectory {
+    pub fn to_csv(&self) -> String {
+        let mut s = String::new();
+        let Some(first) = self.rows.first() else { return s };
+        let n = first.robots.len();
+        s.push_str("t,target_x,target_y,target_z");
+        for i in 0..n {
+            let _ = write!(s, ",r{i}_x,r{i}_y,r{i}_z");
+        }
+        s.push_str(",gamma");
+        if first.attitude.is_some() {
+            for i in 0..n {
+                let _ = write!(
+                    s,
+                    ",r{i}_qw,r{i}_qx,r{i}_qy,r{i}_qz,r{i}_wx,r{i}_wy,r{i}_wz,r{i}_f1,r{i}_f2,r{i}_f3,r{i}_f4,r{i}_cmd_x,r{i}_cmd_y,r{i}_cmd_z"
+                );
+            }
+        }
+        s.push('\n');
+        for row in &self.rows {
+            let _ = write!(s, "{}", row.t);
+            match row.target {
+                Some(p) => {
+                    let _ = write!(s, ",{},{},{}", p.x, p.y, p.z);
+                }
+                None => s.push_str(",,,"),
+            }
+            for p in &row.robots {
+                let _ = write!(s, ",{},{},{}", p.x, p.y, p.z);
+            }
+            let _ = write!(s, ",{}", row.gamma);
+            for a in row.attitude.iter().flatten() {
+                let [w, x, y, z] = a.quaternion;
+                let [f1, f2, f3, f4] = a.rotor_thrusts;
+                let _ = write!(
+                    s,
+                    ",{w},{x},{y},{z},{},{},{},{f1},{f2},{f3},{f4},{},{},{}",
+                    a.omega_b.x, a.omega_b.y, a.omega_b.z, a.vel_cmd.x, a.vel_cmd.y, a.vel_cmd.z
+                );
+            }
+            s.push('\n');
+        }
+        s
+    }
+}

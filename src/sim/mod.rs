@@ -1,0 +1,4 @@
+//! The simulation loop and the dynamics behind it.
+
+pub mod integrator;
+pub mod run;

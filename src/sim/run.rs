@@ -1,0 +1,216 @@
+//! The simulation loop: one readable function with a fixed step, step
+//! counter k and t = k·dt. Per step: read states → (at control ticks)
+//! measure and compute commands → record and observe metrics → advance
+//! the dynamics. A run always ends with a value ([`Outcome`]), never a panic.
+
+use crate::control::enclosing::{Controller, Measurement};
+use crate::error::InputError;
+use crate::metrics::{Agent, Summary, Tracker};
+use crate::record::{Row, Trajectory};
+use crate::scenario::{DynamicsSpec, Scenario};
+use crate::sim::integrator::{hold_step, Rk4};
+use nalgebra::Vector3;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, Normal};
+
+/// How a run ended.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Outcome {
+    Completed,
+    /// A state became NaN/inf (the run stops before recording it).
+    NonFinite { t: f64, robot: usize },
+    /// `stop_on_collision` and a contact happened.
+    Collided { t: f64, a: Agent, b: Agent },
+}
+
+impl Outcome {
+    pub fn label(&self) -> &'static str {
+        match self {
+            Outcome::Completed => "completed",
+            Outcome::NonFinite { .. } => "non_finite",
+            Outcome::Collided { .. } => "collided",
+        }
+    }
+
+    /// A one-line explanation for failed runs.
+    pub fn message(&self) -> Option<String> {
+        match self {
+            Outcome::Completed => None,
+            Outcome::NonFinite { t, robot } => Some(format!(
+                "robot r{robot}'s state became non-finite at t = {t} s; try a smaller dt or a lower gain"
+            )),
+            Outcome::Collided { t, a, b } => Some(format!(
+                "{a} and {b} collided at t = {t} s and the world sets stop_on_collision: true"
+            )),
+        }
+    }
+}
+
+#[derive(Debug, Clone)]
+pub struct RunResult {
+    pub outcome: Outcome,
+    pub summary: Summary,
+    pub trajectory: Trajectory,
+}
+
+/// Gaussian sensing noise on every position the controller reads.
+struct SensorNoise {
+    dist: Normal<f64>,
+    rng: ChaCha8Rng,
+}
+
+impl SensorNoise {
+    fn perturb(&mut self, p: &mut Vector3<f64>) {
+        for x in p.iter_mut() {
+            *x += self.dist.sample(&mut self.rng);
+        }
+    }
+}
+
+/// The dynamics behind the loop: an enum, so a new model is one more arm.
+enum Dynamics {
+    Integrator { q: Vec<Vector3<f64>>, rk4: Rk4 },
+}
+
+impl Dynamics {
+    fn new(scenario: &Scenario) -> Result<Self, InputError> {
+        Ok(match &scenario.dynamics {
+            DynamicsSpec::Integrator => Dynamics::Integrator { q: scenario.robots.clone(), rk4: Rk4::default() },
+            DynamicsSpec::Rigid { vehicle_path } => {
+                return Err(InputError::new(format!(
+                    "rigid dynamics ({}) are not available in this build",
+                    vehicle_path.display()
+                )))
+            }
+        })
+    }
+
+    fn label(&self) -> &'static str {
+        match self {
+            Dynamics::Integrator { .. } => "integrator",
+        }
+    }
+
+    fn positions(&self, out: &mut [Vector3<f64>]) {
+        match self {
+            Dynamics::Integrator { q, .. } => out.copy_from_slice(q),
+        }
+    }
+}
+
+/// Runs a scenario to the end (or to its first failure).
+pub fn run(scenario: &Scenario) -> Result<RunResult, InputError> {
+    let n = scenario.robot_count();
+    let dt = scenario.dt;
+    let steps = scenario.step_count();
+    let target = &scenario.target;
+    let mut ctl = Controller::new(scenario.controller.clone(), scenario.law, scenario.offsets.clone());
+    let mut dynamics = Dynamics::new(scenario)?;
+    let overlap_radii = scenario.robot_radius.map(|r| (r, scenario.target_radius));
+    let mut tracker = Tracker::new(&scenario.offsets, scenario.comm_radius, overlap_radii);
+    let mut noise = scenario.sensing_noise.map(|(std, seed)| SensorNoise {
+        dist: Normal::new(0.0, std).expect("validated: std is finite and ≥ 0"),
+        rng: ChaCha8Rng::seed_from_u64(seed),
+    });
+
+    let mut trajectory = Trajectory::default();
+    let mut pos = vec![Vector3::zeros(); n];
+    let mut measured = vec![Vector3::zeros(); n];
+    let mut cmds = vec![Vector3::zeros(); n];
+    let mut outcome = Outcome::Completed;
+    let mut k = 0usize;
+    loop {
+        let t = k as f64 * dt;
+        dynamics.positions(&mut pos);
+        let target_now = target.position(t);
+
+        // Control: continuously (every step; RK4 evaluates the stages
+        // itself) or at control ticks, on possibly noisy measurements.
+        let control_tick = scenario.control_stride.is_none_or(|s| k % s == 0);
+        if control_tick && k < steps {
+            measured.copy_from_slice(&pos);
+            let mut target_meas = target_now;
+            if let Some(noise) = &mut noise {
+                measured.iter_mut().for_each(|p| noise.perturb(p));
+                if let Some(p) = &mut target_meas {
+                    noise.perturb(p);
+                }
+            }
+            let m = Measurement { robots: &measured, target: target_meas, target_velocity: target.velocity(t) };
+            ctl.commands(&m, &mut cmds);
+        }
+
+        // Observe and record the state at t.
+        let (gamma, kabsch) = ctl.min_cost(&pos, target_now);
+        let speed = cmds.iter().map(|u| u.norm()).fold(0.0, f64::max);
+        let overlaps = tracker.observe(t, &pos, target_now, gamma, &kabsch, speed);
+        if k % scenario.record_stride == 0 || k == steps {
+            tracker.sample_for_fit(t, gamma);
+            trajectory.rows.push(Row {
+                t,
+                target: target_now,
+                robots: pos.clone(),
+                gamma,
+                rotation: kabsch.rotation,
+                attitude: None,
+            });
+        }
+        if overlaps > 0 && scenario.stop_on_collision {
+            let (a, b) = first_overlap(&pos, target_now, scenario);
+            outcome = Outcome::Collided { t, a, b };
+            break;
+        }
+        if k == steps {
+            break;
+        }
+
+        // Advance the dynamics from t to t + dt.
+        match &mut dynamics {
+            Dynamics::Integrator { q, rk4 } => match scenario.control_stride {
+                None => rk4.step(&mut ctl, target, t, dt, q, &cmds),
+                Some(_) => hold_step(q, &cmds, dt),
+            },
+        }
+        k += 1;
+        dynamics.positions(&mut pos);
+        if let Some(robot) = pos.iter().position(|p| !p.iter().all(|x| x.is_finite())) {
+            outcome = Outcome::NonFinite { t: k as f64 * dt, robot };
+            break;
+        }
+    }
+
+    let simulated_time = trajectory.rows.last().map_or(0.0, |r| r.t);
+    let summary = tracker.finish(
+        &scenario.name,
+        dynamics.label(),
+        n,
+        outcome.label(),
+        simulated_time,
+        k,
+        2.0 * ctl.relative_rate(),
+        None,
+    );
+    Ok(RunResult { outcome, summary, trajectory })
+}
+
+/// The closest overlapping pair (for the stop-on-collision message).
+fn first_overlap(pos: &[Vector3<f64>], target: Option<Vector3<f64>>, s: &Scenario) -> (Agent, Agent) {
+    let r = s.robot_radius.unwrap_or(0.0);
+    let mut best = (f64::INFINITY, Agent::Robot(0), Agent::Robot(0));
+    for i in 0..pos.len() {
+        for j in i + 1..pos.len() {
+            let gap = (pos[i] - pos[j]).norm() - 2.0 * r;
+            if gap < best.0 {
+                best = (gap, Agent::Robot(i), Agent::Robot(j));
+            }
+        }
+        if let Some(p) = target {
+            let gap = (pos[i] - p).norm() - r - s.target_radius;
+            if gap < best.0 {
+                best = (gap, Agent::Robot(i), Agent::Target);
+            }
+        }
+    }
+    (best.1, best.2)
+}
