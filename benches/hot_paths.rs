@@ -1,1 +1,67 @@
-fn main(){}
+//! Speed of the hot paths: one controller update (Global mode) for growing
+//! swarms, and the whole octahedron world. Inputs are seeded.
+
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
+use dronesim::control::enclosing::{Controller, ControllerParams, Frames, Law, Measurement};
+use dronesim::scenario::Scenario;
+use dronesim::sim::run::run;
+use nalgebra::Vector3;
+use rand::{Rng, SeedableRng};
+use std::hint::black_box;
+use std::path::Path;
+
+fn swarm(n: usize, seed: u64) -> (Vec<Vector3<f64>>, Vec<Vector3<f64>>) {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let mut offsets: Vec<Vector3<f64>> = (0..n)
+        .map(|_| Vector3::from_fn(|_, _| rng.random_range(-5.0..5.0)))
+        .collect();
+    let mean = offsets.iter().sum::<Vector3<f64>>() / n as f64;
+    offsets.iter_mut().for_each(|o| *o -= mean);
+    let robots = (0..n)
+        .map(|_| Vector3::from_fn(|_, _| rng.random_range(-20.0..20.0)))
+        .collect();
+    (offsets, robots)
+}
+
+fn controller_update(c: &mut Criterion) {
+    let mut group = c.benchmark_group("controller_update");
+    for n in [6usize, 64, 512, 4096] {
+        let (offsets, robots) = swarm(n, n as u64);
+        let params = ControllerParams {
+            gain: 1.0,
+            cyclic_pursuit: 0.0,
+            target_feedforward: false,
+            max_speed: None,
+            frames: Frames::Global,
+        };
+        let mut ctl = Controller::new(params, Law::Enclosing, offsets);
+        let mut out = vec![Vector3::zeros(); n];
+        let target = Some(Vector3::new(1.0, 2.0, 0.5));
+        group.throughput(Throughput::Elements(n as u64));
+        group.bench_with_input(BenchmarkId::from_parameter(n), &n, |b, _| {
+            b.iter(|| {
+                let m = Measurement {
+                    robots: black_box(&robots),
+                    target,
+                    target_velocity: None,
+                };
+                black_box(ctl.commands(&m, &mut out));
+            })
+        });
+    }
+    group.finish();
+}
+
+fn octahedron_world(c: &mut Criterion) {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("worlds/octahedron.ron");
+    let scenario = Scenario::from_file(&path).expect("shipped world");
+    let mut group = c.benchmark_group("world");
+    group.sample_size(10);
+    group.bench_function("octahedron_10s_integrator", |b| {
+        b.iter(|| black_box(run(&scenario).expect("runs")))
+    });
+    group.finish();
+}
+
+criterion_group!(benches, controller_update, octahedron_world);
+criterion_main!(benches);

@@ -4,7 +4,11 @@ use clap::{Parser, Subcommand};
 use std::path::PathBuf;
 
 #[derive(Debug, Parser)]
-#[command(name = "dronesim", version, about = "Physics-backed multi-drone simulator for 3D target enclosing")]
+#[command(
+    name = "dronesim",
+    version,
+    about = "Physics-backed multi-drone simulator for 3D target enclosing"
+)]
 #[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
 pub struct Cli {
     #[command(subcommand)]
@@ -32,7 +36,5 @@ pub struct RunArgs {
 #[derive(Debug, Subcommand)]
 pub enum Command {
     /// Validate a world file without running it.
-    Check {
-        world: PathBuf,
-    },
+    Check { world: PathBuf },
 }

@@ -25,7 +25,12 @@ pub fn min_pair_distance(points: &[Vector3<f64>], order: &mut Vec<usize>) -> Opt
 }
 
 /// Calls `f(i, j, distance)` (i < j) for every pair closer than `threshold`.
-pub fn pairs_within(points: &[Vector3<f64>], threshold: f64, order: &mut Vec<usize>, mut f: impl FnMut(usize, usize, f64)) {
+pub fn pairs_within(
+    points: &[Vector3<f64>],
+    threshold: f64,
+    order: &mut Vec<usize>,
+    mut f: impl FnMut(usize, usize, f64),
+) {
     sort_by_x(points, order);
     for (a, &i) in order.iter().enumerate() {
         for &j in &order[a + 1..] {

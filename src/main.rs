@@ -18,7 +18,13 @@ fn main() -> ExitCode {
     match cli.command {
         Some(Command::Check { world }) => match Scenario::from_file(&world) {
             Ok(s) => {
-                println!("{}: ok ({}, {} robots, {} steps)", world.display(), s.name, s.robot_count(), s.step_count());
+                println!(
+                    "{}: ok ({}, {} robots, {} steps)",
+                    world.display(),
+                    s.name,
+                    s.robot_count(),
+                    s.step_count()
+                );
                 ExitCode::SUCCESS
             }
             Err(e) => bad_input(&e),

@@ -3,7 +3,7 @@
 
 use crate::control::kabsch::Kabsch;
 use crate::geometry::{min_pair_distance, pairs_within};
-use nalgebra::{Rotation3, Vector3};
+use nalgebra::{Rotation3, UnitQuaternion, Vector3};
 use serde::Serialize;
 use std::collections::{BTreeMap, BTreeSet};
 
@@ -46,8 +46,9 @@ pub struct RotationSummary {
 
 impl RotationSummary {
     pub fn from_kabsch(k: &Kabsch) -> Self {
-        let r = Rotation3::from_matrix_unchecked(k.rotation);
-        let (axis, angle) = match r.axis_angle() {
+        // Via the quaternion: Rotation3::axis_angle loses the axis at π.
+        let q = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(k.rotation));
+        let (axis, angle) = match q.axis_angle() {
             Some((axis, angle)) => (Some([axis.x, axis.y, axis.z]), angle),
             None => (None, 0.0),
         };
@@ -168,7 +169,13 @@ impl Tracker {
                     }
                 }
             }
-            CommTracker { radius, connected: is_connected(n, &desired), desired, subgraph: None, lost: BTreeSet::new() }
+            CommTracker {
+                radius,
+                connected: is_connected(n, &desired),
+                desired,
+                subgraph: None,
+                lost: BTreeSet::new(),
+            }
         });
         Self {
             gamma0: None,
@@ -186,7 +193,10 @@ impl Tracker {
                 target_radius,
                 active: BTreeSet::new(),
                 now: BTreeSet::new(),
-                log: Contacts { source: "overlap", ..Default::default() },
+                log: Contacts {
+                    source: "overlap",
+                    ..Default::default()
+                },
             }),
             order: Vec::new(),
         }
@@ -330,7 +340,12 @@ pub fn record_contact(log: &mut Contacts, t: f64, a: Agent, b: Agent) {
     log.first_contact_time.get_or_insert(t);
     match log.pairs.iter_mut().find(|p| p.a == a && p.b == b) {
         Some(p) => p.count += 1,
-        None => log.pairs.push(ContactPair { a, b, count: 1, first_time: t }),
+        None => log.pairs.push(ContactPair {
+            a,
+            b,
+            count: 1,
+            first_time: t,
+        }),
     }
 }
 
@@ -379,8 +394,23 @@ mod tests {
 
     #[test]
     fn fit_recovers_an_exponential_rate() {
-        let s: Vec<_> = (0..50).map(|k| (k as f64 * 0.1, 3.0f64.ln() - 2.0 * k as f64 * 0.1)).collect();
+        let s: Vec<_> = (0..50)
+            .map(|k| (k as f64 * 0.1, 3.0f64.ln() - 2.0 * k as f64 * 0.1))
+            .collect();
         assert!((fit_rate(&s).unwrap() - 2.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn rotation_summary_keeps_the_axis_at_pi() {
+        let rotation = Rotation3::from_axis_angle(&Vector3::y_axis(), std::f64::consts::PI);
+        let k = Kabsch {
+            rotation: *rotation.matrix(),
+            singular_values: Vector3::zeros(),
+            d: 1.0,
+        };
+        let s = RotationSummary::from_kabsch(&k);
+        assert!((s.angle_rad - std::f64::consts::PI).abs() < 1e-9);
+        assert!((s.axis.unwrap()[1].abs() - 1.0).abs() < 1e-9);
     }
 
     #[test]

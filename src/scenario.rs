@@ -81,7 +81,9 @@ impl Scenario {
     /// Replaces the duration (e.g. from `--duration`), keeping it valid.
     pub fn with_duration(mut self, duration: f64) -> Result<Self, InputError> {
         if !(duration.is_finite() && duration > 0.0) {
-            return Err(InputError::new(format!("--duration must be a finite number > 0 s, got {duration}")));
+            return Err(InputError::new(format!(
+                "--duration must be a finite number > 0 s, got {duration}"
+            )));
         }
         if duration < self.dt {
             return Err(InputError::new(format!(
@@ -110,7 +112,11 @@ impl Validator<'_> {
         if v.is_finite() && v > 0.0 {
             Ok(v)
         } else {
-            Err(self.err(field, format!("`{name}` must be a finite number > 0 {unit}, got {v}"), "set a positive value"))
+            Err(self.err(
+                field,
+                format!("`{name}` must be a finite number > 0 {unit}, got {v}"),
+                "set a positive value",
+            ))
         }
     }
 
@@ -130,14 +136,21 @@ impl Validator<'_> {
         if f.name.is_empty() || f.name.contains(['/', '\\']) || f.name == "." || f.name == ".." {
             return Err(self.err(
                 &["name"],
-                format!("`name` must be a non-empty plain file name (it names out/<name>/), got {:?}", f.name),
+                format!(
+                    "`name` must be a non-empty plain file name (it names out/<name>/), got {:?}",
+                    f.name
+                ),
                 "use letters, digits, '-' or '_'",
             ));
         }
         let duration = self.positive(&["duration"], "duration", "s", f.duration)?;
         let dt = self.positive(&["dt"], "dt", "s", f.dt)?;
         if dt > duration {
-            return Err(self.err(&["dt"], format!("`dt` = {dt} s is longer than `duration` = {duration} s"), "shorten dt"));
+            return Err(self.err(
+                &["dt"],
+                format!("`dt` = {dt} s is longer than `duration` = {duration} s"),
+                "shorten dt",
+            ));
         }
         let dynamics = match &f.dynamics {
             DynamicsFile::Integrator => DynamicsSpec::Integrator,
@@ -156,9 +169,18 @@ impl Validator<'_> {
         let controller = self.controller(&f.controller, matches!(f.target, TargetFile::None))?;
         let robots = self.robots(&f.robots)?;
         let target = self.target(&f.target)?;
-        let law = if target.exists() { Law::Enclosing } else { Law::FormationOnly };
+        let law = if target.exists() {
+            Law::Enclosing
+        } else {
+            Law::FormationOnly
+        };
         let offsets = self.formation(&f.formation, robots.len(), target.exists())?;
-        let record_stride = self.stride(&["record", "every"], "`record.every`", self.positive(&["record", "every"], "record.every", "s", f.record.every)?, dt)?;
+        let record_stride = self.stride(
+            &["record", "every"],
+            "`record.every`",
+            self.positive(&["record", "every"], "record.every", "s", f.record.every)?,
+            dt,
+        )?;
         let comm_radius = match f.comm_radius {
             Some(r) => Some(self.positive(&["comm_radius"], "comm_radius", "m", r)?),
             None => None,
@@ -170,13 +192,25 @@ impl Validator<'_> {
         let target_radius = self.positive(&["target_radius"], "target_radius", "m", f.target_radius)?;
         let noise = f.sensing.noise_std;
         if !(noise.is_finite() && noise >= 0.0) {
-            return Err(self.err(&["sensing", "noise_std"], format!("`sensing.noise_std` must be a finite number ≥ 0 m, got {noise}"), "use 0 for exact sensing"));
+            return Err(self.err(
+                &["sensing", "noise_std"],
+                format!("`sensing.noise_std` must be a finite number ≥ 0 m, got {noise}"),
+                "use 0 for exact sensing",
+            ));
         }
         if noise > 0.0 && control_stride.is_none() {
-            return Err(self.err(&["sensing", "noise_std"], "sensing noise needs a sampled controller, but `control_rate` is unset (continuous RK4 control)".into(), "set e.g. `control_rate: 100.0`"));
+            return Err(self.err(
+                &["sensing", "noise_std"],
+                "sensing noise needs a sampled controller, but `control_rate` is unset (continuous RK4 control)".into(),
+                "set e.g. `control_rate: 100.0`",
+            ));
         }
         if f.record.attitude && matches!(dynamics, DynamicsSpec::Integrator) {
-            return Err(self.err(&["record", "attitude"], "`record.attitude` needs `dynamics: Rigid(...)`: a point integrator has no attitude".into(), "remove it or switch to rigid dynamics"));
+            return Err(self.err(
+                &["record", "attitude"],
+                "`record.attitude` needs `dynamics: Rigid(...)`: a point integrator has no attitude".into(),
+                "remove it or switch to rigid dynamics",
+            ));
         }
         Ok(Scenario {
             name: f.name.clone(),
@@ -215,20 +249,34 @@ impl Validator<'_> {
     fn controller(&self, c: &ControllerFile, no_target: bool) -> Result<ControllerParams, InputError> {
         let gain = self.positive(&["controller", "gain"], "controller.gain", "1/s", c.gain)?;
         if !c.cyclic_pursuit.is_finite() {
-            return Err(self.err(&["controller", "cyclic_pursuit"], format!("`controller.cyclic_pursuit` must be finite, got {}", c.cyclic_pursuit), "use 0.0 to disable"));
+            return Err(self.err(
+                &["controller", "cyclic_pursuit"],
+                format!("`controller.cyclic_pursuit` must be finite, got {}", c.cyclic_pursuit),
+                "use 0.0 to disable",
+            ));
         }
         let max_speed = match c.max_speed {
             Some(v) => Some(self.positive(&["controller", "max_speed"], "controller.max_speed", "m/s", v)?),
             None => None,
         };
         if c.target_feedforward && no_target {
-            return Err(self.err(&["controller", "target_feedforward"], "`target_feedforward: true` needs a target, but `target: None`".into(), "set it to false or give the world a target"));
+            return Err(self.err(
+                &["controller", "target_feedforward"],
+                "`target_feedforward: true` needs a target, but `target: None`".into(),
+                "set it to false or give the world a target",
+            ));
         }
         let frames = match c.frames {
             FramesFile::Global => Frames::Global,
             FramesFile::Local { seed } => Frames::Local { seed },
         };
-        Ok(ControllerParams { gain, cyclic_pursuit: c.cyclic_pursuit, target_feedforward: c.target_feedforward, max_speed, frames })
+        Ok(ControllerParams {
+            gain,
+            cyclic_pursuit: c.cyclic_pursuit,
+            target_feedforward: c.target_feedforward,
+            max_speed,
+            frames,
+        })
     }
 
     fn robots(&self, r: &RobotsFile) -> Result<Vec<Vector3<f64>>, InputError> {
@@ -236,18 +284,35 @@ impl Validator<'_> {
         match r {
             RobotsFile::Positions(ps) => {
                 if ps.is_empty() {
-                    return Err(self.err(field, "`robots` lists no positions".into(), "give one (x, y, z) per robot"));
+                    return Err(self.err(
+                        field,
+                        "`robots` lists no positions".into(),
+                        "give one (x, y, z) per robot",
+                    ));
                 }
                 ps.iter().map(|p| self.finite3(field, "robots position", p)).collect()
             }
-            RobotsFile::Random { count, seed, center, half_extent } => {
+            RobotsFile::Random {
+                count,
+                seed,
+                center,
+                half_extent,
+            } => {
                 if *count == 0 {
-                    return Err(self.err(&["robots", "count"], "`robots.count` must be ≥ 1".into(), "set the number of robots"));
+                    return Err(self.err(
+                        &["robots", "count"],
+                        "`robots.count` must be ≥ 1".into(),
+                        "set the number of robots",
+                    ));
                 }
                 let c = self.finite3(&["robots", "center"], "robots.center", center)?;
                 let h = self.finite3(&["robots", "half_extent"], "robots.half_extent", half_extent)?;
                 if h.iter().any(|x| *x < 0.0) {
-                    return Err(self.err(&["robots", "half_extent"], "`robots.half_extent` must be ≥ 0 on every axis".into(), "use the box's half size per axis"));
+                    return Err(self.err(
+                        &["robots", "half_extent"],
+                        "`robots.half_extent` must be ≥ 0 on every axis".into(),
+                        "use the box's half size per axis",
+                    ));
                 }
                 let mut rng = ChaCha8Rng::seed_from_u64(*seed);
                 Ok((0..*count)
@@ -261,7 +326,13 @@ impl Validator<'_> {
         Ok(match t {
             TargetFile::None => TargetMotion::None,
             TargetFile::Static(p) => TargetMotion::Static(self.finite3(&["target"], "target", p)?),
-            TargetFile::Sinusoid { center, drift, amplitude, omega, phase } => TargetMotion::Sinusoid {
+            TargetFile::Sinusoid {
+                center,
+                drift,
+                amplitude,
+                omega,
+                phase,
+            } => TargetMotion::Sinusoid {
                 center: self.finite3(&["target", "center"], "target.center", center)?,
                 drift: self.finite3(&["target", "drift"], "target.drift", drift)?,
                 amplitude: self.finite3(&["target", "amplitude"], "target.amplitude", amplitude)?,
@@ -270,10 +341,17 @@ impl Validator<'_> {
             },
             TargetFile::Waypoints { points, speed } => {
                 if points.is_empty() {
-                    return Err(self.err(&["target", "points"], "`target.points` is empty".into(), "give at least one waypoint"));
+                    return Err(self.err(
+                        &["target", "points"],
+                        "`target.points` is empty".into(),
+                        "give at least one waypoint",
+                    ));
                 }
                 TargetMotion::Waypoints {
-                    points: points.iter().map(|p| self.finite3(&["target", "points"], "target.points", p)).collect::<Result<_, _>>()?,
+                    points: points
+                        .iter()
+                        .map(|p| self.finite3(&["target", "points"], "target.points", p))
+                        .collect::<Result<_, _>>()?,
                     speed: self.positive(&["target", "speed"], "target.speed", "m/s", *speed)?,
                 }
             }
@@ -283,19 +361,39 @@ impl Validator<'_> {
     fn formation(&self, f: &FormationFile, robots: usize, has_target: bool) -> Result<Vec<Vector3<f64>>, InputError> {
         let p = |name: &str, v: f64| self.positive(&["formation", name], &format!("formation.{name}"), "m", v);
         let shape = match f {
-            FormationFile::Octahedron { radius } => Shape::Octahedron { radius: p("radius", *radius)? },
-            FormationFile::Cube { edge } => Shape::Cube { edge: p("edge", *edge)? },
-            FormationFile::Line { length } => Shape::Line { length: p("length", *length)?, count: robots },
-            FormationFile::Tetrahedron { radius } => Shape::Tetrahedron { radius: p("radius", *radius)? },
-            FormationFile::Icosahedron { radius } => Shape::Icosahedron { radius: p("radius", *radius)? },
+            FormationFile::Octahedron { radius } => Shape::Octahedron {
+                radius: p("radius", *radius)?,
+            },
+            FormationFile::Cube { edge } => Shape::Cube {
+                edge: p("edge", *edge)?,
+            },
+            FormationFile::Line { length } => Shape::Line {
+                length: p("length", *length)?,
+                count: robots,
+            },
+            FormationFile::Tetrahedron { radius } => Shape::Tetrahedron {
+                radius: p("radius", *radius)?,
+            },
+            FormationFile::Icosahedron { radius } => Shape::Icosahedron {
+                radius: p("radius", *radius)?,
+            },
             FormationFile::Ring { radius, count } => {
                 if *count == 0 {
-                    return Err(self.err(&["formation", "count"], "`formation.count` must be ≥ 1".into(), "set the number of robots on the ring"));
+                    return Err(self.err(
+                        &["formation", "count"],
+                        "`formation.count` must be ≥ 1".into(),
+                        "set the number of robots on the ring",
+                    ));
                 }
-                Shape::Ring { radius: p("radius", *radius)?, count: *count }
+                Shape::Ring {
+                    radius: p("radius", *radius)?,
+                    count: *count,
+                }
             }
             FormationFile::Offsets(v) => Shape::Offsets(
-                v.iter().map(|o| self.finite3(&["formation"], "formation offset", o)).collect::<Result<_, _>>()?,
+                v.iter()
+                    .map(|o| self.finite3(&["formation"], "formation offset", o))
+                    .collect::<Result<_, _>>()?,
             ),
         };
         let offsets = shape.offsets();

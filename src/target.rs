@@ -20,7 +20,10 @@ pub enum TargetMotion {
     },
     /// Straight segments through `points` at constant `speed` (m/s),
     /// starting at the first point at t = 0 and stopping at the last.
-    Waypoints { points: Vec<Vector3<f64>>, speed: f64 },
+    Waypoints {
+        points: Vec<Vector3<f64>>,
+        speed: f64,
+    },
 }
 
 impl TargetMotion {
@@ -33,9 +36,13 @@ impl TargetMotion {
         Some(match self {
             TargetMotion::None => return None,
             TargetMotion::Static(p) => *p,
-            TargetMotion::Sinusoid { center, drift, amplitude, omega, phase } => {
-                center + drift * t + amplitude.component_mul(&(omega * t + phase).map(f64::sin))
-            }
+            TargetMotion::Sinusoid {
+                center,
+                drift,
+                amplitude,
+                omega,
+                phase,
+            } => center + drift * t + amplitude.component_mul(&(omega * t + phase).map(f64::sin)),
             TargetMotion::Waypoints { points, speed } => {
                 let (seg, along) = waypoint_segment(points, speed * t);
                 match seg {
@@ -52,8 +59,17 @@ impl TargetMotion {
         Some(match self {
             TargetMotion::None => return None,
             TargetMotion::Static(_) => Vector3::zeros(),
-            TargetMotion::Sinusoid { drift, amplitude, omega, phase, .. } => {
-                drift + amplitude.component_mul(omega).component_mul(&(omega * t + phase).map(f64::cos))
+            TargetMotion::Sinusoid {
+                drift,
+                amplitude,
+                omega,
+                phase,
+                ..
+            } => {
+                drift
+                    + amplitude
+                        .component_mul(omega)
+                        .component_mul(&(omega * t + phase).map(f64::cos))
             }
             TargetMotion::Waypoints { points, speed } => match waypoint_segment(points, speed * t).0 {
                 Some(k) => (points[k + 1] - points[k]).normalize() * *speed,
@@ -102,7 +118,11 @@ mod tests {
     #[test]
     fn waypoints_move_at_constant_speed_and_stop_at_the_end() {
         let m = TargetMotion::Waypoints {
-            points: vec![Vector3::zeros(), Vector3::new(1.0, 0.0, 0.0), Vector3::new(1.0, 2.0, 0.0)],
+            points: vec![
+                Vector3::zeros(),
+                Vector3::new(1.0, 0.0, 0.0),
+                Vector3::new(1.0, 2.0, 0.0),
+            ],
             speed: 0.5,
         };
         assert_relative_eq!(m.position(1.0).unwrap(), Vector3::new(0.5, 0.0, 0.0));

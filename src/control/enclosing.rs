@@ -208,7 +208,7 @@ impl Controller {
         }
         let mut reported = None;
         let mut local = std::mem::take(&mut self.scratch);
-        for i in 0..out.len() {
+        for (i, u) in out.iter_mut().enumerate() {
             let p = self.frame_rotations[i];
             let qi = m.robots[i];
             local.clear();
@@ -217,7 +217,7 @@ impl Controller {
             let vel_local = m.target_velocity.map(|v| p * v);
             let k = self.rotation(&local, target_local);
             let u_local = self.command_in_frame(i, &local, target_local, vel_local, &k.rotation);
-            out[i] = p.transpose() * u_local;
+            *u = p.transpose() * u_local;
             if i == 0 {
                 reported = Some(Kabsch {
                     rotation: p.transpose() * k.rotation,
@@ -340,7 +340,11 @@ mod tests {
         let target = Vector3::new(2.0, 1.0, 0.0);
         let mut u = vec![Vector3::zeros(); 6];
         let k = c.commands(
-            &Measurement { robots: &robots, target: Some(target), target_velocity: None },
+            &Measurement {
+                robots: &robots,
+                target: Some(target),
+                target_velocity: None,
+            },
             &mut u,
         );
         for i in 0..6 {
@@ -354,7 +358,11 @@ mod tests {
     fn local_frames_give_the_global_commands() {
         let robots = start();
         let target = Some(Vector3::new(2.0, 1.0, 0.0));
-        let m = Measurement { robots: &robots, target, target_velocity: None };
+        let m = Measurement {
+            robots: &robots,
+            target,
+            target_velocity: None,
+        };
         let mut global = Controller::new(params(Frames::Global), Law::Enclosing, octahedron());
         let mut local = Controller::new(params(Frames::Local { seed: 7 }), Law::Enclosing, octahedron());
         let (mut ug, mut ul) = (vec![Vector3::zeros(); 6], vec![Vector3::zeros(); 6]);
@@ -377,7 +385,11 @@ mod tests {
         let robots = start();
         let mut u = vec![Vector3::zeros(); 6];
         c.commands(
-            &Measurement { robots: &robots, target: Some(Vector3::new(20.0, 1.0, 0.0)), target_velocity: None },
+            &Measurement {
+                robots: &robots,
+                target: Some(Vector3::new(20.0, 1.0, 0.0)),
+                target_velocity: None,
+            },
             &mut u,
         );
         for v in &u {

@@ -69,7 +69,11 @@ pub fn rotation(a: &Matrix3<f64>) -> Kabsch {
         unreachable!("SVD was asked for U and V")
     };
     let v = v_t.transpose();
-    let d = if (v * u.transpose()).determinant() < 0.0 { -1.0 } else { 1.0 };
+    let d = if (v * u.transpose()).determinant() < 0.0 {
+        -1.0
+    } else {
+        1.0
+    };
     let dm = Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, d));
     Kabsch {
         rotation: v * dm * u.transpose(),

@@ -19,8 +19,18 @@ pub struct Rk4 {
 }
 
 /// Evaluates the law at time t for positions q into `out`.
-pub fn velocity_field(ctl: &mut Controller, target: &TargetMotion, t: f64, q: &[Vector3<f64>], out: &mut [Vector3<f64>]) {
-    let m = Measurement { robots: q, target: target.position(t), target_velocity: target.velocity(t) };
+pub fn velocity_field(
+    ctl: &mut Controller,
+    target: &TargetMotion,
+    t: f64,
+    q: &[Vector3<f64>],
+    out: &mut [Vector3<f64>],
+) {
+    let m = Measurement {
+        robots: q,
+        target: target.position(t),
+        target_velocity: target.velocity(t),
+    };
     ctl.commands(&m, out);
 }
 

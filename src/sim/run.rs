@@ -19,9 +19,16 @@ use rand_distr::{Distribution, Normal};
 pub enum Outcome {
     Completed,
     /// A state became NaN/inf (the run stops before recording it).
-    NonFinite { t: f64, robot: usize },
+    NonFinite {
+        t: f64,
+        robot: usize,
+    },
     /// `stop_on_collision` and a contact happened.
-    Collided { t: f64, a: Agent, b: Agent },
+    Collided {
+        t: f64,
+        a: Agent,
+        b: Agent,
+    },
 }
 
 impl Outcome {
@@ -76,7 +83,10 @@ enum Dynamics {
 impl Dynamics {
     fn new(scenario: &Scenario) -> Result<Self, InputError> {
         Ok(match &scenario.dynamics {
-            DynamicsSpec::Integrator => Dynamics::Integrator { q: scenario.robots.clone(), rk4: Rk4::default() },
+            DynamicsSpec::Integrator => Dynamics::Integrator {
+                q: scenario.robots.clone(),
+                rk4: Rk4::default(),
+            },
             DynamicsSpec::Rigid { vehicle_path } => {
                 return Err(InputError::new(format!(
                     "rigid dynamics ({}) are not available in this build",
@@ -137,7 +147,11 @@ pub fn run(scenario: &Scenario) -> Result<RunResult, InputError> {
                     noise.perturb(p);
                 }
             }
-            let m = Measurement { robots: &measured, target: target_meas, target_velocity: target.velocity(t) };
+            let m = Measurement {
+                robots: &measured,
+                target: target_meas,
+                target_velocity: target.velocity(t),
+            };
             ctl.commands(&m, &mut cmds);
         }
 
@@ -175,7 +189,10 @@ pub fn run(scenario: &Scenario) -> Result<RunResult, InputError> {
         k += 1;
         dynamics.positions(&mut pos);
         if let Some(robot) = pos.iter().position(|p| !p.iter().all(|x| x.is_finite())) {
-            outcome = Outcome::NonFinite { t: k as f64 * dt, robot };
+            outcome = Outcome::NonFinite {
+                t: k as f64 * dt,
+                robot,
+            };
             break;
         }
     }
@@ -191,7 +208,11 @@ pub fn run(scenario: &Scenario) -> Result<RunResult, InputError> {
         2.0 * ctl.relative_rate(),
         None,
     );
-    Ok(RunResult { outcome, summary, trajectory })
+    Ok(RunResult {
+        outcome,
+        summary,
+        trajectory,
+    })
 }
 
 /// The closest overlapping pair (for the stop-on-collision message).

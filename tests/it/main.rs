@@ -1,1 +1,7 @@
+//! Integration tests, one binary (rapier links once).
 
+mod cli;
+mod common;
+mod inputs;
+mod paper;
+mod worlds;

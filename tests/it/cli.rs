@@ -1,0 +1,114 @@
+//! The `dronesim` binary as a user runs it: exit codes, messages, files.
+
+use crate::common::repo;
+use std::process::Command;
+
+fn dronesim(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_dronesim"))
+        .args(args)
+        .current_dir(repo())
+        .output()
+        .expect("run dronesim")
+}
+
+#[test]
+fn a_world_runs_and_writes_csv_and_json() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("oct");
+    let o = dronesim(&[
+        "worlds/octahedron.ron",
+        "--out",
+        out.to_str().unwrap(),
+        "--duration",
+        "2",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(stdout.contains("gamma"), "{stdout}");
+    let csv = std::fs::read_to_string(out.join("trajectory.csv")).unwrap();
+    let mut lines = csv.lines();
+    assert_eq!(
+        lines.next().unwrap(),
+        "t,target_x,target_y,target_z,r0_x,r0_y,r0_z,r1_x,r1_y,r1_z,r2_x,r2_y,r2_z,r3_x,r3_y,r3_z,r4_x,r4_y,r4_z,r5_x,r5_y,r5_z,gamma"
+    );
+    // Rows every 0.01 s from 0 to 2 s inclusive.
+    assert_eq!(csv.lines().count(), 1 + 201);
+    let last = csv.lines().last().unwrap();
+    assert!(last.starts_with("2,"), "{last}");
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(json["robots"], 6);
+    assert!(json["gamma_final"].as_f64().unwrap() < json["gamma_initial"].as_f64().unwrap());
+    assert!(json["rotation_initial"]["angle_rad"].is_number());
+    assert!(!out.join("trajectory.csv.tmp").exists());
+}
+
+#[test]
+fn quiet_prints_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = dronesim(&[
+        "worlds/line.ron",
+        "--quiet",
+        "--duration",
+        "0.5",
+        "--out",
+        dir.path().to_str().unwrap(),
+    ]);
+    assert!(o.status.success());
+    assert!(o.stdout.is_empty());
+}
+
+#[test]
+fn check_validates_without_running() {
+    let o = dronesim(&["check", "worlds/octahedron.ron"]);
+    assert!(o.status.success());
+    assert!(String::from_utf8_lossy(&o.stdout).contains("ok"));
+}
+
+#[test]
+fn bad_input_exits_2_with_file_line_col() {
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("bad.ron");
+    std::fs::write(&bad, "(\n  name: \"b\",\n  duration: 1.0,\n  dt: -1.0,\n  formation: Cube(edge: 1.0),\n  target: None,\n  robots: Random(count: 8, seed: 1, center: (0.0, 0.0, 0.0), half_extent: (1.0, 1.0, 1.0)),\n)").unwrap();
+    for args in [vec!["check", bad.to_str().unwrap()], vec![bad.to_str().unwrap()]] {
+        let o = dronesim(&args);
+        assert_eq!(o.status.code(), Some(2));
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            err.starts_with(&format!(
+                "error: {}:4:3: `dt` must be a finite number > 0 s, got -1",
+                bad.display()
+            )),
+            "{err}"
+        );
+    }
+    let o = dronesim(&["worlds/nope.ron"]);
+    assert_eq!(o.status.code(), Some(2));
+    let o = dronesim(&["worlds/octahedron.ron", "--duration=-3"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--duration must be a finite number > 0 s"));
+}
+
+/// A gain far beyond the sampled controller's stability limit (K h > 2)
+/// blows up: the run stops with exit 1 and a clear message, and the files
+/// it writes hold only finite numbers.
+#[test]
+fn a_diverging_run_exits_1_and_writes_no_nan() {
+    let dir = tempfile::tempdir().unwrap();
+    let world = dir.path().join("unstable.ron");
+    std::fs::write(
+        &world,
+        "(name: \"unstable\", duration: 30.0, dt: 0.01, control_rate: 10.0, controller: (gain: 1e6),
+          formation: Tetrahedron(radius: 1.0), target: Static((0.0, 0.0, 0.0)),
+          robots: Positions([(1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0), (1.0, 1.0, 1.0)]))",
+    )
+    .unwrap();
+    let out = dir.path().join("out");
+    let o = dronesim(&[world.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("became non-finite"));
+    let csv = std::fs::read_to_string(out.join("trajectory.csv")).unwrap();
+    assert!(!csv.contains("NaN") && !csv.contains("inf"));
+    let summary = std::fs::read_to_string(out.join("summary.json")).unwrap();
+    assert!(summary.contains("\"non_finite\""));
+}

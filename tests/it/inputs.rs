@@ -1,0 +1,122 @@
+//! Bad input is rejected with a message that says where and what to do.
+
+use crate::common::*;
+
+const GOOD: &str = r#"(
+    name: "ok",
+    duration: 1.0,
+    dt: 0.001,
+    formation: Octahedron(radius: 1.0),
+    target: Static((2.0, 1.0, 0.0)),
+    robots: Positions([(0.0, 0.0, 0.0), (1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0), (1.0, 1.0, 0.0), (1.0, 0.0, 1.0)]),
+)"#;
+
+#[test]
+fn the_reference_world_is_accepted() {
+    let s = scenario(GOOD);
+    assert_eq!(s.robot_count(), 6);
+    assert_eq!(s.step_count(), 1000);
+    // Named defaults.
+    assert_eq!(s.controller.gain, 1.0);
+    assert_eq!(s.record_stride, 10);
+    assert_eq!(s.control_stride, None);
+}
+
+#[test]
+fn offsets_that_do_not_sum_to_zero_are_rejected_with_their_sum() {
+    let src = GOOD.replace(
+        "Octahedron(radius: 1.0)",
+        "Offsets([(1.5, 0.0, 0.0), (-1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, -1.0, 0.0), (0.0, 0.0, 1.0), (0.0, 0.0, -1.0)])",
+    );
+    let e = load_error(&src);
+    assert_eq!(
+        e.lines().next().unwrap(),
+        "bad.ron:5:5: formation offsets must sum to zero (the target is their centroid, §II); their sum is (0.5, 0, 0)"
+    );
+    assert!(e.contains("never re-centres them silently"), "{e}");
+    // Without a target (law 23) the same offsets are fine.
+    let no_target = src.replace("Static((2.0, 1.0, 0.0))", "None");
+    scenario(&no_target);
+}
+
+#[test]
+fn a_robot_count_mismatch_is_rejected() {
+    let src = GOOD.replace("(1.0, 0.0, 1.0)]", "]");
+    let e = load_error(&src);
+    assert!(
+        e.starts_with("bad.ron:5:5: the formation has 6 robots but `robots` has 5"),
+        "{e}"
+    );
+}
+
+#[test]
+fn non_positive_dt_is_rejected_at_its_line() {
+    for dt in ["0.0", "-0.001"] {
+        let e = load_error(&GOOD.replace("dt: 0.001", &format!("dt: {dt}")));
+        let v: f64 = dt.parse().unwrap();
+        assert!(
+            e.starts_with(&format!("bad.ron:4:5: `dt` must be a finite number > 0 s, got {v}")),
+            "{e}"
+        );
+    }
+}
+
+#[test]
+fn nan_values_are_rejected() {
+    let e = load_error(&GOOD.replace("(2.0, 1.0, 0.0)", "(2.0, NaN, 0.0)"));
+    assert!(
+        e.starts_with("bad.ron:6:5: `target` must be finite, got (2, NaN, 0)"),
+        "{e}"
+    );
+    let e = load_error(&GOOD.replace("duration: 1.0", "duration: NaN"));
+    assert!(
+        e.starts_with("bad.ron:3:5: `duration` must be a finite number > 0 s, got NaN"),
+        "{e}"
+    );
+    let e = load_error(&GOOD.replace("radius: 1.0", "radius: inf"));
+    assert!(
+        e.contains("`formation.radius` must be a finite number > 0 m, got inf"),
+        "{e}"
+    );
+}
+
+#[test]
+fn unknown_fields_are_rejected_with_ron_location() {
+    let e = load_error(&GOOD.replace("dt: 0.001,", "dt: 0.001,\n    gian: 2.0,"));
+    assert!(e.starts_with("bad.ron:5:"), "{e}");
+    assert!(e.contains("gian"), "{e}");
+    let e = load_error(&GOOD.replace("Octahedron(radius: 1.0)", "Octahedron(radius: 1.0, edge: 2.0)"));
+    assert!(e.contains("edge"), "{e}");
+}
+
+#[test]
+fn syntax_errors_point_at_the_place() {
+    let e = load_error(&GOOD.replace("duration: 1.0,", "duration 1.0,"));
+    assert!(e.starts_with("bad.ron:3:"), "{e}");
+}
+
+#[test]
+fn sampled_periods_must_be_whole_steps() {
+    let e = load_error(&GOOD.replace("dt: 0.001,", "dt: 0.001,\n    control_rate: 300.0,"));
+    assert!(e.contains("is not a whole multiple of dt"), "{e}");
+    let e = load_error(&GOOD.replace("dt: 0.001,", "dt: 0.001,\n    record: (every: 0.0015),"));
+    assert!(
+        e.contains("`record.every` = 0.0015 s is not a whole multiple of dt = 0.001 s"),
+        "{e}"
+    );
+}
+
+#[test]
+fn feedforward_without_a_target_is_rejected() {
+    let src = GOOD
+        .replace("Static((2.0, 1.0, 0.0))", "None")
+        .replace("dt: 0.001,", "dt: 0.001,\n    controller: (target_feedforward: true),");
+    let e = load_error(&src);
+    assert!(e.contains("`target_feedforward: true` needs a target"), "{e}");
+}
+
+#[test]
+fn a_missing_world_file_is_reported() {
+    let e = dronesim::scenario::Scenario::from_file(std::path::Path::new("no/such/world.ron")).unwrap_err();
+    assert!(e.to_string().starts_with("cannot read no/such/world.ron"), "{e}");
+}
