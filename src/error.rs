@@ -59,7 +59,10 @@ impl InputError {
             location: None,
             missing_file: Some(path.to_path_buf()),
             message: format!("cannot read {}: {err}", path.display()),
-            hint: Some("check the path (relative paths inside a world file are relative to that file)".into()),
+            hint: Some(
+                "check the path (relative paths inside a world file are relative to that file)"
+                    .into(),
+            ),
         }
     }
 }
@@ -165,8 +168,12 @@ fn is_ident(b: u8) -> bool {
 
 /// Parses RON with the extensions dronesim allows (`implicit_some`, so
 /// `max_speed: 2.0` means `Some(2.0)`), turning ron's span into a location.
-pub fn parse_ron<T: serde::de::DeserializeOwned>(file: &Path, source: &str) -> Result<T, InputError> {
-    let options = ron::Options::default().with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME);
+pub fn parse_ron<T: serde::de::DeserializeOwned>(
+    file: &Path,
+    source: &str,
+) -> Result<T, InputError> {
+    let options =
+        ron::Options::default().with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME);
     options.from_str(source).map_err(|e| {
         let loc = SourceLocation {
             file: file.to_path_buf(),
