@@ -1,0 +1,309 @@
+//! Vehicle files (`vehicles/*.ron`) → validated [`VehicleParams`].
+//!
+//! The same numbers build the plant (rapier body, rotor lag, drag) and the
+//! inner-loop controller, so a vehicle file is the whole vehicle.
+
+use std::path::Path;
+
+use serde::Deserialize;
+
+use crate::error::{locate_field, parse_ron, InputError};
+
+/// Gravity used for the thrust-to-weight check and the controller (m/s²).
+pub const GRAVITY: f64 = 9.81;
+
+/// Serde mirror of a vehicle file. Units as in [`VehicleParams`], except
+/// `max_tilt_deg` (degrees).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct VehicleFile {
+    pub name: String,
+    pub mass: f64,
+    pub inertia: (f64, f64, f64),
+    pub radius: f64,
+    pub arm_length: f64,
+    pub rotor_thrust_min: f64,
+    pub rotor_thrust_max: f64,
+    pub rotor_time_constant: f64,
+    pub rotor_torque_coefficient: f64,
+    pub drag_coefficient: f64,
+    pub max_tilt_deg: f64,
+    pub velocity_gain: f64,
+    pub attitude_gain: f64,
+    pub rate_gain: f64,
+    /// Default: `attitude_gain / 4` (see [`VehicleParams::yaw_gain`]).
+    #[serde(default)]
+    pub yaw_gain: Option<f64>,
+}
+
+/// A validated vehicle, SI units and radians throughout.
+#[derive(Debug, Clone, PartialEq)]
+pub struct VehicleParams {
+    /// Display name.
+    pub name: String,
+    /// Total mass (kg).
+    pub mass: f64,
+    /// Principal moments of inertia about body x, y, z (kg·m²).
+    pub inertia: (f64, f64, f64),
+    /// Collider sphere radius (m); covers the propeller tips.
+    pub radius: f64,
+    /// Distance from the centre to each rotor axis (m); quad-X, rotors at 45°.
+    pub arm_length: f64,
+    /// Lowest thrust one rotor can produce (N), ≥ 0.
+    pub rotor_thrust_min: f64,
+    /// Highest thrust one rotor can produce (N).
+    pub rotor_thrust_max: f64,
+    /// First-order lag from commanded to actual rotor thrust (s).
+    pub rotor_time_constant: f64,
+    /// Yaw reaction torque per unit thrust (m): |τ_z| = k·f per rotor.
+    pub rotor_torque_coefficient: f64,
+    /// Linear aerodynamic drag, F = −c·v in the world frame (N·s/m).
+    pub drag_coefficient: f64,
+    /// Largest commanded tilt of body z from world z (rad), in (0, π/2).
+    pub max_tilt: f64,
+    /// Velocity loop gain Kv (1/s): a = Kv·(v_cmd − v) + g ẑ.
+    pub velocity_gain: f64,
+    /// Roll/pitch stiffness Kp (rad/s² per rad of attitude error); ω_n = √Kp.
+    pub attitude_gain: f64,
+    /// Roll/pitch rate damping Kd (1/s); ζ = Kd / (2√Kp).
+    pub rate_gain: f64,
+    /// Yaw stiffness (rad/s² per rad). Yaw damping is `rate_gain·√(yaw_gain/attitude_gain)`
+    /// so yaw keeps the roll/pitch damping ratio. File default: `attitude_gain / 4`.
+    pub yaw_gain: f64,
+}
+
+impl VehicleParams {
+    /// Total thrust at full power over weight.
+    pub fn thrust_to_weight(&self) -> f64 {
+        4.0 * self.rotor_thrust_max / (self.mass * GRAVITY)
+    }
+
+    /// Per-rotor thrust that holds a level hover (N).
+    pub fn hover_thrust_per_rotor(&self) -> f64 {
+        self.mass * GRAVITY / 4.0
+    }
+}
+
+/// Reads, parses and validates one vehicle file.
+pub fn load_vehicle(path: &Path) -> Result<VehicleParams, InputError> {
+    let src = std::fs::read_to_string(path).map_err(|e| InputError::unreadable(path, &e))?;
+    parse_vehicle(path, &src)
+}
+
+/// Parses and validates vehicle RON text; `path` is only used in messages.
+pub fn parse_vehicle(path: &Path, src: &str) -> Result<VehicleParams, InputError> {
+    let file: VehicleFile = parse_ron(path, src)?;
+    validate(path, src, file)
+}
+
+fn validate(path: &Path, src: &str, f: VehicleFile) -> Result<VehicleParams, InputError> {
+    let bad = |field: &str, msg: String, hint: &str| {
+        InputError::new(msg)
+            .at(locate_field(path, src, &[field]))
+            .hint(hint.to_string())
+    };
+    let positive = |field: &str, v: f64| -> Result<f64, InputError> {
+        if v.is_finite() && v > 0.0 {
+            Ok(v)
+        } else {
+            Err(bad(
+                field,
+                format!("`{field}` must be a finite number > 0, got {v}"),
+                "use SI units (kg, m, s, N); see docs/vehicles.md",
+            ))
+        }
+    };
+    if f.name.trim().is_empty() {
+        return Err(bad(
+            "name",
+            "`name` is empty".into(),
+            "give the vehicle a name",
+        ));
+    }
+    let mass = positive("mass", f.mass)?;
+    let inertia = (
+        positive("inertia", f.inertia.0)?,
+        positive("inertia", f.inertia.1)?,
+        positive("inertia", f.inertia.2)?,
+    );
+    let radius = positive("radius", f.radius)?;
+    let arm_length = positive("arm_length", f.arm_length)?;
+    if !(f.rotor_thrust_min.is_finite() && f.rotor_thrust_min >= 0.0) {
+        return Err(bad(
+            "rotor_thrust_min",
+            format!(
+                "`rotor_thrust_min` must be finite and ≥ 0, got {}",
+                f.rotor_thrust_min
+            ),
+            "rotors only push; use 0 if the motor can stop",
+        ));
+    }
+    let rotor_thrust_max = positive("rotor_thrust_max", f.rotor_thrust_max)?;
+    if f.rotor_thrust_min >= rotor_thrust_max {
+        return Err(bad(
+            "rotor_thrust_min",
+            format!(
+                "`rotor_thrust_min` ({} N) must be below `rotor_thrust_max` ({} N)",
+                f.rotor_thrust_min, rotor_thrust_max
+            ),
+            "swap or fix the two rotor thrust limits",
+        ));
+    }
+    let rotor_time_constant = positive("rotor_time_constant", f.rotor_time_constant)?;
+    let rotor_torque_coefficient =
+        positive("rotor_torque_coefficient", f.rotor_torque_coefficient)?;
+    if !(f.drag_coefficient.is_finite() && f.drag_coefficient >= 0.0) {
+        return Err(bad(
+            "drag_coefficient",
+            format!(
+                "`drag_coefficient` must be finite and ≥ 0, got {}",
+                f.drag_coefficient
+            ),
+            "linear drag in N·s/m; 0 disables drag",
+        ));
+    }
+    if !(f.max_tilt_deg.is_finite() && f.max_tilt_deg > 0.0 && f.max_tilt_deg < 90.0) {
+        return Err(bad(
+            "max_tilt_deg",
+            format!(
+                "`max_tilt_deg` must be in (0, 90) degrees, got {}",
+                f.max_tilt_deg
+            ),
+            "typical values are 20–45",
+        ));
+    }
+    let velocity_gain = positive("velocity_gain", f.velocity_gain)?;
+    let attitude_gain = positive("attitude_gain", f.attitude_gain)?;
+    let rate_gain = positive("rate_gain", f.rate_gain)?;
+    let yaw_gain = match f.yaw_gain {
+        Some(v) => positive("yaw_gain", v)?,
+        None => attitude_gain / 4.0,
+    };
+    let params = VehicleParams {
+        name: f.name,
+        mass,
+        inertia,
+        radius,
+        arm_length,
+        rotor_thrust_min: f.rotor_thrust_min,
+        rotor_thrust_max,
+        rotor_time_constant,
+        rotor_torque_coefficient,
+        drag_coefficient: f.drag_coefficient,
+        max_tilt: f.max_tilt_deg.to_radians(),
+        velocity_gain,
+        attitude_gain,
+        rate_gain,
+        yaw_gain,
+    };
+    let twr = params.thrust_to_weight();
+    if twr <= 1.0 {
+        return Err(bad(
+            "rotor_thrust_max",
+            format!(
+                "vehicle `{}` cannot lift itself: thrust-to-weight ratio is {twr:.3} \
+                 (4 × {} N over {} kg × {GRAVITY} m/s²), it must be > 1",
+                params.name, params.rotor_thrust_max, params.mass
+            ),
+            "raise `rotor_thrust_max` or lower `mass`; real multirotors have 1.5–4",
+        ));
+    }
+    if 4.0 * params.rotor_thrust_min >= params.mass * GRAVITY {
+        return Err(bad(
+            "rotor_thrust_min",
+            format!(
+                "vehicle `{}` cannot descend: 4 × rotor_thrust_min = {} N ≥ weight {:.4} N",
+                params.name,
+                4.0 * params.rotor_thrust_min,
+                params.mass * GRAVITY
+            ),
+            "lower `rotor_thrust_min`",
+        ));
+    }
+    Ok(params)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::path::PathBuf;
+
+    fn vehicles_dir() -> PathBuf {
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("vehicles")
+    }
+
+    #[test]
+    fn shipped_vehicles_load() {
+        let cf = load_vehicle(&vehicles_dir().join("crazyflie.ron")).expect("crazyflie.ron");
+        assert!((0.027..=0.032).contains(&cf.mass));
+        assert!(cf.thrust_to_weight() > 1.5);
+        let x5 = load_vehicle(&vehicles_dir().join("x500.ron")).expect("x500.ron");
+        assert!((1.5..=2.5).contains(&x5.mass));
+        assert!(x5.thrust_to_weight() > 1.5);
+        assert!(x5.max_tilt > 0.0 && x5.max_tilt < std::f64::consts::FRAC_PI_2);
+    }
+
+    #[test]
+    fn underpowered_vehicle_is_rejected_with_ratio() {
+        let src = std::fs::read_to_string(vehicles_dir().join("crazyflie.ron")).expect("read");
+        // Crazyflie mass with 0.06 N rotors: 0.24 N / (0.028 kg × 9.81) = 0.874.
+        let weak = src.replace("rotor_thrust_max: 0.15,", "rotor_thrust_max: 0.06,");
+        assert_ne!(weak, src, "fixture edit must apply");
+        let path = std::env::temp_dir().join(format!("dronesim_weak_{}.ron", std::process::id()));
+        std::fs::write(&path, &weak).expect("write temp file");
+        let err = load_vehicle(&path).expect_err("must be rejected");
+        let _ = std::fs::remove_file(&path);
+        assert!(
+            err.message.contains("thrust-to-weight ratio is 0.874"),
+            "{}",
+            err.message
+        );
+        let loc = err.location.expect("location");
+        assert_eq!(loc.file, path);
+        let line = weak.lines().nth(loc.line - 1).expect("line");
+        assert!(line.contains("rotor_thrust_max"), "{line}");
+    }
+
+    #[test]
+    fn missing_file_is_clear() {
+        let path = std::env::temp_dir().join("dronesim_no_such_vehicle.ron");
+        let err = load_vehicle(&path).expect_err("missing");
+        assert_eq!(err.missing_file.as_deref(), Some(path.as_path()));
+        let text = err.to_string();
+        assert!(
+            text.contains("cannot read") && text.contains("dronesim_no_such_vehicle.ron"),
+            "{text}"
+        );
+    }
+
+    #[test]
+    fn bad_values_point_at_the_field() {
+        let src = std::fs::read_to_string(vehicles_dir().join("crazyflie.ron")).expect("read");
+        let p = Path::new("cf.ron");
+        let neg = src.replace("mass: 0.028,", "mass: -1.0,");
+        let err = parse_vehicle(p, &neg).expect_err("negative mass");
+        assert!(err.message.contains("`mass`"), "{}", err.message);
+        let loc = err.location.expect("loc");
+        assert!(neg
+            .lines()
+            .nth(loc.line - 1)
+            .expect("line")
+            .contains("mass:"));
+
+        let tilt = src.replace("max_tilt_deg: 30.0,", "max_tilt_deg: 95.0,");
+        let err = parse_vehicle(p, &tilt).expect_err("tilt");
+        assert!(err.message.contains("max_tilt_deg"));
+
+        let swapped = src.replace("rotor_thrust_min: 0.0,", "rotor_thrust_min: 0.2,");
+        let err = parse_vehicle(p, &swapped).expect_err("min > max");
+        assert!(
+            err.message.contains("below `rotor_thrust_max`"),
+            "{}",
+            err.message
+        );
+
+        let unknown = src.replace("mass: 0.028,", "mass: 0.028, colour: 1,");
+        let err = parse_vehicle(p, &unknown).expect_err("unknown field");
+        assert!(err.location.is_some());
+    }
+}
