@@ -5,3 +5,5 @@
 //! dynamics (integrator or rapier) → recorder → outputs.
 
 pub mod error;
+pub mod sim;
+pub mod vehicle;

@@ -1,0 +1,3 @@
+//! Simulation back-ends.
+
+pub mod rigid;

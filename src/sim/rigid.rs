@@ -1,0 +1,365 @@
+//! The rapier back-end: drones are dynamic rigid bodies driven by the vehicle
+//! model's wrench, the target is a kinematic body on a scripted path.
+//!
+//! This is the only module that touches rapier; glam (`Vector`/`Rotation`) is
+//! converted to nalgebra here and nowhere else. rapier runs in f64 so a
+//! scene 1 km from the origin behaves as one at the origin.
+//!
+//! Contact counting: after each step we poll the narrow phase and count a
+//! pair only when its deepest contact has `dist ≤ 0`, i.e. the spheres
+//! really touch. rapier's `CollisionEvent::Started` is predictive (it fires
+//! within the prediction distance, on near-misses too), so events are not
+//! used. One encounter counts once: a counted pair is latched and only
+//! counts again after its surfaces have been more than [`REARM_GAP`] apart,
+//! so bounces and controllers pushing back into contact are one encounter.
+
+use std::collections::HashMap;
+
+use nalgebra::{Quaternion, UnitQuaternion, Vector3};
+use rapier3d_f64::prelude::*;
+
+use crate::vehicle::control::{self, BodyState, VehicleState};
+use crate::vehicle::params::{VehicleParams, GRAVITY};
+
+/// rapier's default prediction distance (m): `normalized_prediction_distance`
+/// 0.02 × `length_unit` 1 m. It only affects how early speculative contacts
+/// are built; counting filters on real touch regardless.
+pub const DEFAULT_PREDICTION_DISTANCE: f64 = 0.02;
+
+/// Surface gap (m) a counted pair must exceed before it can count again.
+/// Larger than the millimetre separations of a bounce at rapier's default
+/// restitution (0), smaller than any deliberate fly-apart-and-return.
+pub const REARM_GAP: f64 = 0.05;
+
+/// `user_data` of the target's collider; robots use their index.
+const TARGET_TAG: u128 = u128::MAX;
+
+/// A participant in a contact.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Agent {
+    Robot(usize),
+    Target,
+}
+
+/// A newly counted encounter; `a < b` (robots by index, then the target).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ContactEvent {
+    /// Simulation time at the end of the step in which the touch was seen (s).
+    pub t: f64,
+    pub a: Agent,
+    pub b: Agent,
+}
+
+/// Attitude and actuator snapshot of one robot, for recording.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AttitudeSample {
+    /// Body → world rotation as (w, x, y, z).
+    pub quat_wxyz: [f64; 4],
+    /// Angular velocity (rad/s, body).
+    pub omega_b: Vector3<f64>,
+    /// Actual (lagged) rotor thrusts (N), quad-X order of `vehicle::mixer`.
+    pub rotor_thrusts: [f64; 4],
+    /// Commanded rotor thrusts after clamping (N).
+    pub rotor_commanded: [f64; 4],
+}
+
+/// Fixed numbers of a rigid world.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RigidConfig {
+    /// Physics and control step (s).
+    pub dt: f64,
+    /// Radius of the target's ball collider (m).
+    pub target_radius: f64,
+    /// rapier prediction distance (m); `None` = [`DEFAULT_PREDICTION_DISTANCE`].
+    pub prediction_distance: Option<f64>,
+}
+
+impl Default for RigidConfig {
+    /// dt = 1 ms, target radius 0.15 m, rapier's prediction distance.
+    fn default() -> Self {
+        Self {
+            dt: 1.0e-3,
+            target_radius: 0.15,
+            prediction_distance: None,
+        }
+    }
+}
+
+/// Drones and target in one rapier world.
+pub struct RigidWorld {
+    world: PhysicsWorld,
+    robots: Vec<RigidBodyHandle>,
+    target: Option<RigidBodyHandle>,
+    params: VehicleParams,
+    states: Vec<VehicleState>,
+    target_radius: f64,
+    dt: f64,
+    steps: u64,
+    /// Pairs counted and not yet re-armed (see [`REARM_GAP`]).
+    latched: HashMap<(Agent, Agent), ()>,
+    events: Vec<ContactEvent>,
+}
+
+fn to_na(v: Vector) -> Vector3<f64> {
+    Vector3::new(v.x, v.y, v.z)
+}
+
+fn to_glam(v: &Vector3<f64>) -> Vector {
+    Vector::new(v.x, v.y, v.z)
+}
+
+fn quat_to_na(q: &Rotation) -> UnitQuaternion<f64> {
+    UnitQuaternion::new_normalize(Quaternion::new(q.w, q.x, q.y, q.z))
+}
+
+impl RigidWorld {
+    /// Robots start level and at rest at `robots`, rotors at hover thrust.
+    /// `cfg.dt` must be finite and > 0 (validated by the scenario layer).
+    pub fn new(
+        params: &VehicleParams,
+        robots: &[Vector3<f64>],
+        target: Option<Vector3<f64>>,
+        cfg: &RigidConfig,
+    ) -> Self {
+        assert!(
+            cfg.dt.is_finite() && cfg.dt > 0.0,
+            "RigidConfig::dt must be > 0, got {}",
+            cfg.dt
+        );
+        let mut world = PhysicsWorld::new();
+        world.gravity = Vector::new(0.0, 0.0, -GRAVITY);
+        world.integration_parameters.dt = cfg.dt;
+        let p = cfg
+            .prediction_distance
+            .unwrap_or(DEFAULT_PREDICTION_DISTANCE);
+        world.integration_parameters.normalized_prediction_distance =
+            p / world.integration_parameters.length_unit;
+
+        let (ix, iy, iz) = params.inertia;
+        let mprops = MassProperties::new(Vector::ZERO, params.mass, Vector::new(ix, iy, iz));
+        let handles = robots
+            .iter()
+            .enumerate()
+            .map(|(i, p)| {
+                let (h, _) = world.insert(
+                    RigidBodyBuilder::dynamic()
+                        .translation(to_glam(p))
+                        .can_sleep(false)
+                        .user_data(i as u128),
+                    // Explicit mass properties replace the density-derived ones.
+                    ColliderBuilder::ball(params.radius)
+                        .mass_properties(mprops)
+                        .user_data(i as u128),
+                );
+                h
+            })
+            .collect();
+        let target = target.map(|p| {
+            let (h, _) = world.insert(
+                RigidBodyBuilder::kinematic_position_based()
+                    .translation(to_glam(&p))
+                    .user_data(TARGET_TAG),
+                ColliderBuilder::ball(cfg.target_radius).user_data(TARGET_TAG),
+            );
+            h
+        });
+        let level = UnitQuaternion::identity();
+        Self {
+            world,
+            robots: handles,
+            target,
+            params: params.clone(),
+            states: vec![VehicleState::hover(params, &level); robots.len()],
+            target_radius: cfg.target_radius,
+            dt: cfg.dt,
+            steps: 0,
+            latched: HashMap::new(),
+            events: Vec::new(),
+        }
+    }
+
+    /// The same scene for benchmarking the bare engine: identical bodies and
+    /// colliders, each carrying a constant upward force m·g (forces persist
+    /// in rapier), stepped by [`Self::step_physics_only`] without the vehicle
+    /// model or contact bookkeeping.
+    pub fn bare(
+        params: &VehicleParams,
+        robots: &[Vector3<f64>],
+        target: Option<Vector3<f64>>,
+        cfg: &RigidConfig,
+    ) -> Self {
+        let mut w = Self::new(params, robots, target, cfg);
+        for h in &w.robots {
+            w.world.bodies[*h].add_force(Vector::new(0.0, 0.0, params.mass * GRAVITY), true);
+        }
+        w
+    }
+
+    /// One rapier step and nothing else (pairs with [`Self::bare`]).
+    pub fn step_physics_only(&mut self) {
+        self.world.step();
+        self.steps += 1;
+    }
+
+    /// Number of robots.
+    pub fn len(&self) -> usize {
+        self.robots.len()
+    }
+
+    /// True when there are no robots.
+    pub fn is_empty(&self) -> bool {
+        self.robots.is_empty()
+    }
+
+    /// Simulation time (s) = steps × dt.
+    pub fn time(&self) -> f64 {
+        self.steps as f64 * self.dt
+    }
+
+    /// The vehicle every robot flies.
+    pub fn params(&self) -> &VehicleParams {
+        &self.params
+    }
+
+    /// Controller and rotor state of robot `i`.
+    pub fn vehicle_state(&self, i: usize) -> &VehicleState {
+        &self.states[i]
+    }
+
+    /// Writes robot positions (m, world) into `out[..min(len)]`.
+    pub fn robot_positions(&self, out: &mut [Vector3<f64>]) {
+        for (o, h) in out.iter_mut().zip(&self.robots) {
+            *o = to_na(self.world.bodies[*h].translation());
+        }
+    }
+
+    /// Writes robot velocities (m/s, world) into `out[..min(len)]`.
+    pub fn robot_velocities(&self, out: &mut [Vector3<f64>]) {
+        for (o, h) in out.iter_mut().zip(&self.robots) {
+            *o = to_na(self.world.bodies[*h].linvel());
+        }
+    }
+
+    /// Target position (m, world), if there is a target.
+    pub fn target_position(&self) -> Option<Vector3<f64>> {
+        self.target
+            .map(|h| to_na(self.world.bodies[h].translation()))
+    }
+
+    fn body_state(&self, i: usize) -> BodyState {
+        let rb = &self.world.bodies[self.robots[i]];
+        let rot_wb = quat_to_na(rb.rotation());
+        BodyState {
+            pos_w: to_na(rb.translation()),
+            vel_w: to_na(rb.linvel()),
+            rot_wb,
+            omega_b: rot_wb.inverse() * to_na(rb.angvel()),
+        }
+    }
+
+    /// Attitude, body rates and rotor thrusts of robot `i` (panics if `i` is
+    /// out of range, like slice indexing).
+    pub fn attitude(&self, i: usize) -> AttitudeSample {
+        let b = self.body_state(i);
+        let q = b.rot_wb.into_inner();
+        AttitudeSample {
+            quat_wxyz: [q.w, q.i, q.j, q.k],
+            omega_b: b.omega_b,
+            rotor_thrusts: self.states[i].rotors.actual,
+            rotor_commanded: self.states[i].rotors.commanded,
+        }
+    }
+
+    /// One physics step: inner loops for every robot from its velocity
+    /// command (missing commands mean hover), apply the wrench, move the
+    /// kinematic target to `target_next`, step rapier, and return the
+    /// encounters that started in this step.
+    pub fn step(
+        &mut self,
+        vel_cmds: &[Vector3<f64>],
+        target_next: Option<Vector3<f64>>,
+    ) -> &[ContactEvent] {
+        for i in 0..self.robots.len() {
+            let body = self.body_state(i);
+            let cmd = vel_cmds.get(i).copied().unwrap_or_else(Vector3::zeros);
+            let w = control::wrench(&self.params, &mut self.states[i], &body, cmd, self.dt);
+            let rb = &mut self.world.bodies[self.robots[i]];
+            // User forces persist across rapier steps: clear, then set.
+            rb.reset_forces(false);
+            rb.reset_torques(false);
+            rb.add_force(to_glam(&w.force_w), true);
+            rb.add_torque(to_glam(&w.torque_w), true);
+        }
+        if let (Some(h), Some(p)) = (self.target, target_next) {
+            self.world.bodies[h].set_next_kinematic_translation(to_glam(&p));
+        }
+        self.world.step();
+        self.steps += 1;
+        self.collect_contacts();
+        &self.events
+    }
+
+    fn agent_of(&self, c: ColliderHandle) -> Option<Agent> {
+        let tag = self.world.colliders.get(c)?.user_data;
+        if tag == TARGET_TAG {
+            Some(Agent::Target)
+        } else {
+            usize::try_from(tag).ok().map(Agent::Robot)
+        }
+    }
+
+    fn centre_and_radius(&self, a: Agent) -> (Vector3<f64>, f64) {
+        match a {
+            Agent::Robot(i) => (
+                to_na(self.world.bodies[self.robots[i]].translation()),
+                self.params.radius,
+            ),
+            Agent::Target => (
+                self.target_position().unwrap_or_else(Vector3::zeros),
+                self.target_radius,
+            ),
+        }
+    }
+
+    /// Surface gap of two agents from their current centres (m).
+    fn gap(&self, a: Agent, b: Agent) -> f64 {
+        let (pa, ra) = self.centre_and_radius(a);
+        let (pb, rb) = self.centre_and_radius(b);
+        (pa - pb).norm() - ra - rb
+    }
+
+    fn collect_contacts(&mut self) {
+        self.events.clear();
+        let mut rearm = Vec::new();
+        for &(a, b) in self.latched.keys() {
+            if self.gap(a, b) > REARM_GAP {
+                rearm.push((a, b));
+            }
+        }
+        for k in rearm {
+            self.latched.remove(&k);
+        }
+        let t = self.time();
+        let mut new = Vec::new();
+        for pair in self.world.narrow_phase.contact_pairs() {
+            let touching = pair
+                .find_deepest_contact()
+                .is_some_and(|(_, c)| c.dist <= 0.0);
+            if !touching {
+                continue;
+            }
+            let (Some(x), Some(y)) = (self.agent_of(pair.collider1), self.agent_of(pair.collider2))
+            else {
+                continue;
+            };
+            let (a, b) = if x <= y { (x, y) } else { (y, x) };
+            if !self.latched.contains_key(&(a, b)) {
+                new.push((a, b));
+            }
+        }
+        for (a, b) in new {
+            self.latched.insert((a, b), ());
+            self.events.push(ContactEvent { t, a, b });
+        }
+    }
+}

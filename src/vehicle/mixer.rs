@@ -1,0 +1,59 @@
+//! Quad-X mixing between (collective thrust, body torque) and four rotor
+//! thrusts.
+//!
+//! Rotor `i` sits at azimuth 45° + 90°·i in the body x–y plane, at distance
+//! `arm_length`: 0 front-left (+x, +y), 1 rear-left, 2 rear-right, 3
+//! front-right. Rotors 0 and 2 give +z reaction torque (k·f), 1 and 3 give −z.
+
+use nalgebra::Vector3;
+
+/// Body x/y coordinate sign of each rotor, and its yaw-torque sign.
+const X_SIGN: [f64; 4] = [1.0, -1.0, -1.0, 1.0];
+const Y_SIGN: [f64; 4] = [1.0, 1.0, -1.0, -1.0];
+const YAW_SIGN: [f64; 4] = [1.0, -1.0, 1.0, -1.0];
+
+/// Rotor thrusts (N) that produce collective thrust `thrust` (N) and body
+/// torque `torque_b` (N·m), before any clamping. Exact inverse of [`wrench_of`].
+pub fn mix(thrust: f64, torque_b: Vector3<f64>, arm_length: f64, k_torque: f64) -> [f64; 4] {
+    let d = arm_length / std::f64::consts::SQRT_2;
+    let mut f = [0.0; 4];
+    for (i, fi) in f.iter_mut().enumerate() {
+        *fi = thrust / 4.0 + Y_SIGN[i] * torque_b.x / (4.0 * d)
+            - X_SIGN[i] * torque_b.y / (4.0 * d)
+            + YAW_SIGN[i] * torque_b.z / (4.0 * k_torque);
+    }
+    f
+}
+
+/// Collective thrust (N) and body torque (N·m) of four rotor thrusts (N).
+pub fn wrench_of(f: &[f64; 4], arm_length: f64, k_torque: f64) -> (f64, Vector3<f64>) {
+    let d = arm_length / std::f64::consts::SQRT_2;
+    let mut thrust = 0.0;
+    let mut tau = Vector3::zeros();
+    for i in 0..4 {
+        thrust += f[i];
+        // r × (0, 0, f) = (y f, −x f, 0), plus the reaction torque.
+        tau.x += Y_SIGN[i] * d * f[i];
+        tau.y -= X_SIGN[i] * d * f[i];
+        tau.z += YAW_SIGN[i] * k_torque * f[i];
+    }
+    (thrust, tau)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+
+    #[test]
+    fn mix_inverts_wrench() {
+        let tau = Vector3::new(1.3e-3, -2.1e-3, 4.0e-4);
+        let f = mix(0.3, tau, 0.046, 0.006);
+        let (t, back) = wrench_of(&f, 0.046, 0.006);
+        assert_relative_eq!(t, 0.3, epsilon = 1e-12);
+        assert_relative_eq!(back, tau, epsilon = 1e-12);
+        // Positive roll torque lifts the left (+y) side.
+        let f = mix(0.0, Vector3::new(1.0, 0.0, 0.0), 0.046, 0.006);
+        assert!(f[0] > 0.0 && f[1] > 0.0 && f[2] < 0.0 && f[3] < 0.0);
+    }
+}
