@@ -363,3 +363,258 @@ impl RigidWorld {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::vehicle::params::load_vehicle;
+    use std::path::PathBuf;
+
+    fn vehicle(name: &str) -> VehicleParams {
+        let p = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+            .join("vehicles")
+            .join(name);
+        load_vehicle(&p).expect("shipped vehicle loads")
+    }
+
+    fn cfg() -> RigidConfig {
+        RigidConfig::default()
+    }
+
+    fn steps(s: f64) -> usize {
+        (s / cfg().dt).round() as usize
+    }
+
+    #[test]
+    fn body_mass_and_inertia_are_the_params() {
+        for name in ["crazyflie.ron", "x500.ron"] {
+            let p = vehicle(name);
+            let w = RigidWorld::new(&p, &[Vector3::zeros()], None, &cfg());
+            let rb = &w.world.bodies[w.robots[0]];
+            assert!(
+                (rb.mass() - p.mass).abs() <= 1e-12 * p.mass,
+                "{}",
+                rb.mass()
+            );
+            let i = rb.mass_properties().local_mprops.principal_inertia();
+            let (ix, iy, iz) = p.inertia;
+            for (got, want) in [(i.x, ix), (i.y, iy), (i.z, iz)] {
+                assert!((got - want).abs() <= 1e-9 * want, "{got} vs {want}");
+            }
+        }
+    }
+
+    /// Hover from rest with v_cmd = 0 for 3 s.
+    fn hover(p: &VehicleParams, start: Vector3<f64>) -> (f64, f64) {
+        let mut w = RigidWorld::new(p, &[start], None, &cfg());
+        for _ in 0..steps(3.0) {
+            w.step(&[Vector3::zeros()], None);
+        }
+        let mut pos = [Vector3::zeros()];
+        w.robot_positions(&mut pos);
+        let thrust: f64 = w.attitude(0).rotor_thrusts.iter().sum();
+        ((pos[0] - start).norm(), thrust / (p.mass * GRAVITY))
+    }
+
+    #[test]
+    fn crazyflie_hovers_in_place_at_weight() {
+        let p = vehicle("crazyflie.ron");
+        let (err, ratio) = hover(&p, Vector3::new(0.0, 0.0, 1.0));
+        eprintln!("crazyflie hover: drift {err:.3e} m, thrust/weight {ratio:.9}");
+        assert!(err < 0.01, "drift {err}");
+        assert!((ratio - 1.0).abs() < 0.01, "ratio {ratio}");
+        let p = vehicle("x500.ron");
+        let (err, ratio) = hover(&p, Vector3::new(0.0, 0.0, 1.0));
+        eprintln!("x500 hover: drift {err:.3e} m, thrust/weight {ratio:.9}");
+        assert!(err < 0.01 && (ratio - 1.0).abs() < 0.01);
+    }
+
+    struct StepResponse {
+        settling: f64,
+        overshoot: f64,
+        max_tilt: f64,
+        displacement: Vector3<f64>,
+        rotors_in_limits: bool,
+    }
+
+    /// Velocity step `v_step` at t = 0 from hover at `start`, flown for `secs`.
+    /// Settling and overshoot are measured along the step direction.
+    fn velocity_step(
+        p: &VehicleParams,
+        start: Vector3<f64>,
+        v_step: Vector3<f64>,
+        secs: f64,
+    ) -> StepResponse {
+        let mut w = RigidWorld::new(p, &[start], None, &cfg());
+        let dir = v_step.normalize();
+        let (mut settling, mut peak, mut max_tilt, mut ok) = (0.0, 0.0f64, 0.0f64, true);
+        let mut vel = [Vector3::zeros()];
+        for _ in 0..steps(secs) {
+            w.step(&[v_step], None);
+            w.robot_velocities(&mut vel);
+            let along = vel[0].dot(&dir);
+            peak = peak.max(along);
+            if (vel[0] - v_step).norm() > 0.05 * v_step.norm() {
+                settling = w.time();
+            }
+            let a = w.attitude(0);
+            let q = UnitQuaternion::new_normalize(Quaternion::new(
+                a.quat_wxyz[0],
+                a.quat_wxyz[1],
+                a.quat_wxyz[2],
+                a.quat_wxyz[3],
+            ));
+            max_tilt = max_tilt.max((q * Vector3::z()).z.clamp(-1.0, 1.0).acos());
+            for f in a.rotor_thrusts.iter().chain(&a.rotor_commanded) {
+                ok &= (p.rotor_thrust_min..=p.rotor_thrust_max).contains(f);
+            }
+        }
+        let mut pos = [Vector3::zeros()];
+        w.robot_positions(&mut pos);
+        StepResponse {
+            settling,
+            overshoot: (peak - v_step.norm()) / v_step.norm(),
+            max_tilt,
+            displacement: pos[0] - start,
+            rotors_in_limits: ok,
+        }
+    }
+
+    /// Velocity-step bounds: 5 % settling time < 1.5 s (a first-order loop
+    /// with Kv = 4 settles in 3/Kv = 0.75 s; the rest is attitude and rotor
+    /// lag) and overshoot < 10 %; rotor thrusts stay within their limits.
+    #[test]
+    fn crazyflie_tracks_a_velocity_step() {
+        let p = vehicle("crazyflie.ron");
+        let r = velocity_step(
+            &p,
+            Vector3::new(0.0, 0.0, 1.0),
+            Vector3::new(1.0, 0.0, 0.0),
+            3.0,
+        );
+        eprintln!(
+            "crazyflie 1 m/s x step: settling {:.3} s, overshoot {:.2} %, max tilt {:.2}°",
+            r.settling,
+            100.0 * r.overshoot,
+            r.max_tilt.to_degrees()
+        );
+        assert!(r.settling < 1.5, "settling {}", r.settling);
+        assert!(r.overshoot < 0.10, "overshoot {}", r.overshoot);
+        assert!(r.max_tilt <= p.max_tilt + 0.02, "tilt {}", r.max_tilt);
+        assert!(r.rotors_in_limits);
+
+        let p = vehicle("x500.ron");
+        let r = velocity_step(
+            &p,
+            Vector3::new(0.0, 0.0, 1.0),
+            Vector3::new(1.0, 0.0, 0.0),
+            3.0,
+        );
+        eprintln!(
+            "x500 1 m/s x step: settling {:.3} s, overshoot {:.2} %, max tilt {:.2}°",
+            r.settling,
+            100.0 * r.overshoot,
+            r.max_tilt.to_degrees()
+        );
+        assert!(r.settling < 1.5 && r.overshoot < 0.10 && r.rotors_in_limits);
+    }
+
+    #[test]
+    fn one_kilometre_out_flies_like_the_origin() {
+        let p = vehicle("crazyflie.ron");
+        let v = Vector3::new(1.0, -0.5, 0.3);
+        let here = velocity_step(&p, Vector3::zeros(), v, 2.0);
+        let far = velocity_step(&p, Vector3::new(1000.0, 1000.0, 1000.0), v, 2.0);
+        let d = (here.displacement - far.displacement).norm();
+        eprintln!("1 km precision: displacement difference {d:.3e} m");
+        assert!(d < 1e-6, "{d}");
+        let (h0, _) = hover(&p, Vector3::zeros());
+        let (h1, _) = hover(&p, Vector3::new(1000.0, 1000.0, 1000.0));
+        assert!((h0 - h1).abs() < 1e-6);
+    }
+
+    /// Two drones flown at ±`speed` along x, centres offset by `dy`, for `secs`.
+    fn fly_pair(p: &VehicleParams, dy: f64, speed: f64, secs: f64) -> Vec<ContactEvent> {
+        let robots = [Vector3::new(-0.5, 0.0, 1.0), Vector3::new(0.5, dy, 1.0)];
+        let mut w = RigidWorld::new(p, &robots, None, &cfg());
+        let cmds = [
+            Vector3::new(speed, 0.0, 0.0),
+            Vector3::new(-speed, 0.0, 0.0),
+        ];
+        let mut all = Vec::new();
+        for _ in 0..steps(secs) {
+            all.extend_from_slice(w.step(&cmds, None));
+        }
+        all
+    }
+
+    #[test]
+    fn head_on_pair_counts_one_contact() {
+        let p = vehicle("crazyflie.ron");
+        let ev = fly_pair(&p, 0.0, 1.0, 2.0);
+        eprintln!("head-on events: {ev:?}");
+        assert_eq!(ev.len(), 1, "{ev:?}");
+        assert_eq!((ev[0].a, ev[0].b), (Agent::Robot(0), Agent::Robot(1)));
+    }
+
+    #[test]
+    fn near_misses_count_nothing() {
+        let p = vehicle("crazyflie.ron");
+        // Surfaces 5 cm apart, and 5 mm apart (inside rapier's prediction distance).
+        for gap in [0.05, 0.005] {
+            let ev = fly_pair(&p, 2.0 * p.radius + gap, 1.0, 2.0);
+            assert!(ev.is_empty(), "gap {gap}: {ev:?}");
+        }
+    }
+
+    #[test]
+    fn separated_pair_counts_again() {
+        let p = vehicle("crazyflie.ron");
+        let robots = [Vector3::new(-0.3, 0.0, 1.0), Vector3::new(0.3, 0.0, 1.0)];
+        let mut w = RigidWorld::new(&p, &robots, None, &cfg());
+        let toward = [Vector3::new(1.0, 0.0, 0.0), Vector3::new(-1.0, 0.0, 0.0)];
+        let apart = [toward[1], toward[0]];
+        let mut n = 0;
+        for (phase, secs) in [(toward, 1.0), (apart, 0.5), (toward, 2.0)] {
+            for _ in 0..steps(secs) {
+                n += w.step(&phase, None).len();
+            }
+        }
+        assert_eq!(n, 2);
+    }
+
+    #[test]
+    fn kinematic_target_hits_a_hovering_drone_once() {
+        let p = vehicle("crazyflie.ron");
+        let mut w = RigidWorld::new(
+            &p,
+            &[Vector3::new(0.0, 0.0, 1.0)],
+            Some(Vector3::new(-1.0, 0.0, 1.0)),
+            &cfg(),
+        );
+        let mut ev = Vec::new();
+        for k in 1..=steps(1.5) {
+            let x = -1.0 + 1.0 * k as f64 * cfg().dt;
+            ev.extend_from_slice(w.step(&[Vector3::zeros()], Some(Vector3::new(x, 0.0, 1.0))));
+        }
+        assert_eq!(ev.len(), 1, "{ev:?}");
+        assert_eq!((ev[0].a, ev[0].b), (Agent::Robot(0), Agent::Target));
+        let tp = w.target_position().expect("target");
+        assert!((tp.x - 0.5).abs() < 1e-9, "{tp}");
+    }
+
+    #[test]
+    fn bare_scene_matches_and_steps() {
+        let p = vehicle("crazyflie.ron");
+        let robots: Vec<_> = (0..8).map(|i| Vector3::new(i as f64, 0.0, 1.0)).collect();
+        let mut w = RigidWorld::bare(&p, &robots, Some(Vector3::new(0.0, 5.0, 1.0)), &cfg());
+        for _ in 0..100 {
+            w.step_physics_only();
+        }
+        let mut pos = vec![Vector3::zeros(); 8];
+        w.robot_positions(&mut pos);
+        for (a, b) in pos.iter().zip(&robots) {
+            assert!((a - b).norm() < 1e-3, "{a} vs {b}");
+        }
+    }
+}

@@ -178,11 +178,16 @@ pub fn wrench(
         params.rotor_torque_coefficient,
     );
     let decay = (-dt / params.rotor_time_constant).exp();
-    for i in 0..4 {
-        let cmd = raw[i].clamp(params.rotor_thrust_min, params.rotor_thrust_max);
-        state.rotors.commanded[i] = cmd;
+    let rotors = &mut state.rotors;
+    for ((raw_i, cmd_i), act_i) in raw
+        .iter()
+        .zip(&mut rotors.commanded)
+        .zip(&mut rotors.actual)
+    {
+        let cmd = raw_i.clamp(params.rotor_thrust_min, params.rotor_thrust_max);
+        *cmd_i = cmd;
         // Exact zero-order-hold solution of ḟ = (cmd − f)/τ over dt.
-        state.rotors.actual[i] = cmd + (state.rotors.actual[i] - cmd) * decay;
+        *act_i = cmd + (*act_i - cmd) * decay;
     }
     let (t_act, tau_act_b) = mixer::wrench_of(
         &state.rotors.actual,
