@@ -13,7 +13,7 @@
 //! counts again after its surfaces have been more than [`REARM_GAP`] apart,
 //! so bounces and controllers pushing back into contact are one encounter.
 
-use std::collections::HashMap;
+use std::collections::HashSet;
 
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 use rapier3d_f64::prelude::*;
@@ -96,7 +96,7 @@ pub struct RigidWorld {
     dt: f64,
     steps: u64,
     /// Pairs counted and not yet re-armed (see [`REARM_GAP`]).
-    latched: HashMap<(Agent, Agent), ()>,
+    latched: HashSet<(Agent, Agent)>,
     events: Vec<ContactEvent>,
 }
 
@@ -173,7 +173,7 @@ impl RigidWorld {
             target_radius: cfg.target_radius,
             dt: cfg.dt,
             steps: 0,
-            latched: HashMap::new(),
+            latched: HashSet::new(),
             events: Vec::new(),
         }
     }
@@ -331,7 +331,7 @@ impl RigidWorld {
     fn collect_contacts(&mut self) {
         self.events.clear();
         let mut rearm = Vec::new();
-        for &(a, b) in self.latched.keys() {
+        for &(a, b) in &self.latched {
             if self.gap(a, b) > REARM_GAP {
                 rearm.push((a, b));
             }
@@ -353,12 +353,12 @@ impl RigidWorld {
                 continue;
             };
             let (a, b) = if x <= y { (x, y) } else { (y, x) };
-            if !self.latched.contains_key(&(a, b)) {
+            if !self.latched.contains(&(a, b)) {
                 new.push((a, b));
             }
         }
         for (a, b) in new {
-            self.latched.insert((a, b), ());
+            self.latched.insert((a, b));
             self.events.push(ContactEvent { t, a, b });
         }
     }
@@ -534,16 +534,28 @@ mod tests {
     }
 
     /// Two drones flown at ±`speed` along x, centres offset by `dy`, for `secs`.
-    fn fly_pair(p: &VehicleParams, dy: f64, speed: f64, secs: f64) -> Vec<ContactEvent> {
+    fn fly_pair(
+        p: &VehicleParams,
+        dy: f64,
+        speed: f64,
+        secs: f64,
+        cfg: &RigidConfig,
+    ) -> Vec<ContactEvent> {
         let robots = [Vector3::new(-0.5, 0.0, 1.0), Vector3::new(0.5, dy, 1.0)];
-        let mut w = RigidWorld::new(p, &robots, None, &cfg());
+        let mut w = RigidWorld::new(p, &robots, None, cfg);
         let cmds = [
             Vector3::new(speed, 0.0, 0.0),
             Vector3::new(-speed, 0.0, 0.0),
         ];
         let mut all = Vec::new();
         for _ in 0..steps(secs) {
-            all.extend_from_slice(w.step(&cmds, None));
+            let ev = w.step(&cmds, None).to_vec();
+            for e in &ev {
+                // Counted at real touch: at most one step of closing since detection.
+                let gap = w.gap(e.a, e.b);
+                assert!(gap <= 2.0 * speed * cfg.dt + 1e-4, "gap {gap} at {e:?}");
+            }
+            all.extend(ev);
         }
         all
     }
@@ -551,10 +563,35 @@ mod tests {
     #[test]
     fn head_on_pair_counts_one_contact() {
         let p = vehicle("crazyflie.ron");
-        let ev = fly_pair(&p, 0.0, 1.0, 2.0);
+        let ev = fly_pair(&p, 0.0, 1.0, 2.0, &cfg());
         eprintln!("head-on events: {ev:?}");
         assert_eq!(ev.len(), 1, "{ev:?}");
         assert_eq!((ev[0].a, ev[0].b), (Agent::Robot(0), Agent::Robot(1)));
+        // A short prediction distance changes the solver, not the count.
+        let short = RigidConfig {
+            prediction_distance: Some(0.002),
+            ..cfg()
+        };
+        assert_eq!(fly_pair(&p, 0.0, 1.0, 2.0, &short).len(), 1);
+    }
+
+    #[test]
+    fn attitude_recovers_from_a_spin() {
+        let p = vehicle("crazyflie.ron");
+        let mut w = RigidWorld::new(&p, &[Vector3::new(0.0, 0.0, 1.0)], None, &cfg());
+        let h = w.robots[0];
+        w.world.bodies[h].set_angvel(Vector::new(3.0, -2.0, 5.0), true);
+        for _ in 0..steps(1.5) {
+            w.step(&[Vector3::zeros()], None);
+        }
+        let b = w.body_state(0);
+        let tilt = (b.rot_wb * Vector3::z()).z.clamp(-1.0, 1.0).acos();
+        let yaw = control::yaw_of(&b.rot_wb);
+        eprintln!(
+            "spin recovery after 1.5 s: tilt {tilt:.2e} rad, yaw {yaw:.2e} rad, |ω| {:.2e}",
+            b.omega_b.norm()
+        );
+        assert!(tilt < 1e-2 && yaw.abs() < 2e-2 && b.omega_b.norm() < 0.05);
     }
 
     #[test]
@@ -562,7 +599,7 @@ mod tests {
         let p = vehicle("crazyflie.ron");
         // Surfaces 5 cm apart, and 5 mm apart (inside rapier's prediction distance).
         for gap in [0.05, 0.005] {
-            let ev = fly_pair(&p, 2.0 * p.radius + gap, 1.0, 2.0);
+            let ev = fly_pair(&p, 2.0 * p.radius + gap, 1.0, 2.0, &cfg());
             assert!(ev.is_empty(), "gap {gap}: {ev:?}");
         }
     }
