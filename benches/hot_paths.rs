@@ -57,9 +57,7 @@ fn octahedron_world(c: &mut Criterion) {
     let scenario = Scenario::from_file(&path).expect("shipped world");
     let mut group = c.benchmark_group("world");
     group.sample_size(10);
-    group.bench_function("octahedron_10s_integrator", |b| {
-        b.iter(|| black_box(run(&scenario).expect("runs")))
-    });
+    group.bench_function("octahedron_10s_integrator", |b| b.iter(|| black_box(run(&scenario))));
     group.finish();
 }
 

@@ -17,3 +17,4 @@ pub mod record;
 pub mod scenario;
 pub mod sim;
 pub mod target;
+pub mod vehicle;

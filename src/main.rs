@@ -50,10 +50,7 @@ fn run_world(args: RunArgs) -> ExitCode {
         Ok(s) => s,
         Err(e) => return bad_input(&e),
     };
-    let result = match run(&scenario) {
-        Ok(r) => r,
-        Err(e) => return bad_input(&e),
-    };
+    let result = run(&scenario);
     let dir = args.out.unwrap_or_else(|| PathBuf::from("out").join(&scenario.name));
     let written = match output::write_all(&dir, &result) {
         Ok(w) => w,

@@ -12,7 +12,7 @@ use std::fmt::Write as _;
 
 /// Attitude-level state of one rigid robot at one instant.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct AttitudeSample {
+pub struct RobotAttitude {
     /// Body → world quaternion (w, x, y, z).
     pub quaternion: [f64; 4],
     /// Body rates (rad/s, body frame).
@@ -32,7 +32,7 @@ pub struct Row {
     pub gamma: f64,
     /// That minimising R (not in the CSV; for analysis and tests).
     pub rotation: Matrix3<f64>,
-    pub attitude: Option<Vec<AttitudeSample>>,
+    pub attitude: Option<Vec<RobotAttitude>>,
 }
 
 #[derive(Debug, Clone, PartialEq, Default)]

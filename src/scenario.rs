@@ -6,6 +6,7 @@ use crate::control::enclosing::{ControllerParams, Frames, Law};
 use crate::error::{locate_field, parse_ron, InputError};
 use crate::formation::Shape;
 use crate::target::TargetMotion;
+use crate::vehicle::params::{load_vehicle, VehicleParams};
 use nalgebra::Vector3;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -20,7 +21,11 @@ const OFFSET_SUM_TOL: f64 = 1e-9;
 #[derive(Debug, Clone, PartialEq)]
 pub enum DynamicsSpec {
     Integrator,
-    Rigid { vehicle_path: PathBuf },
+    /// rapier rigid bodies flying the vehicle loaded from `vehicle_path`.
+    Rigid {
+        vehicle_path: PathBuf,
+        vehicle: VehicleParams,
+    },
 }
 
 /// A validated, ready-to-run world.
@@ -154,9 +159,21 @@ impl Validator<'_> {
         }
         let dynamics = match &f.dynamics {
             DynamicsFile::Integrator => DynamicsSpec::Integrator,
-            DynamicsFile::Rigid { vehicle } => DynamicsSpec::Rigid {
-                vehicle_path: self.path.parent().unwrap_or(Path::new("")).join(vehicle),
-            },
+            DynamicsFile::Rigid { vehicle } => {
+                let vehicle_path = self.path.parent().unwrap_or(Path::new("")).join(vehicle);
+                let params = load_vehicle(&vehicle_path).map_err(|e| match e.missing_file {
+                    // Point at the world file's reference to the missing file.
+                    Some(_) => InputError {
+                        location: Some(locate_field(self.path, self.source, &["dynamics", "vehicle"])),
+                        ..e
+                    },
+                    None => e,
+                })?;
+                DynamicsSpec::Rigid {
+                    vehicle_path,
+                    vehicle: params,
+                }
+            }
         };
         let control_stride = match (f.control_rate, &dynamics) {
             (None, DynamicsSpec::Integrator) => None,
@@ -185,9 +202,17 @@ impl Validator<'_> {
             Some(r) => Some(self.positive(&["comm_radius"], "comm_radius", "m", r)?),
             None => None,
         };
-        let robot_radius = match f.robot_radius {
-            Some(r) => Some(self.positive(&["robot_radius"], "robot_radius", "m", r)?),
-            None => None,
+        let robot_radius = match (&dynamics, f.robot_radius) {
+            (DynamicsSpec::Rigid { .. }, Some(_)) => {
+                return Err(self.err(
+                    &["robot_radius"],
+                    "`robot_radius` is for the Integrator; rigid robots take `radius` from their vehicle file".into(),
+                    "remove robot_radius or edit the vehicle file",
+                ))
+            }
+            (DynamicsSpec::Rigid { vehicle, .. }, None) => Some(vehicle.radius),
+            (DynamicsSpec::Integrator, Some(r)) => Some(self.positive(&["robot_radius"], "robot_radius", "m", r)?),
+            (DynamicsSpec::Integrator, None) => None,
         };
         let target_radius = self.positive(&["target_radius"], "target_radius", "m", f.target_radius)?;
         let noise = f.sensing.noise_std;

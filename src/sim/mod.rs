@@ -1,4 +1,5 @@
 //! The simulation loop and the dynamics behind it.
 
 pub mod integrator;
+pub mod rigid;
 pub mod run;

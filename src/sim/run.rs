@@ -4,11 +4,11 @@
 //! the dynamics. A run always ends with a value ([`Outcome`]), never a panic.
 
 use crate::control::enclosing::{Controller, Measurement};
-use crate::error::InputError;
-use crate::metrics::{Agent, Summary, Tracker};
-use crate::record::{Row, Trajectory};
+use crate::metrics::{record_contact, Agent, Contacts, Summary, Tracker};
+use crate::record::{RobotAttitude, Row, Trajectory};
 use crate::scenario::{DynamicsSpec, Scenario};
 use crate::sim::integrator::{hold_step, Rk4};
+use crate::sim::rigid::{RigidConfig, RigidWorld};
 use nalgebra::Vector3;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -78,46 +78,75 @@ impl SensorNoise {
 /// The dynamics behind the loop: an enum, so a new model is one more arm.
 enum Dynamics {
     Integrator { q: Vec<Vector3<f64>>, rk4: Rk4 },
+    Rigid(Box<RigidWorld>),
 }
 
 impl Dynamics {
-    fn new(scenario: &Scenario) -> Result<Self, InputError> {
-        Ok(match &scenario.dynamics {
+    fn new(scenario: &Scenario) -> Self {
+        match &scenario.dynamics {
             DynamicsSpec::Integrator => Dynamics::Integrator {
                 q: scenario.robots.clone(),
                 rk4: Rk4::default(),
             },
-            DynamicsSpec::Rigid { vehicle_path } => {
-                return Err(InputError::new(format!(
-                    "rigid dynamics ({}) are not available in this build",
-                    vehicle_path.display()
-                )))
+            DynamicsSpec::Rigid { vehicle, .. } => {
+                let cfg = RigidConfig {
+                    dt: scenario.dt,
+                    target_radius: scenario.target_radius,
+                    prediction_distance: None,
+                };
+                let target = scenario.target.position(0.0);
+                Dynamics::Rigid(Box::new(RigidWorld::new(vehicle, &scenario.robots, target, &cfg)))
             }
-        })
+        }
     }
 
     fn label(&self) -> &'static str {
         match self {
             Dynamics::Integrator { .. } => "integrator",
+            Dynamics::Rigid(_) => "rigid",
         }
     }
 
     fn positions(&self, out: &mut [Vector3<f64>]) {
         match self {
             Dynamics::Integrator { q, .. } => out.copy_from_slice(q),
+            Dynamics::Rigid(w) => w.robot_positions(out),
         }
+    }
+
+    /// Largest robot speed now: the commanded one for the integrator (it
+    /// moves exactly as commanded), the body's for rigid robots.
+    fn peak_speed(&self, cmds: &[Vector3<f64>], scratch: &mut [Vector3<f64>]) -> f64 {
+        let v: &[Vector3<f64>] = match self {
+            Dynamics::Integrator { .. } => cmds,
+            Dynamics::Rigid(w) => {
+                w.robot_velocities(scratch);
+                scratch
+            }
+        };
+        v.iter().map(|u| u.norm()).fold(0.0, f64::max)
     }
 }
 
 /// Runs a scenario to the end (or to its first failure).
-pub fn run(scenario: &Scenario) -> Result<RunResult, InputError> {
+pub fn run(scenario: &Scenario) -> RunResult {
     let n = scenario.robot_count();
     let dt = scenario.dt;
     let steps = scenario.step_count();
     let target = &scenario.target;
     let mut ctl = Controller::new(scenario.controller.clone(), scenario.law, scenario.offsets.clone());
-    let mut dynamics = Dynamics::new(scenario)?;
-    let overlap_radii = scenario.robot_radius.map(|r| (r, scenario.target_radius));
+    let mut dynamics = Dynamics::new(scenario);
+    let rigid = matches!(dynamics, Dynamics::Rigid(_));
+    // Integrator "contacts" are sphere overlaps; rigid ones come from the engine.
+    let overlap_radii = scenario
+        .robot_radius
+        .filter(|_| !rigid)
+        .map(|r| (r, scenario.target_radius));
+    let mut engine_contacts = rigid.then(|| Contacts {
+        source: "engine",
+        ..Default::default()
+    });
+    let mut new_contact: Option<(f64, Agent, Agent)> = None;
     let mut tracker = Tracker::new(&scenario.offsets, scenario.comm_radius, overlap_radii);
     let mut noise = scenario.sensing_noise.map(|(std, seed)| SensorNoise {
         dist: Normal::new(0.0, std).expect("validated: std is finite and ≥ 0"),
@@ -128,6 +157,7 @@ pub fn run(scenario: &Scenario) -> Result<RunResult, InputError> {
     let mut pos = vec![Vector3::zeros(); n];
     let mut measured = vec![Vector3::zeros(); n];
     let mut cmds = vec![Vector3::zeros(); n];
+    let mut velocities = vec![Vector3::zeros(); n];
     let mut outcome = Outcome::Completed;
     let mut k = 0usize;
     loop {
@@ -157,21 +187,40 @@ pub fn run(scenario: &Scenario) -> Result<RunResult, InputError> {
 
         // Observe and record the state at t.
         let (gamma, kabsch) = ctl.min_cost(&pos, target_now);
-        let speed = cmds.iter().map(|u| u.norm()).fold(0.0, f64::max);
+        let speed = dynamics.peak_speed(&cmds, &mut velocities);
         let overlaps = tracker.observe(t, &pos, target_now, gamma, &kabsch, speed);
         if k % scenario.record_stride == 0 || k == steps {
             tracker.sample_for_fit(t, gamma);
+            let attitude = match (&dynamics, scenario.record_attitude) {
+                (Dynamics::Rigid(w), true) => Some(
+                    (0..n)
+                        .map(|i| {
+                            let a = w.attitude(i);
+                            RobotAttitude {
+                                quaternion: a.quat_wxyz,
+                                omega_b: a.omega_b,
+                                rotor_thrusts: a.rotor_thrusts,
+                                vel_cmd: cmds[i],
+                            }
+                        })
+                        .collect(),
+                ),
+                _ => None,
+            };
             trajectory.rows.push(Row {
                 t,
                 target: target_now,
                 robots: pos.clone(),
                 gamma,
                 rotation: kabsch.rotation,
-                attitude: None,
+                attitude,
             });
         }
-        if overlaps > 0 && scenario.stop_on_collision {
+        if overlaps > 0 && new_contact.is_none() {
             let (a, b) = first_overlap(&pos, target_now, scenario);
+            new_contact = Some((t, a, b));
+        }
+        if let (Some((t, a, b)), true) = (new_contact, scenario.stop_on_collision) {
             outcome = Outcome::Collided { t, a, b };
             break;
         }
@@ -185,6 +234,14 @@ pub fn run(scenario: &Scenario) -> Result<RunResult, InputError> {
                 None => rk4.step(&mut ctl, target, t, dt, q, &cmds),
                 Some(_) => hold_step(q, &cmds, dt),
             },
+            Dynamics::Rigid(w) => {
+                for ev in w.step(&cmds, target.position(t + dt)) {
+                    if let Some(log) = &mut engine_contacts {
+                        record_contact(log, ev.t, ev.a, ev.b);
+                    }
+                    new_contact.get_or_insert((ev.t, ev.a, ev.b));
+                }
+            }
         }
         k += 1;
         dynamics.positions(&mut pos);
@@ -206,13 +263,13 @@ pub fn run(scenario: &Scenario) -> Result<RunResult, InputError> {
         simulated_time,
         k,
         2.0 * ctl.relative_rate(),
-        None,
+        engine_contacts,
     );
-    Ok(RunResult {
+    RunResult {
         outcome,
         summary,
         trajectory,
-    })
+    }
 }
 
 /// The closest overlapping pair (for the stop-on-collision message).

@@ -19,7 +19,7 @@ pub fn world(name: &str) -> Scenario {
 }
 
 pub fn simulate(s: &Scenario) -> RunResult {
-    run(s).unwrap_or_else(|e| panic!("{e}"))
+    run(s)
 }
 
 pub fn load_error(src: &str) -> String {

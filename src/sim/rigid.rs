@@ -1,0 +1,611 @@
+//! The rapier back-end: drones are dynamic rigid bodies driven by the vehicle
+//! model's wrench, the target is a kinematic body on a scripted path.
+//!
+//! This is the only module that touches rapier; glam (`Vector`/`Rotation`) is
+//! converted to nalgebra here and nowhere else. rapier runs in f64 so a
+//! scene 1 km from the origin behaves as one at the origin.
+//!
+//! Contact counting: after each step we poll the narrow phase and count a
+//! pair only when its deepest contact has `dist ≤ 0`, i.e. the spheres
+//! really touch. rapier's `CollisionEvent::Started` is predictive (it fires
+//! within the prediction distance, on near-misses too), so events are not
+//! used. One encounter counts once: a counted pair is latched and only
+//! counts again after its surfaces have been more than [`REARM_GAP`] apart,
+//! so bounces and controllers pushing back into contact are one encounter.
+
+use std::collections::HashSet;
+
+use nalgebra::{Quaternion, UnitQuaternion, Vector3};
+use rapier3d_f64::prelude::*;
+
+use crate::vehicle::control::{self, BodyState, VehicleState};
+use crate::vehicle::params::{VehicleParams, GRAVITY};
+
+/// rapier's default prediction distance (m): `normalized_prediction_distance`
+/// 0.02 × `length_unit` 1 m. It only affects how early speculative contacts
+/// are built; counting filters on real touch regardless.
+pub const DEFAULT_PREDICTION_DISTANCE: f64 = 0.02;
+
+/// Surface gap (m) a counted pair must exceed before it can count again.
+/// Larger than the millimetre separations of a bounce at rapier's default
+/// restitution (0), smaller than any deliberate fly-apart-and-return.
+pub const REARM_GAP: f64 = 0.05;
+
+/// `user_data` of the target's collider; robots use their index.
+const TARGET_TAG: u128 = u128::MAX;
+
+pub use crate::metrics::Agent;
+
+/// A newly counted encounter; `a < b` (robots by index, then the target).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ContactEvent {
+    /// Simulation time at the end of the step in which the touch was seen (s).
+    pub t: f64,
+    pub a: Agent,
+    pub b: Agent,
+}
+
+/// Attitude and actuator snapshot of one robot, for recording.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AttitudeSample {
+    /// Body → world rotation as (w, x, y, z).
+    pub quat_wxyz: [f64; 4],
+    /// Angular velocity (rad/s, body).
+    pub omega_b: Vector3<f64>,
+    /// Actual (lagged) rotor thrusts (N), quad-X order of `vehicle::mixer`.
+    pub rotor_thrusts: [f64; 4],
+    /// Commanded rotor thrusts after clamping (N).
+    pub rotor_commanded: [f64; 4],
+}
+
+/// Fixed numbers of a rigid world.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RigidConfig {
+    /// Physics and control step (s).
+    pub dt: f64,
+    /// Radius of the target's ball collider (m).
+    pub target_radius: f64,
+    /// rapier prediction distance (m); `None` = [`DEFAULT_PREDICTION_DISTANCE`].
+    pub prediction_distance: Option<f64>,
+}
+
+impl Default for RigidConfig {
+    /// dt = 1 ms, target radius 0.15 m, rapier's prediction distance.
+    fn default() -> Self {
+        Self {
+            dt: 1.0e-3,
+            target_radius: 0.15,
+            prediction_distance: None,
+        }
+    }
+}
+
+/// Drones and target in one rapier world.
+pub struct RigidWorld {
+    world: PhysicsWorld,
+    robots: Vec<RigidBodyHandle>,
+    target: Option<RigidBodyHandle>,
+    params: VehicleParams,
+    states: Vec<VehicleState>,
+    target_radius: f64,
+    dt: f64,
+    steps: u64,
+    /// Pairs counted and not yet re-armed (see [`REARM_GAP`]).
+    latched: HashSet<(Agent, Agent)>,
+    events: Vec<ContactEvent>,
+}
+
+fn to_na(v: Vector) -> Vector3<f64> {
+    Vector3::new(v.x, v.y, v.z)
+}
+
+fn to_glam(v: &Vector3<f64>) -> Vector {
+    Vector::new(v.x, v.y, v.z)
+}
+
+fn quat_to_na(q: &Rotation) -> UnitQuaternion<f64> {
+    UnitQuaternion::new_normalize(Quaternion::new(q.w, q.x, q.y, q.z))
+}
+
+impl RigidWorld {
+    /// Robots start level and at rest at `robots`, rotors at hover thrust.
+    /// `cfg.dt` must be finite and > 0 (validated by the scenario layer).
+    pub fn new(
+        params: &VehicleParams,
+        robots: &[Vector3<f64>],
+        target: Option<Vector3<f64>>,
+        cfg: &RigidConfig,
+    ) -> Self {
+        assert!(
+            cfg.dt.is_finite() && cfg.dt > 0.0,
+            "RigidConfig::dt must be > 0, got {}",
+            cfg.dt
+        );
+        let mut world = PhysicsWorld::new();
+        world.gravity = Vector::new(0.0, 0.0, -GRAVITY);
+        world.integration_parameters.dt = cfg.dt;
+        let p = cfg.prediction_distance.unwrap_or(DEFAULT_PREDICTION_DISTANCE);
+        world.integration_parameters.normalized_prediction_distance = p / world.integration_parameters.length_unit;
+
+        let (ix, iy, iz) = params.inertia;
+        let mprops = MassProperties::new(Vector::ZERO, params.mass, Vector::new(ix, iy, iz));
+        let handles = robots
+            .iter()
+            .enumerate()
+            .map(|(i, p)| {
+                let (h, _) = world.insert(
+                    RigidBodyBuilder::dynamic()
+                        .translation(to_glam(p))
+                        .can_sleep(false)
+                        .user_data(i as u128),
+                    // Explicit mass properties replace the density-derived ones.
+                    ColliderBuilder::ball(params.radius)
+                        .mass_properties(mprops)
+                        .user_data(i as u128),
+                );
+                h
+            })
+            .collect();
+        let target = target.map(|p| {
+            let (h, _) = world.insert(
+                RigidBodyBuilder::kinematic_position_based()
+                    .translation(to_glam(&p))
+                    .user_data(TARGET_TAG),
+                ColliderBuilder::ball(cfg.target_radius).user_data(TARGET_TAG),
+            );
+            h
+        });
+        let level = UnitQuaternion::identity();
+        Self {
+            world,
+            robots: handles,
+            target,
+            params: params.clone(),
+            states: vec![VehicleState::hover(params, &level); robots.len()],
+            target_radius: cfg.target_radius,
+            dt: cfg.dt,
+            steps: 0,
+            latched: HashSet::new(),
+            events: Vec::new(),
+        }
+    }
+
+    /// The same scene for benchmarking the bare engine: identical bodies and
+    /// colliders, each carrying a constant upward force m·g (forces persist
+    /// in rapier), stepped by [`Self::step_physics_only`] without the vehicle
+    /// model or contact bookkeeping.
+    pub fn bare(
+        params: &VehicleParams,
+        robots: &[Vector3<f64>],
+        target: Option<Vector3<f64>>,
+        cfg: &RigidConfig,
+    ) -> Self {
+        let mut w = Self::new(params, robots, target, cfg);
+        for h in &w.robots {
+            w.world.bodies[*h].add_force(Vector::new(0.0, 0.0, params.mass * GRAVITY), true);
+        }
+        w
+    }
+
+    /// One rapier step and nothing else (pairs with [`Self::bare`]).
+    pub fn step_physics_only(&mut self) {
+        self.world.step();
+        self.steps += 1;
+    }
+
+    /// Number of robots.
+    pub fn len(&self) -> usize {
+        self.robots.len()
+    }
+
+    /// True when there are no robots.
+    pub fn is_empty(&self) -> bool {
+        self.robots.is_empty()
+    }
+
+    /// Simulation time (s) = steps × dt.
+    pub fn time(&self) -> f64 {
+        self.steps as f64 * self.dt
+    }
+
+    /// The vehicle every robot flies.
+    pub fn params(&self) -> &VehicleParams {
+        &self.params
+    }
+
+    /// Controller and rotor state of robot `i`.
+    pub fn vehicle_state(&self, i: usize) -> &VehicleState {
+        &self.states[i]
+    }
+
+    /// Writes robot positions (m, world) into `out[..min(len)]`.
+    pub fn robot_positions(&self, out: &mut [Vector3<f64>]) {
+        for (o, h) in out.iter_mut().zip(&self.robots) {
+            *o = to_na(self.world.bodies[*h].translation());
+        }
+    }
+
+    /// Writes robot velocities (m/s, world) into `out[..min(len)]`.
+    pub fn robot_velocities(&self, out: &mut [Vector3<f64>]) {
+        for (o, h) in out.iter_mut().zip(&self.robots) {
+            *o = to_na(self.world.bodies[*h].linvel());
+        }
+    }
+
+    /// Target position (m, world), if there is a target.
+    pub fn target_position(&self) -> Option<Vector3<f64>> {
+        self.target.map(|h| to_na(self.world.bodies[h].translation()))
+    }
+
+    fn body_state(&self, i: usize) -> BodyState {
+        let rb = &self.world.bodies[self.robots[i]];
+        let rot_wb = quat_to_na(rb.rotation());
+        BodyState {
+            pos_w: to_na(rb.translation()),
+            vel_w: to_na(rb.linvel()),
+            rot_wb,
+            omega_b: rot_wb.inverse() * to_na(rb.angvel()),
+        }
+    }
+
+    /// Attitude, body rates and rotor thrusts of robot `i` (panics if `i` is
+    /// out of range, like slice indexing).
+    pub fn attitude(&self, i: usize) -> AttitudeSample {
+        let b = self.body_state(i);
+        let q = b.rot_wb.into_inner();
+        AttitudeSample {
+            quat_wxyz: [q.w, q.i, q.j, q.k],
+            omega_b: b.omega_b,
+            rotor_thrusts: self.states[i].rotors.actual,
+            rotor_commanded: self.states[i].rotors.commanded,
+        }
+    }
+
+    /// One physics step: inner loops for every robot from its velocity
+    /// command (missing commands mean hover), apply the wrench, move the
+    /// kinematic target to `target_next`, step rapier, and return the
+    /// encounters that started in this step.
+    pub fn step(&mut self, vel_cmds: &[Vector3<f64>], target_next: Option<Vector3<f64>>) -> &[ContactEvent] {
+        for i in 0..self.robots.len() {
+            let body = self.body_state(i);
+            let cmd = vel_cmds.get(i).copied().unwrap_or_else(Vector3::zeros);
+            let w = control::wrench(&self.params, &mut self.states[i], &body, cmd, self.dt);
+            let rb = &mut self.world.bodies[self.robots[i]];
+            // User forces persist across rapier steps: clear, then set.
+            rb.reset_forces(false);
+            rb.reset_torques(false);
+            rb.add_force(to_glam(&w.force_w), true);
+            rb.add_torque(to_glam(&w.torque_w), true);
+        }
+        if let (Some(h), Some(p)) = (self.target, target_next) {
+            self.world.bodies[h].set_next_kinematic_translation(to_glam(&p));
+        }
+        self.world.step();
+        self.steps += 1;
+        self.collect_contacts();
+        &self.events
+    }
+
+    fn agent_of(&self, c: ColliderHandle) -> Option<Agent> {
+        let tag = self.world.colliders.get(c)?.user_data;
+        if tag == TARGET_TAG {
+            Some(Agent::Target)
+        } else {
+            usize::try_from(tag).ok().map(Agent::Robot)
+        }
+    }
+
+    fn centre_and_radius(&self, a: Agent) -> (Vector3<f64>, f64) {
+        match a {
+            Agent::Robot(i) => (
+                to_na(self.world.bodies[self.robots[i]].translation()),
+                self.params.radius,
+            ),
+            Agent::Target => (
+                self.target_position().unwrap_or_else(Vector3::zeros),
+                self.target_radius,
+            ),
+        }
+    }
+
+    /// Surface gap of two agents from their current centres (m).
+    fn gap(&self, a: Agent, b: Agent) -> f64 {
+        let (pa, ra) = self.centre_and_radius(a);
+        let (pb, rb) = self.centre_and_radius(b);
+        (pa - pb).norm() - ra - rb
+    }
+
+    fn collect_contacts(&mut self) {
+        self.events.clear();
+        let mut rearm = Vec::new();
+        for &(a, b) in &self.latched {
+            if self.gap(a, b) > REARM_GAP {
+                rearm.push((a, b));
+            }
+        }
+        for k in rearm {
+            self.latched.remove(&k);
+        }
+        let t = self.time();
+        let mut new = Vec::new();
+        for pair in self.world.narrow_phase.contact_pairs() {
+            let touching = pair.find_deepest_contact().is_some_and(|(_, c)| c.dist <= 0.0);
+            if !touching {
+                continue;
+            }
+            let (Some(x), Some(y)) = (self.agent_of(pair.collider1), self.agent_of(pair.collider2)) else {
+                continue;
+            };
+            let (a, b) = if x <= y { (x, y) } else { (y, x) };
+            if !self.latched.contains(&(a, b)) {
+                new.push((a, b));
+            }
+        }
+        for (a, b) in new {
+            self.latched.insert((a, b));
+            self.events.push(ContactEvent { t, a, b });
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::vehicle::params::load_vehicle;
+    use std::path::PathBuf;
+
+    fn vehicle(name: &str) -> VehicleParams {
+        let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("vehicles").join(name);
+        load_vehicle(&p).expect("shipped vehicle loads")
+    }
+
+    fn cfg() -> RigidConfig {
+        RigidConfig::default()
+    }
+
+    fn steps(s: f64) -> usize {
+        (s / cfg().dt).round() as usize
+    }
+
+    #[test]
+    fn body_mass_and_inertia_are_the_params() {
+        for name in ["crazyflie.ron", "x500.ron"] {
+            let p = vehicle(name);
+            let w = RigidWorld::new(&p, &[Vector3::zeros()], None, &cfg());
+            let rb = &w.world.bodies[w.robots[0]];
+            assert!((rb.mass() - p.mass).abs() <= 1e-12 * p.mass, "{}", rb.mass());
+            let i = rb.mass_properties().local_mprops.principal_inertia();
+            let (ix, iy, iz) = p.inertia;
+            for (got, want) in [(i.x, ix), (i.y, iy), (i.z, iz)] {
+                assert!((got - want).abs() <= 1e-9 * want, "{got} vs {want}");
+            }
+        }
+    }
+
+    /// Hover from rest with v_cmd = 0 for 3 s.
+    fn hover(p: &VehicleParams, start: Vector3<f64>) -> (f64, f64) {
+        let mut w = RigidWorld::new(p, &[start], None, &cfg());
+        for _ in 0..steps(3.0) {
+            w.step(&[Vector3::zeros()], None);
+        }
+        let mut pos = [Vector3::zeros()];
+        w.robot_positions(&mut pos);
+        let thrust: f64 = w.attitude(0).rotor_thrusts.iter().sum();
+        ((pos[0] - start).norm(), thrust / (p.mass * GRAVITY))
+    }
+
+    #[test]
+    fn crazyflie_hovers_in_place_at_weight() {
+        let p = vehicle("crazyflie.ron");
+        let (err, ratio) = hover(&p, Vector3::new(0.0, 0.0, 1.0));
+        eprintln!("crazyflie hover: drift {err:.3e} m, thrust/weight {ratio:.9}");
+        assert!(err < 0.01, "drift {err}");
+        assert!((ratio - 1.0).abs() < 0.01, "ratio {ratio}");
+        let p = vehicle("x500.ron");
+        let (err, ratio) = hover(&p, Vector3::new(0.0, 0.0, 1.0));
+        eprintln!("x500 hover: drift {err:.3e} m, thrust/weight {ratio:.9}");
+        assert!(err < 0.01 && (ratio - 1.0).abs() < 0.01);
+    }
+
+    struct StepResponse {
+        settling: f64,
+        overshoot: f64,
+        max_tilt: f64,
+        displacement: Vector3<f64>,
+        rotors_in_limits: bool,
+    }
+
+    /// Velocity step `v_step` at t = 0 from hover at `start`, flown for `secs`.
+    /// Settling and overshoot are measured along the step direction.
+    fn velocity_step(p: &VehicleParams, start: Vector3<f64>, v_step: Vector3<f64>, secs: f64) -> StepResponse {
+        let mut w = RigidWorld::new(p, &[start], None, &cfg());
+        let dir = v_step.normalize();
+        let (mut settling, mut peak, mut max_tilt, mut ok) = (0.0, 0.0f64, 0.0f64, true);
+        let mut vel = [Vector3::zeros()];
+        for _ in 0..steps(secs) {
+            w.step(&[v_step], None);
+            w.robot_velocities(&mut vel);
+            let along = vel[0].dot(&dir);
+            peak = peak.max(along);
+            if (vel[0] - v_step).norm() > 0.05 * v_step.norm() {
+                settling = w.time();
+            }
+            let a = w.attitude(0);
+            let q = UnitQuaternion::new_normalize(Quaternion::new(
+                a.quat_wxyz[0],
+                a.quat_wxyz[1],
+                a.quat_wxyz[2],
+                a.quat_wxyz[3],
+            ));
+            max_tilt = max_tilt.max((q * Vector3::z()).z.clamp(-1.0, 1.0).acos());
+            for f in a.rotor_thrusts.iter().chain(&a.rotor_commanded) {
+                ok &= (p.rotor_thrust_min..=p.rotor_thrust_max).contains(f);
+            }
+        }
+        let mut pos = [Vector3::zeros()];
+        w.robot_positions(&mut pos);
+        StepResponse {
+            settling,
+            overshoot: (peak - v_step.norm()) / v_step.norm(),
+            max_tilt,
+            displacement: pos[0] - start,
+            rotors_in_limits: ok,
+        }
+    }
+
+    /// Velocity-step bounds: 5 % settling time < 1.5 s (a first-order loop
+    /// with Kv = 4 settles in 3/Kv = 0.75 s; the rest is attitude and rotor
+    /// lag) and overshoot < 10 %; rotor thrusts stay within their limits.
+    #[test]
+    fn crazyflie_tracks_a_velocity_step() {
+        let p = vehicle("crazyflie.ron");
+        let r = velocity_step(&p, Vector3::new(0.0, 0.0, 1.0), Vector3::new(1.0, 0.0, 0.0), 3.0);
+        eprintln!(
+            "crazyflie 1 m/s x step: settling {:.3} s, overshoot {:.2} %, max tilt {:.2}°",
+            r.settling,
+            100.0 * r.overshoot,
+            r.max_tilt.to_degrees()
+        );
+        assert!(r.settling < 1.5, "settling {}", r.settling);
+        assert!(r.overshoot < 0.10, "overshoot {}", r.overshoot);
+        assert!(r.max_tilt <= p.max_tilt + 0.02, "tilt {}", r.max_tilt);
+        assert!(r.rotors_in_limits);
+
+        let p = vehicle("x500.ron");
+        let r = velocity_step(&p, Vector3::new(0.0, 0.0, 1.0), Vector3::new(1.0, 0.0, 0.0), 3.0);
+        eprintln!(
+            "x500 1 m/s x step: settling {:.3} s, overshoot {:.2} %, max tilt {:.2}°",
+            r.settling,
+            100.0 * r.overshoot,
+            r.max_tilt.to_degrees()
+        );
+        assert!(r.settling < 1.5 && r.overshoot < 0.10 && r.rotors_in_limits);
+    }
+
+    #[test]
+    fn one_kilometre_out_flies_like_the_origin() {
+        let p = vehicle("crazyflie.ron");
+        let v = Vector3::new(1.0, -0.5, 0.3);
+        let here = velocity_step(&p, Vector3::zeros(), v, 2.0);
+        let far = velocity_step(&p, Vector3::new(1000.0, 1000.0, 1000.0), v, 2.0);
+        let d = (here.displacement - far.displacement).norm();
+        eprintln!("1 km precision: displacement difference {d:.3e} m");
+        assert!(d < 1e-6, "{d}");
+        let (h0, _) = hover(&p, Vector3::zeros());
+        let (h1, _) = hover(&p, Vector3::new(1000.0, 1000.0, 1000.0));
+        assert!((h0 - h1).abs() < 1e-6);
+    }
+
+    /// Two drones flown at ±`speed` along x, centres offset by `dy`, for `secs`.
+    fn fly_pair(p: &VehicleParams, dy: f64, speed: f64, secs: f64, cfg: &RigidConfig) -> Vec<ContactEvent> {
+        let robots = [Vector3::new(-0.5, 0.0, 1.0), Vector3::new(0.5, dy, 1.0)];
+        let mut w = RigidWorld::new(p, &robots, None, cfg);
+        let cmds = [Vector3::new(speed, 0.0, 0.0), Vector3::new(-speed, 0.0, 0.0)];
+        let mut all = Vec::new();
+        for _ in 0..steps(secs) {
+            let ev = w.step(&cmds, None).to_vec();
+            for e in &ev {
+                // Counted at real touch: at most one step of closing since detection.
+                let gap = w.gap(e.a, e.b);
+                assert!(gap <= 2.0 * speed * cfg.dt + 1e-4, "gap {gap} at {e:?}");
+            }
+            all.extend(ev);
+        }
+        all
+    }
+
+    #[test]
+    fn head_on_pair_counts_one_contact() {
+        let p = vehicle("crazyflie.ron");
+        let ev = fly_pair(&p, 0.0, 1.0, 2.0, &cfg());
+        eprintln!("head-on events: {ev:?}");
+        assert_eq!(ev.len(), 1, "{ev:?}");
+        assert_eq!((ev[0].a, ev[0].b), (Agent::Robot(0), Agent::Robot(1)));
+        // A short prediction distance changes the solver, not the count.
+        let short = RigidConfig {
+            prediction_distance: Some(0.002),
+            ..cfg()
+        };
+        assert_eq!(fly_pair(&p, 0.0, 1.0, 2.0, &short).len(), 1);
+    }
+
+    #[test]
+    fn attitude_recovers_from_a_spin() {
+        let p = vehicle("crazyflie.ron");
+        let mut w = RigidWorld::new(&p, &[Vector3::new(0.0, 0.0, 1.0)], None, &cfg());
+        let h = w.robots[0];
+        w.world.bodies[h].set_angvel(Vector::new(3.0, -2.0, 5.0), true);
+        for _ in 0..steps(1.5) {
+            w.step(&[Vector3::zeros()], None);
+        }
+        let b = w.body_state(0);
+        let tilt = (b.rot_wb * Vector3::z()).z.clamp(-1.0, 1.0).acos();
+        let yaw = control::yaw_of(&b.rot_wb);
+        eprintln!(
+            "spin recovery after 1.5 s: tilt {tilt:.2e} rad, yaw {yaw:.2e} rad, |ω| {:.2e}",
+            b.omega_b.norm()
+        );
+        assert!(tilt < 1e-2 && yaw.abs() < 2e-2 && b.omega_b.norm() < 0.05);
+    }
+
+    #[test]
+    fn near_misses_count_nothing() {
+        let p = vehicle("crazyflie.ron");
+        // Surfaces 5 cm apart, and 5 mm apart (inside rapier's prediction distance).
+        for gap in [0.05, 0.005] {
+            let ev = fly_pair(&p, 2.0 * p.radius + gap, 1.0, 2.0, &cfg());
+            assert!(ev.is_empty(), "gap {gap}: {ev:?}");
+        }
+    }
+
+    #[test]
+    fn separated_pair_counts_again() {
+        let p = vehicle("crazyflie.ron");
+        let robots = [Vector3::new(-0.3, 0.0, 1.0), Vector3::new(0.3, 0.0, 1.0)];
+        let mut w = RigidWorld::new(&p, &robots, None, &cfg());
+        let toward = [Vector3::new(1.0, 0.0, 0.0), Vector3::new(-1.0, 0.0, 0.0)];
+        let apart = [toward[1], toward[0]];
+        let mut n = 0;
+        for (phase, secs) in [(toward, 1.0), (apart, 0.5), (toward, 2.0)] {
+            for _ in 0..steps(secs) {
+                n += w.step(&phase, None).len();
+            }
+        }
+        assert_eq!(n, 2);
+    }
+
+    #[test]
+    fn kinematic_target_hits_a_hovering_drone_once() {
+        let p = vehicle("crazyflie.ron");
+        let mut w = RigidWorld::new(
+            &p,
+            &[Vector3::new(0.0, 0.0, 1.0)],
+            Some(Vector3::new(-1.0, 0.0, 1.0)),
+            &cfg(),
+        );
+        let mut ev = Vec::new();
+        for k in 1..=steps(1.5) {
+            let x = -1.0 + 1.0 * k as f64 * cfg().dt;
+            ev.extend_from_slice(w.step(&[Vector3::zeros()], Some(Vector3::new(x, 0.0, 1.0))));
+        }
+        assert_eq!(ev.len(), 1, "{ev:?}");
+        assert_eq!((ev[0].a, ev[0].b), (Agent::Robot(0), Agent::Target));
+        let tp = w.target_position().expect("target");
+        assert!((tp.x - 0.5).abs() < 1e-9, "{tp}");
+    }
+
+    #[test]
+    fn bare_scene_matches_and_steps() {
+        let p = vehicle("crazyflie.ron");
+        let robots: Vec<_> = (0..8).map(|i| Vector3::new(i as f64, 0.0, 1.0)).collect();
+        let mut w = RigidWorld::bare(&p, &robots, Some(Vector3::new(0.0, 5.0, 1.0)), &cfg());
+        for _ in 0..100 {
+            w.step_physics_only();
+        }
+        let mut pos = vec![Vector3::zeros(); 8];
+        w.robot_positions(&mut pos);
+        for (a, b) in pos.iter().zip(&robots) {
+            assert!((a - b).norm() < 1e-3, "{a} vs {b}");
+        }
+    }
+}
