@@ -28,6 +28,10 @@ pub struct RunArgs {
     /// Override the world's duration (s).
     #[arg(long)]
     pub duration: Option<f64>,
+    /// Extra recorded columns: `attitude` adds quaternion, body rates, rotor
+    /// thrusts and commanded velocity per robot (rigid dynamics only).
+    #[arg(long, value_enum)]
+    pub record: Option<RecordExtra>,
     /// Print nothing but errors.
     #[arg(long, short)]
     pub quiet: bool,
@@ -37,4 +41,9 @@ pub struct RunArgs {
 pub enum Command {
     /// Validate a world file without running it.
     Check { world: PathBuf },
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum RecordExtra {
+    Attitude,
 }

@@ -2,7 +2,7 @@
 //! to an exit code (0 ok, 1 failed run, 2 bad input).
 
 use clap::Parser;
-use dronesim::cli::{Cli, Command, RunArgs};
+use dronesim::cli::{Cli, Command, RecordExtra, RunArgs};
 use dronesim::error::InputError;
 use dronesim::output;
 use dronesim::scenario::Scenario;
@@ -43,10 +43,16 @@ fn run_world(args: RunArgs) -> ExitCode {
         eprintln!("error: no world file given; usage: dronesim WORLD.ron");
         return ExitCode::from(EXIT_BAD_INPUT);
     };
-    let scenario = match Scenario::from_file(&world).and_then(|s| match args.duration {
-        Some(d) => s.with_duration(d),
-        None => Ok(s),
-    }) {
+    let loaded = Scenario::from_file(&world)
+        .and_then(|s| match args.duration {
+            Some(d) => s.with_duration(d),
+            None => Ok(s),
+        })
+        .and_then(|s| match args.record {
+            Some(RecordExtra::Attitude) => s.with_attitude_recording(),
+            None => Ok(s),
+        });
+    let scenario = match loaded {
         Ok(s) => s,
         Err(e) => return bad_input(&e),
     };

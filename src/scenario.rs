@@ -99,6 +99,18 @@ impl Scenario {
         self.duration = duration;
         Ok(self)
     }
+
+    /// Turns on attitude columns (e.g. from `--record attitude`).
+    pub fn with_attitude_recording(mut self) -> Result<Self, InputError> {
+        if matches!(self.dynamics, DynamicsSpec::Integrator) {
+            return Err(
+                InputError::new("--record attitude needs rigid dynamics: a point integrator has no attitude")
+                    .hint("run a *_rigid.ron world"),
+            );
+        }
+        self.record_attitude = true;
+        Ok(self)
+    }
 }
 
 struct Validator<'a> {
