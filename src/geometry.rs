@@ -84,3 +84,58 @@ mod tests {
         assert!(min_pair_distance(&[Vector3::zeros()], &mut order).is_none());
     }
 }
+
+/// Whether `p` lies inside the convex hull of `points` (within `tol`, in
+/// m), by checking it against every supporting plane through three of the
+/// points: O(n⁴), meant for the few robots of an enclosing formation. A
+/// degenerate (planar or lower-dimensional) hull contains no interior point.
+pub fn inside_convex_hull(points: &[Vector3<f64>], p: &Vector3<f64>, tol: f64) -> bool {
+    let n = points.len();
+    let mut facets = 0;
+    for i in 0..n {
+        for j in i + 1..n {
+            for k in j + 1..n {
+                let normal = (points[j] - points[i]).cross(&(points[k] - points[i]));
+                let len = normal.norm();
+                if len < 1e-12 {
+                    continue;
+                }
+                let nrm = normal / len;
+                let side = |q: &Vector3<f64>| nrm.dot(&(q - points[i]));
+                let (mut above, mut below) = (false, false);
+                for q in points {
+                    let s = side(q);
+                    above |= s > 1e-9;
+                    below |= s < -1e-9;
+                }
+                if above && below {
+                    continue; // not a supporting plane
+                }
+                if !above && !below {
+                    return false; // every point on one plane: flat hull
+                }
+                facets += 1;
+                let inward = if above { 1.0 } else { -1.0 };
+                if inward * side(p) < -tol {
+                    return false;
+                }
+            }
+        }
+    }
+    facets > 0
+}
+
+#[cfg(test)]
+mod hull_tests {
+    use super::*;
+
+    #[test]
+    fn hull_of_a_cube() {
+        let cube = crate::formation::Shape::Cube { edge: 2.0 }.offsets();
+        assert!(inside_convex_hull(&cube, &Vector3::new(0.2, -0.5, 0.9), 0.0));
+        assert!(!inside_convex_hull(&cube, &Vector3::new(1.1, 0.0, 0.0), 0.0));
+        assert!(!inside_convex_hull(&cube, &Vector3::new(0.9, 0.9, 0.9 + 0.2), 0.0));
+        let flat = crate::formation::Shape::Ring { radius: 1.0, count: 6 }.offsets();
+        assert!(!inside_convex_hull(&flat, &Vector3::zeros(), 0.0));
+    }
+}

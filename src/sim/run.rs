@@ -189,7 +189,13 @@ pub fn run(scenario: &Scenario) -> RunResult {
         let (gamma, kabsch) = ctl.min_cost(&pos, target_now);
         let speed = dynamics.peak_speed(&cmds, &mut velocities);
         let overlaps = tracker.observe(t, &pos, target_now, gamma, &kabsch, speed);
-        if k % scenario.record_stride == 0 || k == steps {
+        if overlaps > 0 && new_contact.is_none() {
+            let (a, b) = first_overlap(&pos, target_now, scenario);
+            new_contact = Some((t, a, b));
+        }
+        let collided = new_contact.filter(|_| scenario.stop_on_collision);
+        let last = k == steps || collided.is_some();
+        if k % scenario.record_stride == 0 || last {
             tracker.sample_for_fit(t, gamma);
             let attitude = match (&dynamics, scenario.record_attitude) {
                 (Dynamics::Rigid(w), true) => Some(
@@ -207,24 +213,20 @@ pub fn run(scenario: &Scenario) -> RunResult {
                 ),
                 _ => None,
             };
+            let robots = pos.clone();
             trajectory.rows.push(Row {
                 t,
                 target: target_now,
-                robots: pos.clone(),
+                robots,
                 gamma,
                 rotation: kabsch.rotation,
                 attitude,
             });
         }
-        if overlaps > 0 && new_contact.is_none() {
-            let (a, b) = first_overlap(&pos, target_now, scenario);
-            new_contact = Some((t, a, b));
-        }
-        if let (Some((t, a, b)), true) = (new_contact, scenario.stop_on_collision) {
+        if let Some((t, a, b)) = collided {
             outcome = Outcome::Collided { t, a, b };
-            break;
         }
-        if k == steps {
+        if last {
             break;
         }
 

@@ -4,4 +4,5 @@ mod cli;
 mod common;
 mod inputs;
 mod paper;
+mod rigid;
 mod worlds;
