@@ -45,9 +45,13 @@ pub fn pairs_within(
     }
 }
 
+/// Sorts point indices by x. The previous order is kept as the starting
+/// point, so a slowly moving swarm re-sorts in near-linear time.
 fn sort_by_x(points: &[Vector3<f64>], order: &mut Vec<usize>) {
-    order.clear();
-    order.extend(0..points.len());
+    if order.len() != points.len() {
+        order.clear();
+        order.extend(0..points.len());
+    }
     order.sort_by(|&a, &b| points[a].x.total_cmp(&points[b].x).then(a.cmp(&b)));
 }
 

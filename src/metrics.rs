@@ -203,6 +203,8 @@ impl Tracker {
     }
 
     /// Observes one instant. `speed_max` is the largest robot speed now.
+    /// `pairwise` says whether to evaluate the O(N log N) pair metrics
+    /// (min separation, connectivity, overlaps) at this instant.
     /// Returns the new overlaps that began at this instant (Integrator).
     pub fn observe(
         &mut self,
@@ -212,6 +214,7 @@ impl Tracker {
         gamma: f64,
         rotation: &Kabsch,
         speed_max: f64,
+        pairwise: bool,
     ) -> usize {
         let gamma0 = *self.gamma0.get_or_insert(gamma);
         if self.rotation0.is_none() {
@@ -221,16 +224,19 @@ impl Tracker {
         if self.time_to_converge.is_none() && gamma <= CONVERGED_RATIO * gamma0 {
             self.time_to_converge = Some(t);
         }
-        if let Some((d, i, j)) = min_pair_distance(robots, &mut self.order) {
-            if self.min_inter.is_none_or(|(b, _, _)| d < b) {
-                self.min_inter = Some((d, i, j));
-            }
-        }
         if let Some(p) = target {
             let d = robots.iter().map(|q| (q - p).norm()).fold(f64::INFINITY, f64::min);
             self.min_target = Some(self.min_target.map_or(d, |b| b.min(d)));
         }
         self.peak_speed = self.peak_speed.max(speed_max);
+        if !pairwise {
+            return 0;
+        }
+        if let Some((d, i, j)) = min_pair_distance(robots, &mut self.order) {
+            if self.min_inter.is_none_or(|(b, _, _)| d < b) {
+                self.min_inter = Some((d, i, j));
+            }
+        }
         if let Some(c) = &mut self.comm {
             let present = |(i, j): (usize, usize)| (robots[i] - robots[j]).norm() < c.radius;
             if c.subgraph.is_none() {

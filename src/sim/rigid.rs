@@ -87,6 +87,7 @@ pub struct RigidWorld {
     target: Option<RigidBodyHandle>,
     params: VehicleParams,
     states: Vec<VehicleState>,
+    loop_constants: control::LoopConstants,
     target_radius: f64,
     dt: f64,
     steps: u64,
@@ -103,8 +104,9 @@ fn to_glam(v: &Vector3<f64>) -> Vector {
     Vector::new(v.x, v.y, v.z)
 }
 
+/// rapier keeps its rotations normalised, so no renormalisation here.
 fn quat_to_na(q: &Rotation) -> UnitQuaternion<f64> {
-    UnitQuaternion::new_normalize(Quaternion::new(q.w, q.x, q.y, q.z))
+    UnitQuaternion::new_unchecked(Quaternion::new(q.w, q.x, q.y, q.z))
 }
 
 impl RigidWorld {
@@ -162,6 +164,7 @@ impl RigidWorld {
             target,
             params: params.clone(),
             states: vec![VehicleState::hover(params, &level); robots.len()],
+            loop_constants: control::LoopConstants::new(params, cfg.dt),
             target_radius: cfg.target_radius,
             dt: cfg.dt,
             steps: 0,
@@ -185,6 +188,14 @@ impl RigidWorld {
             w.world.bodies[*h].add_force(Vector::new(0.0, 0.0, params.mass * GRAVITY), true);
         }
         w
+    }
+
+    /// Sets every robot's linear velocity (m/s, world), e.g. to give a bare
+    /// benchmark scene the motion of the controlled one.
+    pub fn set_robot_velocities(&mut self, v: &[Vector3<f64>]) {
+        for (h, v) in self.robots.iter().zip(v) {
+            self.world.bodies[*h].set_linvel(to_glam(v), true);
+        }
     }
 
     /// One rapier step and nothing else (pairs with [`Self::bare`]).
@@ -269,13 +280,14 @@ impl RigidWorld {
         for i in 0..self.robots.len() {
             let body = self.body_state(i);
             let cmd = vel_cmds.get(i).copied().unwrap_or_else(Vector3::zeros);
-            let w = control::wrench(&self.params, &mut self.states[i], &body, cmd, self.dt);
+            let w = control::wrench_with(&self.params, &self.loop_constants, &mut self.states[i], &body, cmd);
             let rb = &mut self.world.bodies[self.robots[i]];
             // User forces persist across rapier steps: clear, then set.
             rb.reset_forces(false);
             rb.reset_torques(false);
-            rb.add_force(to_glam(&w.force_w), true);
-            rb.add_torque(to_glam(&w.torque_w), true);
+            // No wake-up: drones are created with can_sleep(false).
+            rb.add_force(to_glam(&w.force_w), false);
+            rb.add_torque(to_glam(&w.torque_w), false);
         }
         if let (Some(h), Some(p)) = (self.target, target_next) {
             self.world.bodies[h].set_next_kinematic_translation(to_glam(&p));

@@ -188,7 +188,10 @@ pub fn run(scenario: &Scenario) -> RunResult {
         // Observe and record the state at t.
         let (gamma, kabsch) = ctl.min_cost(&pos, target_now);
         let speed = dynamics.peak_speed(&cmds, &mut velocities);
-        let overlaps = tracker.observe(t, &pos, target_now, gamma, &kabsch, speed);
+        // Pair metrics every step for the integrator; at control ticks for
+        // rigid robots, whose real touches the engine counts every step.
+        let pairwise = !rigid || control_tick || k == steps;
+        let overlaps = tracker.observe(t, &pos, target_now, gamma, &kabsch, speed, pairwise);
         if overlaps > 0 && new_contact.is_none() {
             let (a, b) = first_overlap(&pos, target_now, scenario);
             new_contact = Some((t, a, b));

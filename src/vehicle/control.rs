@@ -1,13 +1,17 @@
 //! Inner loops of one drone: velocity → acceleration → thrust and attitude →
 //! body torque → rotor thrusts → first-order rotor lag → wrench.
 //!
-//! Attitude law: quaternion PD with inertia scaling and gyroscopic
-//! feed-forward, τ_b = J·(Kp ⊙ e_b − Kd ⊙ ω_b) + ω_b × Jω_b, where e_b is the
-//! rotation vector of the error quaternion q_wbᵀ·q_des (shortest way round).
-//! Chosen over Lee–Leok–McClamroch's geometric SO(3) law because the tilt is
-//! capped well below 90°, where both behave the same, and in quaternion form
-//! the closed loop is per-axis linear (ω_n = √Kp, ζ = Kd / 2√Kp), so the
-//! gains in a vehicle file read directly as bandwidth and damping.
+//! Attitude law: PD on SO(3) with inertia scaling and gyroscopic
+//! feed-forward, τ_b = J·(Kp ⊙ e_b − Kd ⊙ ω_b) + ω_b × Jω_b, with the
+//! attitude error of Lee, Leok & McClamroch (2010),
+//! e_b = ½ (RᵀR_d − R_dᵀR)^∨ (their e_R with the sign turned to point toward
+//! R_d; |e_b| = sin θ for an error of angle θ about the same axis).
+//! Chosen because it is computed from rotation matrices with arithmetic
+//! only (no atan2 or quaternion extraction per drone per step, which
+//! dominated the inner-loop cost), it is smooth and globally defined on
+//! SO(3), and with the tilt capped well below 90° sin θ ≈ θ, so the closed
+//! loop is per-axis linear (ω_n = √Kp, ζ = Kd / 2√Kp) and the gains in a
+//! vehicle file read directly as bandwidth and damping.
 //!
 //! World frame: z up, gravity −z. All nalgebra f64.
 
@@ -57,8 +61,10 @@ pub struct VehicleState {
     pub rotors: RotorState,
     /// Heading held by the attitude loop (rad about world z).
     pub yaw_hold: f64,
-    /// Tilt of the last desired attitude (rad), for diagnostics.
-    pub tilt_cmd: f64,
+    /// (cos, sin, 0) of `yaw_hold`, so the per-step path needs no trigonometry.
+    pub heading_w: Vector3<f64>,
+    /// Last desired body z (unit, world), for diagnostics.
+    pub thrust_axis_cmd: Vector3<f64>,
 }
 
 impl VehicleState {
@@ -72,9 +78,41 @@ impl VehicleState {
                 actual: [f; 4],
             },
             yaw_hold: yaw_of(rot_wb),
-            tilt_cmd: 0.0,
+            heading_w: heading(yaw_of(rot_wb)),
+            thrust_axis_cmd: Vector3::z(),
         }
     }
+}
+
+/// Constants of the inner loops derived from the vehicle and the step, so
+/// that the per-step path is arithmetic only (no tan/exp/sqrt per drone).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LoopConstants {
+    tan_max_tilt: f64,
+    kp: Vector3<f64>,
+    kd: Vector3<f64>,
+    inertia: Vector3<f64>,
+    /// e^{−dt/τ} of the rotor lag.
+    rotor_decay: f64,
+    mixer: mixer::Mixer,
+}
+
+impl LoopConstants {
+    pub fn new(params: &VehicleParams, dt: f64) -> Self {
+        let yaw_ratio = (params.yaw_gain / params.attitude_gain).sqrt();
+        Self {
+            tan_max_tilt: params.max_tilt.tan(),
+            kp: Vector3::new(params.attitude_gain, params.attitude_gain, params.yaw_gain),
+            kd: Vector3::new(params.rate_gain, params.rate_gain, params.rate_gain * yaw_ratio),
+            inertia: Vector3::new(params.inertia.0, params.inertia.1, params.inertia.2),
+            rotor_decay: (-dt / params.rotor_time_constant).exp(),
+            mixer: mixer::Mixer::new(params.arm_length, params.rotor_torque_coefficient),
+        }
+    }
+}
+
+fn heading(yaw: f64) -> Vector3<f64> {
+    Vector3::new(yaw.cos(), yaw.sin(), 0.0)
 }
 
 /// Heading of body x projected on the world x–y plane (rad).
@@ -91,12 +129,21 @@ pub fn yaw_of(rot_wb: &UnitQuaternion<f64>) -> f64 {
 /// gravity and drag compensation, vertical floor, then tilt limit by
 /// shrinking the horizontal part (altitude first).
 pub fn desired_accel(params: &VehicleParams, vel_w: &Vector3<f64>, vel_cmd_w: &Vector3<f64>) -> Vector3<f64> {
+    accel_with(params, params.max_tilt.tan(), vel_w, vel_cmd_w)
+}
+
+fn accel_with(
+    params: &VehicleParams,
+    tan_max_tilt: f64,
+    vel_w: &Vector3<f64>,
+    vel_cmd_w: &Vector3<f64>,
+) -> Vector3<f64> {
     let mut a = params.velocity_gain * (vel_cmd_w - vel_w)
         + Vector3::new(0.0, 0.0, GRAVITY)
         + (params.drag_coefficient / params.mass) * vel_w;
     a.z = a.z.max(MIN_VERTICAL_ACCEL_FRACTION * GRAVITY);
-    let horiz = a.x.hypot(a.y);
-    let horiz_max = a.z * params.max_tilt.tan();
+    let horiz = (a.x * a.x + a.y * a.y).sqrt();
+    let horiz_max = a.z * tan_max_tilt;
     if horiz > horiz_max {
         let s = horiz_max / horiz;
         a.x *= s;
@@ -110,27 +157,37 @@ pub fn desired_accel(params: &VehicleParams, vel_w: &Vector3<f64>, vel_cmd_w: &V
 /// the tilt is limited below 90°). Built from the frame, not from a rotation
 /// arc, so there is no small-angle deadband.
 pub fn attitude_from_z_yaw(z_des: &Vector3<f64>, yaw: f64) -> UnitQuaternion<f64> {
-    let x_c = Vector3::new(yaw.cos(), yaw.sin(), 0.0);
-    let y_b = z_des.cross(&x_c).normalize();
-    let x_b = y_b.cross(z_des);
-    let m = Matrix3::from_columns(&[x_b, y_b, *z_des]);
+    attitude_from_z_heading(z_des, &heading(yaw))
+}
+
+/// As [`attitude_from_z_yaw`], with the heading given as the unit vector
+/// x_c = (cos ψ, sin ψ, 0).
+pub fn attitude_from_z_heading(z_des: &Vector3<f64>, x_c: &Vector3<f64>) -> UnitQuaternion<f64> {
+    let m = attitude_matrix(z_des, x_c);
     UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(m))
 }
 
-/// Body-frame attitude error (rad) taking `rot_wb` to `q_des`, shortest way.
+/// The desired attitude as a matrix with columns body x, y, z (world).
+pub fn attitude_matrix(z_des: &Vector3<f64>, x_c: &Vector3<f64>) -> Matrix3<f64> {
+    let y_b = z_des.cross(x_c).normalize();
+    let x_b = y_b.cross(z_des);
+    Matrix3::from_columns(&[x_b, y_b, *z_des])
+}
+
+/// Body-frame attitude error taking `rot_wb` toward `q_des`:
+/// e_b = ½ (RᵀR_d − R_dᵀR)^∨, i.e. sin θ times the body-frame axis of the
+/// error rotation RᵀR_d.
 pub fn attitude_error(rot_wb: &UnitQuaternion<f64>, q_des: &UnitQuaternion<f64>) -> Vector3<f64> {
-    let mut e = (rot_wb.inverse() * q_des).into_inner();
-    if e.w < 0.0 {
-        e = -e;
-    }
-    let v = e.vector();
-    let s = v.norm();
-    if s < 1e-12 {
-        // Small-angle limit of the rotation vector, 2·v.
-        2.0 * v.into_owned()
-    } else {
-        v * (2.0 * s.atan2(e.w) / s)
-    }
+    let r = rot_wb.to_rotation_matrix();
+    let r_d = q_des.to_rotation_matrix();
+    attitude_error_matrix(r.matrix(), r_d.matrix())
+}
+
+/// [`attitude_error`] on rotation matrices (the per-step path).
+pub fn attitude_error_matrix(r: &Matrix3<f64>, r_d: &Matrix3<f64>) -> Vector3<f64> {
+    let m = r.transpose() * r_d;
+    // ½ (M − Mᵀ)^∨ with vee(S) = (S₂₁, S₀₂, S₁₀).
+    0.5 * Vector3::new(m[(2, 1)] - m[(1, 2)], m[(0, 2)] - m[(2, 0)], m[(1, 0)] - m[(0, 1)])
 }
 
 /// One control step of duration `dt` (s): runs the inner loops from the
@@ -143,28 +200,37 @@ pub fn wrench(
     vel_cmd_w: Vector3<f64>,
     dt: f64,
 ) -> Wrench {
-    let a = desired_accel(params, &body.vel_w, &vel_cmd_w);
+    wrench_with(params, &LoopConstants::new(params, dt), state, body, vel_cmd_w)
+}
+
+/// [`wrench`] with the loop constants precomputed (the per-step path).
+pub fn wrench_with(
+    params: &VehicleParams,
+    k: &LoopConstants,
+    state: &mut VehicleState,
+    body: &BodyState,
+    vel_cmd_w: Vector3<f64>,
+) -> Wrench {
+    let a = accel_with(params, k.tan_max_tilt, &body.vel_w, &vel_cmd_w);
     let z_des = a.normalize();
-    state.tilt_cmd = z_des.z.clamp(-1.0, 1.0).acos();
-    let z_b = body.rot_wb * Vector3::z();
+    state.thrust_axis_cmd = z_des;
+    // One rotation matrix serves every frame change below.
+    let r = *body.rot_wb.to_rotation_matrix().matrix();
+    let z_b: Vector3<f64> = r.column(2).into();
     // Thrust projected on the current body axis (Lee et al.): while the drone
     // is still rotating, only the useful component is asked for.
     let f_min = 4.0 * params.rotor_thrust_min;
     let f_max = 4.0 * params.rotor_thrust_max;
     let thrust = (params.mass * a.dot(&z_b)).clamp(f_min, f_max);
 
-    let q_des = attitude_from_z_yaw(&z_des, state.yaw_hold);
-    let e_b = attitude_error(&body.rot_wb, &q_des);
-    let j = Vector3::new(params.inertia.0, params.inertia.1, params.inertia.2);
-    let yaw_ratio = (params.yaw_gain / params.attitude_gain).sqrt();
-    let kp = Vector3::new(params.attitude_gain, params.attitude_gain, params.yaw_gain);
-    let kd = Vector3::new(params.rate_gain, params.rate_gain, params.rate_gain * yaw_ratio);
+    let e_b = attitude_error_matrix(&r, &attitude_matrix(&z_des, &state.heading_w));
+    let j = k.inertia;
     let w = body.omega_b;
-    let ang_acc = kp.component_mul(&e_b) - kd.component_mul(&w);
+    let ang_acc = k.kp.component_mul(&e_b) - k.kd.component_mul(&w);
     let torque_b = j.component_mul(&ang_acc) + w.cross(&j.component_mul(&w));
 
-    let raw = mixer::mix(thrust, torque_b, params.arm_length, params.rotor_torque_coefficient);
-    let decay = (-dt / params.rotor_time_constant).exp();
+    let raw = k.mixer.mix(thrust, torque_b);
+    let decay = k.rotor_decay;
     let rotors = &mut state.rotors;
     for ((raw_i, cmd_i), act_i) in raw.iter().zip(&mut rotors.commanded).zip(&mut rotors.actual) {
         let cmd = raw_i.clamp(params.rotor_thrust_min, params.rotor_thrust_max);
@@ -172,10 +238,10 @@ pub fn wrench(
         // Exact zero-order-hold solution of ḟ = (cmd − f)/τ over dt.
         *act_i = cmd + (*act_i - cmd) * decay;
     }
-    let (t_act, tau_act_b) = mixer::wrench_of(&state.rotors.actual, params.arm_length, params.rotor_torque_coefficient);
+    let (t_act, tau_act_b) = k.mixer.wrench_of(&state.rotors.actual);
     Wrench {
-        force_w: body.rot_wb * Vector3::new(0.0, 0.0, t_act) - params.drag_coefficient * body.vel_w,
-        torque_w: body.rot_wb * tau_act_b,
+        force_w: z_b * t_act - params.drag_coefficient * body.vel_w,
+        torque_w: r * tau_act_b,
     }
 }
 
@@ -195,9 +261,14 @@ mod tests {
     }
 
     #[test]
-    fn error_is_shortest_rotation_vector() {
-        let q = UnitQuaternion::from_scaled_axis(Vector3::new(0.2, -0.1, 0.4));
+    fn error_is_sine_of_the_angle_about_the_error_axis() {
+        let phi = Vector3::new(0.2, -0.1, 0.4);
+        let q = UnitQuaternion::from_scaled_axis(phi);
         let e = attitude_error(&UnitQuaternion::identity(), &q);
-        assert_relative_eq!(e, Vector3::new(0.2, -0.1, 0.4), epsilon = 1e-12);
+        assert_relative_eq!(e, phi.normalize() * phi.norm().sin(), epsilon = 1e-12);
+        // Body frame: the same relative error from a rotated start.
+        let start = UnitQuaternion::from_scaled_axis(Vector3::new(-0.3, 0.5, 1.0));
+        let e2 = attitude_error(&start, &(start * q));
+        assert_relative_eq!(e2, e, epsilon = 1e-12);
     }
 }

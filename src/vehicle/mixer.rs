@@ -12,31 +12,63 @@ const X_SIGN: [f64; 4] = [1.0, -1.0, -1.0, 1.0];
 const Y_SIGN: [f64; 4] = [1.0, 1.0, -1.0, -1.0];
 const YAW_SIGN: [f64; 4] = [1.0, -1.0, 1.0, -1.0];
 
-/// Rotor thrusts (N) that produce collective thrust `thrust` (N) and body
-/// torque `torque_b` (N·m), before any clamping. Exact inverse of [`wrench_of`].
-pub fn mix(thrust: f64, torque_b: Vector3<f64>, arm_length: f64, k_torque: f64) -> [f64; 4] {
-    let d = arm_length / std::f64::consts::SQRT_2;
-    let mut f = [0.0; 4];
-    for (i, fi) in f.iter_mut().enumerate() {
-        *fi = thrust / 4.0 + Y_SIGN[i] * torque_b.x / (4.0 * d) - X_SIGN[i] * torque_b.y / (4.0 * d)
-            + YAW_SIGN[i] * torque_b.z / (4.0 * k_torque);
-    }
-    f
+/// Quad-X geometry with its divisions done once.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Mixer {
+    /// Rotor offset along body x and y (m): arm_length/√2.
+    d: f64,
+    k_torque: f64,
+    inv_4d: f64,
+    inv_4k: f64,
 }
 
-/// Collective thrust (N) and body torque (N·m) of four rotor thrusts (N).
-pub fn wrench_of(f: &[f64; 4], arm_length: f64, k_torque: f64) -> (f64, Vector3<f64>) {
-    let d = arm_length / std::f64::consts::SQRT_2;
-    let mut thrust = 0.0;
-    let mut tau = Vector3::zeros();
-    for i in 0..4 {
-        thrust += f[i];
-        // r × (0, 0, f) = (y f, −x f, 0), plus the reaction torque.
-        tau.x += Y_SIGN[i] * d * f[i];
-        tau.y -= X_SIGN[i] * d * f[i];
-        tau.z += YAW_SIGN[i] * k_torque * f[i];
+impl Mixer {
+    pub fn new(arm_length: f64, k_torque: f64) -> Self {
+        let d = arm_length / std::f64::consts::SQRT_2;
+        Self {
+            d,
+            k_torque,
+            inv_4d: 1.0 / (4.0 * d),
+            inv_4k: 1.0 / (4.0 * k_torque),
+        }
     }
-    (thrust, tau)
+
+    /// Rotor thrusts (N) that produce collective thrust `thrust` (N) and
+    /// body torque `torque_b` (N·m), before any clamping. Exact inverse of
+    /// [`Mixer::wrench_of`].
+    pub fn mix(&self, thrust: f64, torque_b: Vector3<f64>) -> [f64; 4] {
+        let mut f = [0.0; 4];
+        for (i, fi) in f.iter_mut().enumerate() {
+            *fi = thrust / 4.0
+                + (Y_SIGN[i] * torque_b.x - X_SIGN[i] * torque_b.y) * self.inv_4d
+                + YAW_SIGN[i] * torque_b.z * self.inv_4k;
+        }
+        f
+    }
+
+    /// Collective thrust (N) and body torque (N·m) of four rotor thrusts (N).
+    pub fn wrench_of(&self, f: &[f64; 4]) -> (f64, Vector3<f64>) {
+        let mut thrust = 0.0;
+        let mut tau = Vector3::zeros();
+        for i in 0..4 {
+            thrust += f[i];
+            // r × (0, 0, f) = (y f, −x f, 0), plus the reaction torque.
+            tau.x += Y_SIGN[i] * self.d * f[i];
+            tau.y -= X_SIGN[i] * self.d * f[i];
+            tau.z += YAW_SIGN[i] * self.k_torque * f[i];
+        }
+        (thrust, tau)
+    }
+}
+
+/// [`Mixer::mix`] for one-off use.
+pub fn mix(thrust: f64, torque_b: Vector3<f64>, arm_length: f64, k_torque: f64) -> [f64; 4] {
+    Mixer::new(arm_length, k_torque).mix(thrust, torque_b)
+}
+
+/// [`Mixer::wrench_of`] for one-off use.
+pub fn wrench_of(f: &[f64; 4], arm_length: f64, k_torque: f64) -> (f64, Vector3<f64>) {
+    Mixer::new(arm_length, k_torque).wrench_of(f)
 }
 
 #[cfg(test)]

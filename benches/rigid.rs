@@ -1,0 +1,94 @@
+//! Rigid-body speed: the full pipeline (enclosing controller at 100 Hz,
+//! vehicle model, rapier, contact counting, metrics and recording) against
+//! the same scene as bare rapier bodies (same bodies and colliders, no
+//! controller or vehicle model), for N = 6, 64, 512 drones at dt = 1 ms.
+//! Throughput is drone-steps per second; real-time factor = simulated
+//! seconds / wall seconds = STEPS·dt / time.
+
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
+use dronesim::control::enclosing::{Controller, Measurement};
+use dronesim::scenario::{DynamicsSpec, Scenario};
+use dronesim::sim::rigid::{RigidConfig, RigidWorld};
+use dronesim::sim::run::run;
+use nalgebra::Vector3;
+use std::hint::black_box;
+use std::path::Path;
+
+/// Physics steps per measured iteration (0.2 s simulated).
+const STEPS: usize = 200;
+
+/// N crazyflies starting in a box, enclosing a target at the origin in a
+/// cubic lattice of 1 m spacing (n = side³) or the octahedron (n = 6).
+fn scene(n: usize) -> Scenario {
+    let formation = if n == 6 {
+        "Octahedron(radius: 1.0)".to_string()
+    } else {
+        let side = (n as f64).cbrt().round() as usize;
+        assert_eq!(side * side * side, n);
+        let h = (side as f64 - 1.0) / 2.0;
+        let mut v = Vec::new();
+        for i in 0..side {
+            for j in 0..side {
+                for k in 0..side {
+                    v.push(format!("({}, {}, {})", i as f64 - h, j as f64 - h, k as f64 - h));
+                }
+            }
+        }
+        format!("Offsets([{}])", v.join(", "))
+    };
+    let half = (n as f64).cbrt() * 1.5;
+    let src = format!(
+        "(name: \"bench{n}\", duration: {}, dt: 0.001, dynamics: Rigid(vehicle: \"vehicles/crazyflie.ron\"),
+          formation: {formation}, target: Static((0.0, 0.0, 0.0)),
+          robots: Random(count: {n}, seed: 7, center: (0.0, 0.0, 0.0), half_extent: ({half}, {half}, {half})))",
+        STEPS as f64 * 1e-3
+    );
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    Scenario::from_source(&root.join("bench.ron"), &src).expect("bench scene is valid")
+}
+
+fn rigid(c: &mut Criterion) {
+    let mut group = c.benchmark_group("rigid");
+    group.sample_size(10);
+    for n in [6usize, 64, 512] {
+        let s = scene(n);
+        let DynamicsSpec::Rigid { vehicle, .. } = &s.dynamics else {
+            unreachable!()
+        };
+        let cfg = RigidConfig {
+            dt: s.dt,
+            target_radius: s.target_radius,
+            prediction_distance: None,
+        };
+        // The bare bodies fly at the enclosing law's initial velocities, so
+        // the engine sees a moving swarm (broad phase and BVH refits) as in
+        // the controlled run, not a static one.
+        let mut v0 = vec![Vector3::zeros(); n];
+        Controller::new(s.controller.clone(), s.law, s.offsets.clone()).commands(
+            &Measurement {
+                robots: &s.robots,
+                target: s.target.position(0.0),
+                target_velocity: None,
+            },
+            &mut v0,
+        );
+        group.throughput(Throughput::Elements((n * STEPS) as u64));
+        group.bench_with_input(BenchmarkId::new("dronesim", n), &n, |b, _| {
+            b.iter(|| black_box(run(&s)))
+        });
+        group.bench_with_input(BenchmarkId::new("bare_rapier", n), &n, |b, _| {
+            b.iter(|| {
+                let mut w = RigidWorld::bare(vehicle, &s.robots, s.target.position(0.0), &cfg);
+                w.set_robot_velocities(&v0);
+                for _ in 0..STEPS {
+                    w.step_physics_only();
+                }
+                black_box(w.len())
+            })
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, rigid);
+criterion_main!(benches);
