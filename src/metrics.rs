@@ -121,6 +121,22 @@ pub struct Summary {
     pub contacts: Option<Contacts>,
 }
 
+/// What the tracker sees at one instant.
+#[derive(Debug, Clone, Copy)]
+pub struct Instant<'a> {
+    pub t: f64,
+    pub robots: &'a [Vector3<f64>],
+    pub target: Option<Vector3<f64>>,
+    /// Cost (2) now, with its minimising rotation.
+    pub gamma: f64,
+    pub rotation: &'a Kabsch,
+    /// Largest robot speed now (m/s).
+    pub speed_max: f64,
+    /// Whether to evaluate the O(N log N) pair metrics (min separation,
+    /// connectivity, overlaps) at this instant.
+    pub pairwise: bool,
+}
+
 /// Accumulates metrics step by step.
 pub struct Tracker {
     gamma0: Option<f64>,
@@ -202,20 +218,18 @@ impl Tracker {
         }
     }
 
-    /// Observes one instant. `speed_max` is the largest robot speed now.
-    /// `pairwise` says whether to evaluate the O(N log N) pair metrics
-    /// (min separation, connectivity, overlaps) at this instant.
-    /// Returns the new overlaps that began at this instant (Integrator).
-    pub fn observe(
-        &mut self,
-        t: f64,
-        robots: &[Vector3<f64>],
-        target: Option<Vector3<f64>>,
-        gamma: f64,
-        rotation: &Kabsch,
-        speed_max: f64,
-        pairwise: bool,
-    ) -> usize {
+    /// Observes one instant. Returns the number of overlaps that began at
+    /// this instant (Integrator).
+    pub fn observe(&mut self, s: &Instant) -> usize {
+        let Instant {
+            t,
+            robots,
+            target,
+            gamma,
+            rotation,
+            speed_max,
+            pairwise,
+        } = *s;
         let gamma0 = *self.gamma0.get_or_insert(gamma);
         if self.rotation0.is_none() {
             self.rotation0 = Some(RotationSummary::from_kabsch(rotation));

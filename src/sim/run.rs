@@ -4,7 +4,7 @@
 //! the dynamics. A run always ends with a value ([`Outcome`]), never a panic.
 
 use crate::control::enclosing::{Controller, Measurement};
-use crate::metrics::{record_contact, Agent, Contacts, Summary, Tracker};
+use crate::metrics::{record_contact, Agent, Contacts, Instant, Summary, Tracker};
 use crate::record::{RobotAttitude, Row, Trajectory};
 use crate::scenario::{DynamicsSpec, Scenario};
 use crate::sim::integrator::{hold_step, Rk4};
@@ -191,7 +191,15 @@ pub fn run(scenario: &Scenario) -> RunResult {
         // Pair metrics every step for the integrator; at control ticks for
         // rigid robots, whose real touches the engine counts every step.
         let pairwise = !rigid || control_tick || k == steps;
-        let overlaps = tracker.observe(t, &pos, target_now, gamma, &kabsch, speed, pairwise);
+        let overlaps = tracker.observe(&Instant {
+            t,
+            robots: &pos,
+            target: target_now,
+            gamma,
+            rotation: &kabsch,
+            speed_max: speed,
+            pairwise,
+        });
         if overlaps > 0 && new_contact.is_none() {
             let (a, b) = first_overlap(&pos, target_now, scenario);
             new_contact = Some((t, a, b));
