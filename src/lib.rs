@@ -9,6 +9,7 @@ pub mod cli;
 pub mod config;
 pub mod control;
 pub mod error;
+pub mod expect;
 pub mod formation;
 pub mod geometry;
 pub mod metrics;
@@ -18,3 +19,11 @@ pub mod scenario;
 pub mod sim;
 pub mod target;
 pub mod vehicle;
+
+/// Runs a scenario and checks its expectations: what `dronesim WORLD.ron`
+/// does before writing the outputs.
+pub fn simulate(scenario: &scenario::Scenario) -> sim::run::RunResult {
+    let mut result = sim::run::run(scenario);
+    result.summary.expectations = expect::evaluate(&scenario.expect, &result);
+    result
+}

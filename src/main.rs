@@ -6,7 +6,6 @@ use dronesim::cli::{Cli, Command, RecordExtra, RunArgs};
 use dronesim::error::InputError;
 use dronesim::output;
 use dronesim::scenario::Scenario;
-use dronesim::sim::run::run;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -56,7 +55,7 @@ fn run_world(args: RunArgs) -> ExitCode {
         Ok(s) => s,
         Err(e) => return bad_input(&e),
     };
-    let result = run(&scenario);
+    let result = dronesim::simulate(&scenario);
     let dir = args.out.unwrap_or_else(|| PathBuf::from("out").join(&scenario.name));
     let written = match output::write_all(&dir, &result) {
         Ok(w) => w,
@@ -71,11 +70,18 @@ fn run_world(args: RunArgs) -> ExitCode {
             println!("  wrote {}", p.display());
         }
     }
-    match result.outcome.message() {
-        Some(msg) => {
-            eprintln!("error: run failed: {msg}");
-            ExitCode::from(EXIT_FAILED_RUN)
-        }
-        None => ExitCode::SUCCESS,
+    let mut failed = false;
+    if let Some(msg) = result.outcome.message() {
+        eprintln!("error: run failed: {msg}");
+        failed = true;
+    }
+    for v in result.summary.expectations.iter().filter(|v| !v.passed) {
+        eprintln!("error: expectation `{}` failed: {}", v.name, v.detail);
+        failed = true;
+    }
+    if failed {
+        ExitCode::from(EXIT_FAILED_RUN)
+    } else {
+        ExitCode::SUCCESS
     }
 }

@@ -119,6 +119,12 @@ pub struct Summary {
     pub rotation_initial: RotationSummary,
     pub connectivity: Option<Connectivity>,
     pub contacts: Option<Contacts>,
+    /// FNV-1a (64-bit, hex) over the bits of every recorded row (t, target,
+    /// robots, γ, and attitude columns when recorded): equal hashes mean
+    /// bit-identical trajectories.
+    pub trajectory_hash: String,
+    /// Scenario assertions and their verdicts (empty when none are set).
+    pub expectations: Vec<crate::expect::Verdict>,
 }
 
 /// What the tracker sees at one instant.
@@ -345,6 +351,8 @@ impl Tracker {
                 lost_desired_edges: c.lost.into_iter().collect(),
             }),
             contacts: contacts.or(self.overlap.map(|o| o.log)),
+            trajectory_hash: String::new(),
+            expectations: Vec::new(),
         }
     }
 }

@@ -116,6 +116,15 @@ pub fn format_summary(s: &Summary) -> String {
             }
         );
     }
+    for v in &s.expectations {
+        let _ = writeln!(
+            o,
+            "  expect {:<26} {}: {}",
+            v.name,
+            if v.passed { "ok" } else { "FAILED" },
+            v.detail
+        );
+    }
     if let Some(c) = &s.contacts {
         let first = c.first_contact_time.map_or("-".into(), |t| format!("{t:.3} s"));
         let _ = writeln!(

@@ -9,6 +9,7 @@
 
 use nalgebra::{Matrix3, Vector3};
 use std::fmt::Write as _;
+use std::hash::Hasher as _;
 
 /// Attitude-level state of one rigid robot at one instant.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -41,6 +42,28 @@ pub struct Trajectory {
 }
 
 impl Trajectory {
+    /// FNV-1a over the little-endian bits of every recorded value, so the
+    /// hash is the same on every platform for the same numbers.
+    pub fn state_hash(&self) -> u64 {
+        let mut h = fnv::FnvHasher::default();
+        let mut put = |x: f64| h.write(&x.to_bits().to_le_bytes());
+        for row in &self.rows {
+            put(row.t);
+            row.target.iter().flat_map(|p| p.iter()).for_each(|x| put(*x));
+            row.robots.iter().flat_map(|p| p.iter()).for_each(|x| put(*x));
+            put(row.gamma);
+            for a in row.attitude.iter().flatten() {
+                a.quaternion
+                    .iter()
+                    .chain(a.omega_b.iter())
+                    .chain(&a.rotor_thrusts)
+                    .chain(a.vel_cmd.iter())
+                    .for_each(|x| put(*x));
+            }
+        }
+        h.finish()
+    }
+
     pub fn to_csv(&self) -> String {
         let mut s = String::new();
         let Some(first) = self.rows.first() else { return s };

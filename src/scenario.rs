@@ -4,6 +4,7 @@
 use crate::config::world::*;
 use crate::control::enclosing::{ControllerParams, Frames, Law};
 use crate::error::{locate_field, parse_ron, InputError};
+use crate::expect::Expectations;
 use crate::formation::Shape;
 use crate::target::TargetMotion;
 use crate::vehicle::params::{load_vehicle, VehicleParams};
@@ -58,6 +59,7 @@ pub struct Scenario {
     /// (std in m, seed) of sensing noise, when on.
     pub sensing_noise: Option<(f64, u64)>,
     pub stop_on_collision: bool,
+    pub expect: Expectations,
 }
 
 impl Scenario {
@@ -249,6 +251,7 @@ impl Validator<'_> {
                 "remove it or switch to rigid dynamics",
             ));
         }
+        let expect = self.expectations(&f.expect, robot_radius.is_some(), target.exists())?;
         Ok(Scenario {
             name: f.name.clone(),
             duration,
@@ -267,6 +270,51 @@ impl Validator<'_> {
             comm_radius,
             sensing_noise: (noise > 0.0).then_some((noise, f.sensing.seed)),
             stop_on_collision: f.stop_on_collision,
+            expect,
+        })
+    }
+
+    fn expectations(&self, e: &ExpectFile, has_radius: bool, has_target: bool) -> Result<Expectations, InputError> {
+        let check = |name: &str, v: Option<f64>, allow_zero: bool| -> Result<Option<f64>, InputError> {
+            match v {
+                Some(x) if !(x.is_finite() && (x > 0.0 || (allow_zero && x == 0.0))) => Err(self.err(
+                    &["expect", name],
+                    format!(
+                        "`expect.{name}` must be a finite number {} 0, got {x}",
+                        if allow_zero { "≥" } else { ">" }
+                    ),
+                    "fix the value or remove the expectation",
+                )),
+                _ => Ok(v),
+            }
+        };
+        if e.no_contacts && !has_radius {
+            return Err(self.err(
+                &["expect", "no_contacts"],
+                "`expect.no_contacts` needs a robot size: set `robot_radius` (Integrator) or use rigid dynamics".into(),
+                "add e.g. `robot_radius: 0.05`",
+            ));
+        }
+        let needs_target = |name: &str, v: Option<f64>| -> Result<(), InputError> {
+            if v.is_some() && !has_target {
+                return Err(self.err(
+                    &["expect", name],
+                    format!("`expect.{name}` needs a target, but `target: None`"),
+                    "remove it",
+                ));
+            }
+            Ok(())
+        };
+        needs_target("min_target_distance_above", e.min_target_distance_above)?;
+        needs_target("target_inside_hull_after", e.target_inside_hull_after)?;
+        Ok(Expectations {
+            converged_by: check("converged_by", e.converged_by, true)?,
+            final_gamma_ratio_below: check("final_gamma_ratio_below", e.final_gamma_ratio_below, false)?,
+            min_separation_above: check("min_separation_above", e.min_separation_above, true)?,
+            min_target_distance_above: check("min_target_distance_above", e.min_target_distance_above, true)?,
+            no_contacts: e.no_contacts,
+            target_inside_hull_after: check("target_inside_hull_after", e.target_inside_hull_after, true)?,
+            max_peak_speed: check("max_peak_speed", e.max_peak_speed, false)?,
         })
     }
 

@@ -39,6 +39,9 @@ pub struct WorldFile {
     /// closer than 2r (Integrator with `robot_radius`).
     #[serde(default)]
     pub stop_on_collision: bool,
+    /// Scenario assertions checked after the run (exit 1 if one fails).
+    #[serde(default)]
+    pub expect: ExpectFile,
     /// m, robot sphere radius for the Integrator (Rigid takes it from the
     /// vehicle file); used for overlap counting and prediction.
     #[serde(default)]
@@ -186,4 +189,33 @@ pub struct SensingFile {
     pub noise_std: f64,
     #[serde(default)]
     pub seed: u64,
+}
+
+/// Scenario assertions: every field is optional; unset ones are not checked.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ExpectFile {
+    /// s: γ < 1e-6 γ₀ at or before this time.
+    #[serde(default)]
+    pub converged_by: Option<f64>,
+    /// γ_final / γ₀ at most this.
+    #[serde(default)]
+    pub final_gamma_ratio_below: Option<f64>,
+    /// m: the smallest robot–robot distance stays above this (e.g. 2r).
+    #[serde(default)]
+    pub min_separation_above: Option<f64>,
+    /// m: the smallest robot–target distance stays above this.
+    #[serde(default)]
+    pub min_target_distance_above: Option<f64>,
+    /// No robot–robot or robot–target contact (engine contacts for Rigid,
+    /// sphere overlaps for Integrator with `robot_radius`).
+    #[serde(default)]
+    pub no_contacts: bool,
+    /// s: from this time on, the target is inside the robots' convex hull
+    /// at every recorded row.
+    #[serde(default)]
+    pub target_inside_hull_after: Option<f64>,
+    /// m/s: peak robot speed at most this.
+    #[serde(default)]
+    pub max_peak_speed: Option<f64>,
 }

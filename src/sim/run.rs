@@ -268,7 +268,7 @@ pub fn run(scenario: &Scenario) -> RunResult {
     }
 
     let simulated_time = trajectory.rows.last().map_or(0.0, |r| r.t);
-    let summary = tracker.finish(
+    let mut summary = tracker.finish(
         &scenario.name,
         dynamics.label(),
         n,
@@ -278,6 +278,7 @@ pub fn run(scenario: &Scenario) -> RunResult {
         2.0 * ctl.relative_rate(),
         engine_contacts,
     );
+    summary.trajectory_hash = format!("{:016x}", trajectory.state_hash());
     RunResult {
         outcome,
         summary,

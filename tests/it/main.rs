@@ -2,7 +2,10 @@
 
 mod cli;
 mod common;
+mod determinism;
+mod golden;
 mod inputs;
 mod paper;
 mod rigid;
+mod sanity;
 mod worlds;

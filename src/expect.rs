@@ -1,0 +1,112 @@
+//! Scenario assertions (`expect: (...)` in a world file), checked against a
+//! finished run: this is how a user's CI gates on a world
+//! (`dronesim worlds/my_case.ron` exits 1 when one fails).
+
+use crate::geometry::inside_convex_hull;
+use crate::sim::run::RunResult;
+use serde::Serialize;
+
+/// Validated expectations; `None`/`false` fields are not checked.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Expectations {
+    pub converged_by: Option<f64>,
+    pub final_gamma_ratio_below: Option<f64>,
+    pub min_separation_above: Option<f64>,
+    pub min_target_distance_above: Option<f64>,
+    pub no_contacts: bool,
+    pub target_inside_hull_after: Option<f64>,
+    pub max_peak_speed: Option<f64>,
+}
+
+impl Expectations {
+    pub fn is_empty(&self) -> bool {
+        *self == Self::default()
+    }
+}
+
+/// One checked expectation.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Verdict {
+    /// The world-file field name.
+    pub name: &'static str,
+    pub passed: bool,
+    /// What was required and what was measured.
+    pub detail: String,
+}
+
+/// Checks every set expectation against the run.
+pub fn evaluate(e: &Expectations, r: &RunResult) -> Vec<Verdict> {
+    let s = &r.summary;
+    let mut out = Vec::new();
+    let mut push = |name, passed, detail: String| out.push(Verdict { name, passed, detail });
+    if let Some(t) = e.converged_by {
+        let detail = match s.time_to_converge {
+            Some(tc) => format!("converge (γ < 1e-6 γ₀) by {t} s: converged at {tc} s"),
+            None => format!(
+                "converge (γ < 1e-6 γ₀) by {t} s: did not converge in {} s",
+                s.simulated_time
+            ),
+        };
+        push("converged_by", s.time_to_converge.is_some_and(|tc| tc <= t), detail);
+    }
+    if let Some(ratio) = e.final_gamma_ratio_below {
+        let got = if s.gamma_initial > 0.0 {
+            s.gamma_final / s.gamma_initial
+        } else {
+            0.0
+        };
+        push(
+            "final_gamma_ratio_below",
+            got <= ratio,
+            format!("γ_final/γ₀ ≤ {ratio}: got {got:e}"),
+        );
+    }
+    if let Some(d) = e.min_separation_above {
+        let got = s.min_inter_robot_distance.unwrap_or(f64::INFINITY);
+        push(
+            "min_separation_above",
+            got > d,
+            format!("min robot–robot distance > {d} m: got {got} m"),
+        );
+    }
+    if let Some(d) = e.min_target_distance_above {
+        let got = s.min_robot_target_distance.unwrap_or(f64::INFINITY);
+        push(
+            "min_target_distance_above",
+            got > d,
+            format!("min robot–target distance > {d} m: got {got} m"),
+        );
+    }
+    if e.no_contacts {
+        let (rr, rt) = s.contacts.as_ref().map_or((0, 0), |c| (c.robot_robot, c.robot_target));
+        push(
+            "no_contacts",
+            rr + rt == 0,
+            format!("no contacts: got {rr} robot–robot and {rt} robot–target"),
+        );
+    }
+    if let Some(t) = e.target_inside_hull_after {
+        let outside = r
+            .trajectory
+            .rows
+            .iter()
+            .filter(|row| row.t >= t)
+            .find(|row| row.target.is_some_and(|p| !inside_convex_hull(&row.robots, &p, 0.0)));
+        let detail = match outside {
+            Some(row) => format!(
+                "target inside the robots' convex hull from {t} s: outside at t = {} s",
+                row.t
+            ),
+            None => format!("target inside the robots' convex hull from {t} s: inside at every recorded row"),
+        };
+        push("target_inside_hull_after", outside.is_none(), detail);
+    }
+    if let Some(v) = e.max_peak_speed {
+        push(
+            "max_peak_speed",
+            s.peak_speed <= v,
+            format!("peak speed ≤ {v} m/s: got {} m/s", s.peak_speed),
+        );
+    }
+    out
+}
