@@ -5,6 +5,8 @@
 //! [`scenario::Scenario`] → [`control`] → dynamics ([`sim`]: integrator or
 //! rapier) → [`record`] and [`metrics`] → [`output`] files.
 
+pub mod avoidance;
+pub mod bench;
 pub mod cli;
 pub mod config;
 pub mod control;

@@ -1,6 +1,7 @@
 //! Run metrics, gathered while the run goes and turned into the
 //! [`Summary`] that is printed and written as `summary.json`.
 
+use crate::avoidance::modulate::AvoidanceSummary;
 use crate::control::kabsch::Kabsch;
 use crate::geometry::{min_pair_distance, pairs_within};
 use nalgebra::{Rotation3, UnitQuaternion, Vector3};
@@ -119,6 +120,10 @@ pub struct Summary {
     pub rotation_initial: RotationSummary,
     pub connectivity: Option<Connectivity>,
     pub contacts: Option<Contacts>,
+    /// Encounters predicted by (20) at control updates (see `avoidance`);
+    /// `None` when no robot radius is known.
+    pub predicted_collisions: Option<usize>,
+    pub avoidance: Option<AvoidanceSummary>,
 }
 
 /// Accumulates metrics step by step.
@@ -325,6 +330,8 @@ impl Tracker {
                 lost_desired_edges: c.lost.into_iter().collect(),
             }),
             contacts: contacts.or(self.overlap.map(|o| o.log)),
+            predicted_collisions: None,
+            avoidance: None,
         }
     }
 }

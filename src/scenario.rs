@@ -1,6 +1,8 @@
 //! World file → validated [`Scenario`]: SI units, every default resolved,
 //! random starts drawn. Every rejection points at the offending field.
 
+use crate::avoidance::cbf::CbfParams;
+use crate::avoidance::modulate::{GainModulation, Strategy, YieldPolicy};
 use crate::config::world::*;
 use crate::control::enclosing::{ControllerParams, Frames, Law};
 use crate::error::{locate_field, parse_ron, InputError};
@@ -58,6 +60,8 @@ pub struct Scenario {
     /// (std in m, seed) of sensing noise, when on.
     pub sensing_noise: Option<(f64, u64)>,
     pub stop_on_collision: bool,
+    /// Collision avoidance; anything but `None` implies `robot_radius` is set.
+    pub avoidance: Strategy,
 }
 
 impl Scenario {
@@ -249,6 +253,7 @@ impl Validator<'_> {
                 "remove it or switch to rigid dynamics",
             ));
         }
+        let avoidance = self.avoidance(&f.avoidance, robot_radius.is_some(), control_stride.is_some())?;
         Ok(Scenario {
             name: f.name.clone(),
             duration,
@@ -267,7 +272,71 @@ impl Validator<'_> {
             comm_radius,
             sensing_noise: (noise > 0.0).then_some((noise, f.sensing.seed)),
             stop_on_collision: f.stop_on_collision,
+            avoidance,
         })
+    }
+
+    fn avoidance(&self, a: &AvoidanceFile, has_radius: bool, sampled: bool) -> Result<Strategy, InputError> {
+        let strategy = match *a {
+            AvoidanceFile::None => return Ok(Strategy::None),
+            AvoidanceFile::GainModulation {
+                factor,
+                hold,
+                margin,
+                yield_policy,
+                sidestep,
+            } => Strategy::GainModulation(GainModulation {
+                factor: self.positive(&["avoidance", "factor"], "avoidance.factor", "(a multiplier)", factor)?,
+                hold: self.non_negative(&["avoidance", "hold"], "avoidance.hold", "s", hold)?,
+                margin: self.non_negative(&["avoidance", "margin"], "avoidance.margin", "m", margin)?,
+                yield_policy: match yield_policy {
+                    YieldPolicyFile::Both => YieldPolicy::Both,
+                    YieldPolicyFile::HigherIndex => YieldPolicy::HigherIndex,
+                },
+                sidestep: self.non_negative(
+                    &["avoidance", "sidestep"],
+                    "avoidance.sidestep",
+                    "(dimensionless)",
+                    sidestep,
+                )?,
+            }),
+            AvoidanceFile::Cbf { gamma, margin } => {
+                if !sampled {
+                    return Err(self.err(
+                        &["avoidance"],
+                        "the Cbf safety filter needs a sampled controller, but `control_rate` is unset (continuous RK4 control)".into(),
+                        "set e.g. `control_rate: 100.0`",
+                    ));
+                }
+                Strategy::Cbf(CbfParams {
+                    gamma: self.positive(&["avoidance", "gamma"], "avoidance.gamma", "1/s", gamma)?,
+                    margin: self.non_negative(&["avoidance", "margin"], "avoidance.margin", "m", margin)?,
+                })
+            }
+        };
+        if !has_radius {
+            return Err(self.err(
+                &["avoidance"],
+                format!(
+                    "`avoidance: {}` needs the robots' radius, but `robot_radius` is unset",
+                    strategy.label()
+                ),
+                "set `robot_radius` (m) for Integrator dynamics",
+            ));
+        }
+        Ok(strategy)
+    }
+
+    fn non_negative(&self, field: &[&str], name: &str, unit: &str, v: f64) -> Result<f64, InputError> {
+        if v.is_finite() && v >= 0.0 {
+            Ok(v)
+        } else {
+            Err(self.err(
+                field,
+                format!("`{name}` must be a finite number ≥ 0 {unit}, got {v}"),
+                "set a value ≥ 0",
+            ))
+        }
     }
 
     /// A period as a whole number of steps.

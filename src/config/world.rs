@@ -43,6 +43,74 @@ pub struct WorldFile {
     /// vehicle file); used for overlap counting and prediction.
     #[serde(default)]
     pub robot_radius: Option<f64>,
+    /// Collision avoidance (needs a robot radius: `robot_radius` for the
+    /// Integrator, the vehicle's `radius` for Rigid).
+    #[serde(default)]
+    pub avoidance: AvoidanceFile,
+}
+
+/// `avoidance:` — see `avoidance::modulate` for what each strategy does.
+/// Every field may be left out; defaults are the `DEFAULT_*` constants of
+/// `avoidance::modulate` and `avoidance::cbf`.
+#[derive(Debug, Clone, Copy, Default, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub enum AvoidanceFile {
+    #[default]
+    None,
+    GainModulation {
+        /// × nominal gain for the yielding robot (default 0.25).
+        #[serde(default = "default_factor")]
+        factor: f64,
+        /// s after the last prediction (default 0.5).
+        #[serde(default = "default_hold")]
+        hold: f64,
+        /// m added to the contact distance (default 0.05).
+        #[serde(default = "default_margin")]
+        margin: f64,
+        /// `Both` (default) or `HigherIndex`.
+        #[serde(default)]
+        yield_policy: YieldPolicyFile,
+        /// λ of the skew gain K (I + λ[n]×) (default 0: the paper's plain version).
+        #[serde(default)]
+        sidestep: f64,
+    },
+    /// Control-barrier-function safety filter (Wang, Ames & Egerstedt 2017).
+    Cbf {
+        /// 1/s, α(h) = γ h (default 1.0).
+        #[serde(default = "default_cbf_gamma")]
+        gamma: f64,
+        /// m added to the safety distance (default 0.05).
+        #[serde(default = "default_cbf_margin")]
+        margin: f64,
+    },
+}
+
+#[derive(Debug, Clone, Copy, Default, Deserialize, PartialEq, Eq)]
+#[serde(deny_unknown_fields)]
+pub enum YieldPolicyFile {
+    #[default]
+    Both,
+    HigherIndex,
+}
+
+pub fn default_factor() -> f64 {
+    crate::avoidance::modulate::DEFAULT_FACTOR
+}
+
+pub fn default_hold() -> f64 {
+    crate::avoidance::modulate::DEFAULT_HOLD
+}
+
+pub fn default_margin() -> f64 {
+    crate::avoidance::modulate::DEFAULT_MARGIN
+}
+
+pub fn default_cbf_gamma() -> f64 {
+    crate::avoidance::cbf::DEFAULT_CBF_GAMMA
+}
+
+pub fn default_cbf_margin() -> f64 {
+    crate::avoidance::cbf::DEFAULT_CBF_MARGIN
 }
 
 pub fn default_dt() -> f64 {

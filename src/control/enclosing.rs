@@ -70,6 +70,10 @@ pub struct Controller {
     /// for law (6)), centred on their centroid: the rows of C_o.
     desired_centred: Vec<Vector3<f64>>,
     gains: Vec<f64>,
+    /// ω_i per robot (dimensionless): the law term becomes
+    /// K_i (I + [ω_i]×)(q_N − q_i + R c_i); zero unless collision avoidance
+    /// sidesteps (see `avoidance::modulate`).
+    skews: Vec<Vector3<f64>>,
     frame_rotations: Vec<Matrix3<f64>>,
     scratch: Vec<Vector3<f64>>,
 }
@@ -89,6 +93,7 @@ impl Controller {
         };
         Self {
             gains: vec![params.gain; n],
+            skews: vec![Vector3::zeros(); n],
             params,
             law,
             offsets,
@@ -121,6 +126,18 @@ impl Controller {
 
     pub fn gains_mut(&mut self) -> &mut [f64] {
         &mut self.gains
+    }
+
+    /// Per-robot skew vectors ω_i (common frame): the gain matrix is
+    /// K_i (I + [ω_i]×). Its symmetric part K_i I is positive definite, so
+    /// for a constant R each robot's error still decays as e^{−K_i t}, now
+    /// turning about ω_i as it shrinks.
+    pub fn skews(&self) -> &[Vector3<f64>] {
+        &self.skews
+    }
+
+    pub fn skews_mut(&mut self) -> &mut [Vector3<f64>] {
+        &mut self.skews
     }
 
     /// The frame rotations P_i (empty in `Global` mode).
@@ -202,7 +219,7 @@ impl Controller {
         if self.frame_rotations.is_empty() {
             let k = self.rotation(m.robots, target);
             for (i, u) in out.iter_mut().enumerate() {
-                *u = self.command_in_frame(i, m.robots, target, m.target_velocity, &k.rotation);
+                *u = self.command_in_frame(i, m.robots, target, m.target_velocity, &k.rotation, self.skews[i]);
             }
             return k;
         }
@@ -216,7 +233,7 @@ impl Controller {
             let target_local = target.map(|q| p * (q - qi));
             let vel_local = m.target_velocity.map(|v| p * v);
             let k = self.rotation(&local, target_local);
-            let u_local = self.command_in_frame(i, &local, target_local, vel_local, &k.rotation);
+            let u_local = self.command_in_frame(i, &local, target_local, vel_local, &k.rotation, p * self.skews[i]);
             *u = p.transpose() * u_local;
             if i == 0 {
                 reported = Some(Kabsch {
@@ -237,6 +254,7 @@ impl Controller {
         target: Option<Vector3<f64>>,
         target_velocity: Option<Vector3<f64>>,
         r: &Matrix3<f64>,
+        skew: Vector3<f64>,
     ) -> Vector3<f64> {
         let k = self.gains[i];
         let qi = robots[i];
@@ -252,6 +270,9 @@ impl Controller {
                 k * m * ((q_mean - qi) - r * (c_mean - ci))
             }
         };
+        if skew != Vector3::zeros() {
+            u += skew.cross(&u);
+        }
         if self.params.cyclic_pursuit != 0.0 {
             let next = robots[(i + 1) % robots.len()];
             u += self.params.cyclic_pursuit * (next - qi);

@@ -3,6 +3,7 @@
 //! measure and compute commands → record and observe metrics → advance
 //! the dynamics. A run always ends with a value ([`Outcome`]), never a panic.
 
+use crate::avoidance::modulate::Avoidance;
 use crate::control::enclosing::{Controller, Measurement};
 use crate::metrics::{record_contact, Agent, Contacts, Summary, Tracker};
 use crate::record::{RobotAttitude, Row, Trajectory};
@@ -147,6 +148,11 @@ pub fn run(scenario: &Scenario) -> RunResult {
         ..Default::default()
     });
     let mut new_contact: Option<(f64, Agent, Agent)> = None;
+    // Prediction runs whenever the robots' radius is known; the strategy
+    // decides whether anything acts on it.
+    let mut avoidance = scenario
+        .robot_radius
+        .map(|r| Avoidance::new(scenario.avoidance, n, r, scenario.target_radius));
     let mut tracker = Tracker::new(&scenario.offsets, scenario.comm_radius, overlap_radii);
     let mut noise = scenario.sensing_noise.map(|(std, seed)| SensorNoise {
         dist: Normal::new(0.0, std).expect("validated: std is finite and ≥ 0"),
@@ -166,7 +172,8 @@ pub fn run(scenario: &Scenario) -> RunResult {
         let target_now = target.position(t);
 
         // Control: continuously (every step; RK4 evaluates the stages
-        // itself) or at control ticks, on possibly noisy measurements.
+        // itself) or at control ticks, on possibly noisy measurements:
+        // predict → modulate gains → commands → safety filter.
         let control_tick = scenario.control_stride.is_none_or(|s| k % s == 0);
         if control_tick && k < steps {
             measured.copy_from_slice(&pos);
@@ -177,12 +184,18 @@ pub fn run(scenario: &Scenario) -> RunResult {
                     noise.perturb(p);
                 }
             }
+            if let Some(a) = &mut avoidance {
+                a.before_commands(t, &mut ctl, &measured, target_meas);
+            }
             let m = Measurement {
                 robots: &measured,
                 target: target_meas,
                 target_velocity: target.velocity(t),
             };
             ctl.commands(&m, &mut cmds);
+            if let Some(a) = &mut avoidance {
+                a.after_commands(&measured, target_meas, target.velocity(t), &mut cmds);
+            }
         }
 
         // Observe and record the state at t.
@@ -255,7 +268,7 @@ pub fn run(scenario: &Scenario) -> RunResult {
     }
 
     let simulated_time = trajectory.rows.last().map_or(0.0, |r| r.t);
-    let summary = tracker.finish(
+    let mut summary = tracker.finish(
         &scenario.name,
         dynamics.label(),
         n,
@@ -265,6 +278,10 @@ pub fn run(scenario: &Scenario) -> RunResult {
         2.0 * ctl.relative_rate(),
         engine_contacts,
     );
+    if let Some(a) = &avoidance {
+        summary.predicted_collisions = Some(a.summary().predicted_collisions);
+        summary.avoidance = Some(a.summary().clone());
+    }
     RunResult {
         outcome,
         summary,

@@ -1,0 +1,221 @@
+//! The literature baseline: decentralised control-barrier-function safety
+//! filter on velocity commands (Wang, Ames & Egerstedt, "Safety barrier
+//! certificates for collisions-free multirobot systems", IEEE T-RO 2017),
+//! in its single-integrator form.
+//!
+//! For each pair the barrier is h_ij = ‖q_ij‖² − D², D = r_i + r_j + margin,
+//! and safety requires ḣ_ij = 2 q_ijᵀ(u_i − u_j) ≥ −γ h_ij. As in Wang et al.
+//! the pairwise constraint is split between the two robots, each taking
+//! half: −2 q_ijᵀ u_i ≤ γ h_ij / 2. Against the (uncontrolled) target the
+//! robot takes all of it, with the target's broadcast velocity v_N:
+//! −2 q_iNᵀ u_i ≤ γ h_iN − 2 q_iNᵀ v_N. We use the linear class-K function
+//! α(h) = γ h (Wang et al. allow any extended class-K function).
+//!
+//! Each robot then solves its own QP, min ‖u − û‖² s.t. a_kᵀ u ≤ b_k: the
+//! Euclidean projection of the nominal command û onto a polyhedron in R³.
+//! **Why no QP crate:** with three unknowns the optimum is the projection of
+//! û onto the affine set of at most three linearly independent active
+//! constraints (KKT); enumerating every such subset and keeping the feasible
+//! candidate nearest to û is exact, allocation-free, deterministic to the
+//! bit and has no solver tolerances. For m constraints it costs O(m⁴) dot
+//! products — about 10⁴ for a 12-robot formation, microseconds. When all
+//! h ≥ 0 and the target is static, u = 0 is feasible, so a solution exists;
+//! otherwise (a moving target, or robots already overlapping) the QP may be
+//! infeasible and we return the candidate with the smallest worst
+//! violation, counted as `infeasible` in the stats.
+
+use nalgebra::{Matrix2, Matrix3, Vector2, Vector3};
+
+/// CBF settings.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CbfParams {
+    /// γ (1/s) of α(h) = γ h: how fast the barrier may shrink.
+    pub gamma: f64,
+    /// Extra clearance (m) added to every safety distance.
+    pub margin: f64,
+}
+
+/// Default γ (1/s).
+pub const DEFAULT_CBF_GAMMA: f64 = 1.0;
+/// Default margin (m).
+pub const DEFAULT_CBF_MARGIN: f64 = 0.05;
+
+impl Default for CbfParams {
+    fn default() -> Self {
+        Self {
+            gamma: DEFAULT_CBF_GAMMA,
+            margin: DEFAULT_CBF_MARGIN,
+        }
+    }
+}
+
+/// What the filter did in one call.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct FilterStats {
+    /// Robots whose command was changed.
+    pub modified: usize,
+    /// Robots whose QP had no feasible point.
+    pub infeasible: usize,
+}
+
+/// Filters every robot's command in place. Positions and velocities in any
+/// common frame.
+#[allow(clippy::too_many_arguments)]
+pub fn filter(
+    params: &CbfParams,
+    robots: &[Vector3<f64>],
+    target: Option<Vector3<f64>>,
+    target_velocity: Option<Vector3<f64>>,
+    robot_radius: f64,
+    target_radius: f64,
+    cmds: &mut [Vector3<f64>],
+    scratch: &mut Vec<(Vector3<f64>, f64)>,
+) -> FilterStats {
+    let mut stats = FilterStats::default();
+    let d_rr = 2.0 * robot_radius + params.margin;
+    let d_rt = robot_radius + target_radius + params.margin;
+    for i in 0..robots.len() {
+        scratch.clear();
+        for (j, qj) in robots.iter().enumerate() {
+            if j != i {
+                let q = robots[i] - qj;
+                let h = q.norm_squared() - d_rr * d_rr;
+                scratch.push((-2.0 * q, 0.5 * params.gamma * h));
+            }
+        }
+        if let Some(qn) = target {
+            let q = robots[i] - qn;
+            let h = q.norm_squared() - d_rt * d_rt;
+            let vn = target_velocity.unwrap_or_default();
+            scratch.push((-2.0 * q, params.gamma * h - 2.0 * q.dot(&vn)));
+        }
+        let (u, feasible) = project(&cmds[i], scratch);
+        if u != cmds[i] {
+            stats.modified += 1;
+        }
+        if !feasible {
+            stats.infeasible += 1;
+        }
+        cmds[i] = u;
+    }
+    stats
+}
+
+/// Tolerance on constraint satisfaction, relative to the constraint's scale.
+const FEAS_TOL: f64 = 1e-9;
+
+/// Euclidean projection of `u_hat` onto {u : aᵀu ≤ b for all (a, b)}.
+/// Returns the point and whether it is feasible (see the module docs).
+pub fn project(u_hat: &Vector3<f64>, cons: &[(Vector3<f64>, f64)]) -> (Vector3<f64>, bool) {
+    let violation = |u: &Vector3<f64>| {
+        cons.iter()
+            .map(|(a, b)| (a.dot(u) - b) / a.norm().max(1e-300))
+            .fold(f64::NEG_INFINITY, f64::max)
+    };
+    let tol = |u: &Vector3<f64>| FEAS_TOL * (1.0 + u.norm() + u_hat.norm());
+    if cons.is_empty() || violation(u_hat) <= tol(u_hat) {
+        return (*u_hat, true);
+    }
+    let mut best: Option<(f64, Vector3<f64>)> = None;
+    let mut least_bad: Option<(f64, Vector3<f64>)> = None;
+    let mut consider = |u: Vector3<f64>| {
+        let v = violation(&u);
+        if v <= tol(&u) {
+            let d = (u - u_hat).norm_squared();
+            if best.is_none_or(|(bd, _)| d < bd) {
+                best = Some((d, u));
+            }
+        } else if least_bad.is_none_or(|(bv, _)| v < bv) {
+            least_bad = Some((v, u));
+        }
+    };
+    let m = cons.len();
+    for i in 0..m {
+        let (a, b) = cons[i];
+        let aa = a.norm_squared();
+        if aa > 0.0 {
+            consider(u_hat - a * ((a.dot(u_hat) - b) / aa));
+        }
+        for j in i + 1..m {
+            let (c, d) = cons[j];
+            // u = û − λ₁a − λ₂c with aᵀu = b, cᵀu = d.
+            let g = Matrix2::new(aa, a.dot(&c), a.dot(&c), c.norm_squared());
+            if let Some(gi) = g
+                .try_inverse()
+                .filter(|_| g.determinant().abs() > 1e-12 * aa * g[(1, 1)])
+            {
+                let l = gi * Vector2::new(a.dot(u_hat) - b, c.dot(u_hat) - d);
+                consider(u_hat - a * l.x - c * l.y);
+            }
+            for &(e, f) in &cons[j + 1..] {
+                // Three independent planes meet in one point.
+                let n = Matrix3::from_rows(&[a.transpose(), c.transpose(), e.transpose()]);
+                let scale = a.norm() * c.norm() * e.norm();
+                if n.determinant().abs() > 1e-12 * scale {
+                    if let Some(ni) = n.try_inverse() {
+                        consider(ni * Vector3::new(b, d, f));
+                    }
+                }
+            }
+        }
+    }
+    match (best, least_bad) {
+        (Some((_, u)), _) => (u, true),
+        (None, Some((_, u))) => (u, false),
+        (None, None) => (*u_hat, false),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    #[test]
+    fn one_constraint_is_a_plane_projection() {
+        let (u, ok) = project(&Vector3::new(1.0, 1.0, 0.0), &[(Vector3::new(1.0, 0.0, 0.0), 0.25)]);
+        assert!(ok);
+        assert_eq!(u, Vector3::new(0.25, 1.0, 0.0));
+    }
+
+    /// The enumeration is the optimum: no feasible random point is closer to
+    /// û (1,000 seeded random QPs with 1–8 constraints, u = 0 feasible).
+    #[test]
+    fn projection_beats_random_feasible_points() {
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        for case in 0..1000 {
+            let m = rng.random_range(1..9);
+            let mut v = || Vector3::from_fn(|_, _| rng.random_range(-1.0..1.0));
+            let u_hat = v() * 3.0;
+            let cons: Vec<_> = (0..m).map(|_| (v(), 0.0)).collect::<Vec<_>>();
+            let cons: Vec<_> = cons.into_iter().map(|(a, _)| (a, rng.random_range(0.0..0.5))).collect();
+            let (u, ok) = project(&u_hat, &cons);
+            assert!(ok, "case {case}");
+            for (a, b) in &cons {
+                assert!(a.dot(&u) <= b + 1e-8, "case {case}");
+            }
+            let d = (u - u_hat).norm();
+            for _ in 0..300 {
+                let p = u + Vector3::from_fn(|_, _| rng.random_range(-1.0..1.0)) * 0.3;
+                if cons.iter().all(|(a, b)| a.dot(&p) <= *b) {
+                    assert!((p - u_hat).norm() >= d - 1e-9, "case {case}: a closer feasible point");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn head_on_pair_is_slowed_before_contact() {
+        let p = CbfParams::default();
+        let robots = [Vector3::new(-0.5, 0.0, 0.0), Vector3::new(0.5, 0.0, 0.0)];
+        let mut cmds = [Vector3::new(1.0, 0.0, 0.0), Vector3::new(-1.0, 0.0, 0.0)];
+        let mut scratch = Vec::new();
+        let s = filter(&p, &robots, None, None, 0.1, 0.05, &mut cmds, &mut scratch);
+        assert_eq!(s.modified, 2);
+        // ḣ = 2 q₀₁ᵀ(u₀ − u₁) ≥ −γ h.
+        let q = robots[0] - robots[1];
+        let h = q.norm_squared() - 0.25f64.powi(2);
+        assert!(2.0 * q.dot(&(cmds[0] - cmds[1])) >= -p.gamma * h - 1e-12);
+    }
+}

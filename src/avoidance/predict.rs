@@ -1,0 +1,317 @@
+//! Collision prediction from the closed form (20) of Aranda et al. §V-A.
+//!
+//! Under law (6) with equal gains K and a static target, every relative
+//! vector obeys q̇_ij = −K (q_ij − R₀ c_ij) (eq. 19), so from the update
+//! instant t₀ on
+//!
+//! q_ij(t) = q_ij(t₀) e^{−K(t−t₀)} + R₀ c_ij (1 − e^{−K(t−t₀)})      (20)
+//!
+//! which is the straight segment from q_ij(t₀) to R₀ c_ij, travelled with
+//! the parameter s = 1 − e^{−K(t−t₀)} ∈ [0, 1). Agents i and j are predicted
+//! to collide when that segment comes within `contact` = r_i + r_j + margin
+//! of the origin. We ask parry3d two questions about the segment:
+//!
+//! * the closest point to the origin ([`Segment`] point projection with its
+//!   barycentric location) gives the minimum predicted distance and the s at
+//!   which it occurs;
+//! * a ball shape-cast of radius `contact` moved along the segment against
+//!   the origin gives s*, the first predicted contact, and from it
+//!   t* = t₀ − ln(1 − s*) / K.
+//!
+//! **When (20) is exact.** Only for equal gains, a static target and a
+//! constant R (assumption A1). With modulated, unequal gains the relative
+//! vector is q_ij(t) = R c_ij + e_i(t₀) e^{−K_i τ} − e_j(t₀) e^{−K_j τ} (for
+//! constant R, e_i = q_i − q_N − R c_i), which is not a straight line, and R
+//! itself starts to turn. The prediction is then an approximation; we use
+//! the pair's mean gain as K. It is re-evaluated at every control update,
+//! so the error is bounded by what changes within one update. For law (23)
+//! (no target) the relative rate is K(N−1) instead of K.
+//!
+//! **Head-on.** The paper's exact head-on condition, q_ij × R₀c_ij = 0 and
+//! q_ijᵀ R₀c_ij < 0, makes the segment pass through the origin, at
+//! s₀ = |q_ij(t₀)| / (|q_ij(t₀)| + |R₀c_ij|), i.e. at
+//! t₀ + ln((|q_ij(t₀)| + |R₀c_ij|) / |R₀c_ij|) / K. This equals the paper's
+//! t₀ + ln 2 / K only when |q_ij(t₀)| = |R₀c_ij|.
+
+use crate::metrics::Agent;
+use nalgebra::{Matrix3, Vector3};
+use rapier3d_f64::math::{Pose, Vector};
+use rapier3d_f64::parry::query::{self, PointQueryWithLocation, ShapeCastOptions};
+use rapier3d_f64::parry::shape::{Ball, Segment};
+
+/// The predicted straight-line path of one relative vector.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PathPrediction {
+    /// The segment comes within the contact distance.
+    pub collision: bool,
+    /// s* ∈ [0, 1] of first contact, when predicted.
+    pub s_contact: Option<f64>,
+    /// Minimum predicted distance |q_ij| along the segment (m).
+    pub min_distance: f64,
+    /// s at which the minimum occurs.
+    pub s_min: f64,
+}
+
+/// The prediction for one pair of agents at one control update.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Prediction {
+    /// `a < b` (robots by index, then the target).
+    pub a: Agent,
+    pub b: Agent,
+    pub path: PathPrediction,
+    /// Predicted time of first contact t* (s, absolute); `None` when no
+    /// collision is predicted or it is only reached asymptotically (s* = 1).
+    pub time_of_contact: Option<f64>,
+    /// q_ab(t₀) and R₀ c_ab, the segment's ends.
+    pub start: Vector3<f64>,
+    pub end: Vector3<f64>,
+}
+
+impl Prediction {
+    pub fn collision(&self) -> bool {
+        self.path.collision
+    }
+}
+
+fn to_glam(v: &Vector3<f64>) -> Vector {
+    Vector::new(v.x, v.y, v.z)
+}
+
+/// The path of (20) from `start` = q_ij(t₀) to `end` = R₀ c_ij against a
+/// contact distance `contact` (m, ≥ 0), by parry queries.
+pub fn predict_path(start: &Vector3<f64>, end: &Vector3<f64>, contact: f64) -> PathPrediction {
+    let (a, b) = (to_glam(start), to_glam(end));
+    let seg = Segment::new(a, b);
+    let (proj, loc) = seg.project_local_point_and_get_location(Vector::ZERO, true);
+    let [_, s_min] = loc.barycentric_coordinates();
+    let min_distance = proj.point.length();
+    if min_distance > contact {
+        return PathPrediction {
+            collision: false,
+            s_contact: None,
+            min_distance,
+            s_min,
+        };
+    }
+    // A ball of radius `contact` swept from q_ij(t₀) to R₀c_ij over the unit
+    // "time" s, against a point (zero ball) at the origin.
+    let opts = ShapeCastOptions {
+        max_time_of_impact: 1.0,
+        target_distance: 0.0,
+        stop_at_penetration: true,
+        compute_impact_geometry_on_penetration: false,
+    };
+    let hit = query::cast_shapes(
+        &Pose::from_translation(a),
+        b - a,
+        &Ball::new(contact),
+        &Pose::IDENTITY,
+        Vector::ZERO,
+        &Ball::new(0.0),
+        opts,
+    )
+    .ok()
+    .flatten();
+    // The projection says the segment touches; should the cast miss by
+    // round-off at tangency, the closest point is the first contact.
+    let s_contact = hit.map_or(s_min, |h| h.time_of_impact.clamp(0.0, 1.0));
+    PathPrediction {
+        collision: true,
+        s_contact: Some(s_contact),
+        min_distance,
+        s_min,
+    }
+}
+
+/// t* = t₀ − ln(1 − s*) / K; `None` for s* ≥ 1 (reached only as t → ∞).
+pub fn time_of_s(t0: f64, s: f64, rate: f64) -> Option<f64> {
+    (s < 1.0 && rate > 0.0).then(|| t0 - (1.0 - s).ln() / rate)
+}
+
+/// Everything a prediction round needs, in one frame (positions may be in
+/// any frame: only differences are used).
+#[derive(Debug, Clone, Copy)]
+pub struct PredictInput<'a> {
+    pub t0: f64,
+    pub robots: &'a [Vector3<f64>],
+    pub target: Option<Vector3<f64>>,
+    /// The Kabsch rotation the robots compute at t₀ (R₀).
+    pub rotation: &'a Matrix3<f64>,
+    pub offsets: &'a [Vector3<f64>],
+    /// Current per-robot gains K_i.
+    pub gains: &'a [f64],
+    /// Relative rate per unit gain: 1 for law (6), N−1 for law (23).
+    pub rate_factor: f64,
+    pub robot_radius: f64,
+    pub target_radius: f64,
+    /// Extra clearance (m) added to every contact distance.
+    pub margin: f64,
+}
+
+/// Predicts every robot–robot pair and every robot–target pair. In a
+/// common frame every robot computes the same prediction for a pair (and
+/// with local frames the same up to its frame rotation, since R c_ij is
+/// frame-independent, §III), so each unordered pair is evaluated once.
+pub fn predict_all(inp: &PredictInput, out: &mut Vec<Prediction>) {
+    out.clear();
+    let n = inp.robots.len();
+    let robot_contact = 2.0 * inp.robot_radius + inp.margin;
+    for i in 0..n {
+        for j in i + 1..n {
+            let start = inp.robots[i] - inp.robots[j];
+            let end = inp.rotation * (inp.offsets[i] - inp.offsets[j]);
+            let rate = 0.5 * (inp.gains[i] + inp.gains[j]) * inp.rate_factor;
+            out.push(prediction(
+                Agent::Robot(i),
+                Agent::Robot(j),
+                start,
+                end,
+                robot_contact,
+                rate,
+                inp.t0,
+            ));
+        }
+        if let Some(qn) = inp.target {
+            // c_N = 0, so c_iN = c_i.
+            let start = inp.robots[i] - qn;
+            let end = inp.rotation * inp.offsets[i];
+            let contact = inp.robot_radius + inp.target_radius + inp.margin;
+            let rate = inp.gains[i] * inp.rate_factor;
+            out.push(prediction(
+                Agent::Robot(i),
+                Agent::Target,
+                start,
+                end,
+                contact,
+                rate,
+                inp.t0,
+            ));
+        }
+    }
+}
+
+fn prediction(
+    a: Agent,
+    b: Agent,
+    start: Vector3<f64>,
+    end: Vector3<f64>,
+    contact: f64,
+    rate: f64,
+    t0: f64,
+) -> Prediction {
+    let path = predict_path(&start, &end, contact);
+    Prediction {
+        a,
+        b,
+        path,
+        time_of_contact: path.s_contact.and_then(|s| time_of_s(t0, s, rate)),
+        start,
+        end,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    /// The paper's exact head-on condition: the segment crosses zero at
+    /// s₀ = |q|/(|q|+|Rc|), i.e. t₀ + ln((|q|+|Rc|)/|Rc|)/K, which is
+    /// t₀ + ln 2/K only for |q| = |Rc|.
+    #[test]
+    fn head_on_crosses_zero_when_derived() {
+        let (k, t0) = (1.7, 0.4);
+        for (q, rc) in [
+            (Vector3::new(-2.0, 0.0, 0.0), Vector3::new(2.0, 0.0, 0.0)),
+            (Vector3::new(0.0, -3.0, 1.5), Vector3::new(0.0, 1.0, -0.5)),
+            (Vector3::new(1.0, 1.0, 1.0), Vector3::new(-4.0, -4.0, -4.0)),
+        ] {
+            // The condition holds.
+            assert!(q.cross(&rc).norm() < 1e-12 && q.dot(&rc) < 0.0);
+            let p = predict_path(&q, &rc, 0.0);
+            assert!(p.collision);
+            assert_relative_eq!(p.min_distance, 0.0, epsilon = 1e-12);
+            let s0 = q.norm() / (q.norm() + rc.norm());
+            assert_relative_eq!(p.s_min, s0, epsilon = 1e-12);
+            assert_relative_eq!(p.s_contact.unwrap(), s0, epsilon = 1e-9);
+            let t_zero = t0 + ((q.norm() + rc.norm()) / rc.norm()).ln() / k;
+            assert_relative_eq!(time_of_s(t0, s0, k).unwrap(), t_zero, epsilon = 1e-12);
+            // Evaluating (20) there gives zero.
+            let e = (-k * (t_zero - t0)).exp();
+            assert_relative_eq!((q * e + rc * (1.0 - e)).norm(), 0.0, epsilon = 1e-12);
+            let ln2 = t0 + 2f64.ln() / k;
+            assert_eq!((t_zero - ln2).abs() < 1e-12, (q.norm() - rc.norm()).abs() < 1e-12);
+        }
+        // Parallel but on the same side: no zero crossing.
+        let p = predict_path(&Vector3::new(2.0, 0.0, 0.0), &Vector3::new(1.0, 0.0, 0.0), 0.0);
+        assert!(!p.collision && (p.min_distance - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn first_contact_of_a_head_on_pair_is_before_the_crossing() {
+        let (q, rc) = (Vector3::new(-2.0, 0.0, 0.0), Vector3::new(2.0, 0.0, 0.0));
+        let p = predict_path(&q, &rc, 0.2);
+        // |q(s)| = |−2 + 4s| = 0.2 first at s = 0.45.
+        assert_relative_eq!(p.s_contact.unwrap(), 0.45, epsilon = 1e-9);
+        // Already touching at t₀: s* = 0.
+        let p = predict_path(&Vector3::new(0.1, 0.0, 0.0), &rc, 0.2);
+        assert_eq!(p.s_contact, Some(0.0));
+    }
+
+    /// Brute force over (20): sample t densely, take the minimum |q_ij(t)|
+    /// and the first t with |q_ij(t)| ≤ contact; compare with the parry
+    /// answer on 2,000 seeded random cases (a third of them near head-on).
+    #[test]
+    fn prediction_matches_brute_force_sampling_of_20() {
+        let mut rng = ChaCha8Rng::seed_from_u64(20);
+        let mut collisions = 0;
+        for case in 0..2000 {
+            let mut v = || Vector3::from_fn(|_, _| rng.random_range(-3.0..3.0));
+            let q = v();
+            let mut rc = v();
+            if case % 3 == 0 {
+                // Nearly antiparallel: a small perpendicular nudge.
+                rc = -q * 0.8 + v() * 0.03;
+            }
+            let contact = rng.random_range(0.05..0.6);
+            let k = rng.random_range(0.3..3.0);
+            let p = predict_path(&q, &rc, contact);
+            // Sample s uniformly on [0, 1] (the whole future, t ∈ [t₀, ∞)).
+            let m = 20_000;
+            let (mut best, mut first) = (f64::INFINITY, None);
+            for step in 0..=m {
+                let s = step as f64 / m as f64;
+                let d = (q * (1.0 - s) + rc * s).norm();
+                best = best.min(d);
+                if first.is_none() && d <= contact {
+                    first = Some(s);
+                }
+            }
+            // Sampling resolution in distance: |q − rc| / m.
+            let tol = (q - rc).norm() / m as f64 + 1e-12;
+            assert!(
+                p.min_distance <= best + 1e-12 && p.min_distance >= best - tol,
+                "case {case}"
+            );
+            if best < contact - tol {
+                collisions += 1;
+                assert!(p.collision, "case {case}: sampled {best} < {contact}");
+                let (s_pred, s_bf) = (p.s_contact.unwrap(), first.unwrap());
+                assert!(
+                    s_pred <= s_bf + 1e-9 && s_pred >= s_bf - 1.0 / m as f64 - 1e-9,
+                    "case {case}"
+                );
+                // Times agree through t* = t₀ − ln(1 − s*)/K where finite.
+                if s_bf < 0.999 {
+                    let (tp, tb) = (time_of_s(0.0, s_pred, k).unwrap(), time_of_s(0.0, s_bf, k).unwrap());
+                    assert!((tp - tb).abs() <= 2e-4 / k / (1.0 - s_bf), "case {case}: {tp} vs {tb}");
+                }
+            } else if best > contact + tol {
+                assert!(!p.collision, "case {case}");
+            }
+        }
+        assert!(collisions > 500, "only {collisions} colliding cases");
+    }
+}
