@@ -41,6 +41,51 @@ pub struct RunArgs {
 pub enum Command {
     /// Validate a world file without running it.
     Check { world: PathBuf },
+    /// Run a collision-avoidance benchmark suite (or merge shard outputs).
+    Bench(BenchArgs),
+}
+
+#[derive(Debug, clap::Args)]
+#[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
+pub struct BenchArgs {
+    #[command(subcommand)]
+    pub command: Option<BenchCommand>,
+    /// Suite file (RON), e.g. benches/suites/standard.ron.
+    #[arg(required = true)]
+    pub suite: Option<PathBuf>,
+    /// Trials per cell, replacing the suite's `trials` (not a dynamics' own `trials`).
+    #[arg(long)]
+    pub trials: Option<usize>,
+    /// Master seed, replacing the suite's `seed`.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Worker threads [default: available cores].
+    #[arg(long)]
+    pub jobs: Option<usize>,
+    /// Output directory [default: out/bench/<suite>/, or out/bench/<suite>/shard-K-of-M/].
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Run only trials with index ≡ K (mod M), K = 0..M-1.
+    #[arg(long, value_name = "K/M")]
+    pub shard: Option<crate::bench::runner::Shard>,
+    /// Print nothing but errors (no table, no progress bar).
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum BenchCommand {
+    /// Combine shard outputs into the table a single run gives.
+    Merge {
+        /// Shard output directories.
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// Output directory [default: out/bench/<suite>/].
+        #[arg(long)]
+        out: Option<PathBuf>,
+        #[arg(long, short)]
+        quiet: bool,
+    },
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]

@@ -2,6 +2,7 @@
 //! to an exit code (0 ok, 1 failed run, 2 bad input).
 
 use clap::Parser;
+use dronesim::bench::runner::BenchFailure;
 use dronesim::cli::{Cli, Command, RecordExtra, RunArgs};
 use dronesim::error::InputError;
 use dronesim::output;
@@ -28,6 +29,17 @@ fn main() -> ExitCode {
                 ExitCode::SUCCESS
             }
             Err(e) => bad_input(&e),
+        },
+        Some(Command::Bench(args)) => match dronesim::bench::runner::run_cli(args) {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(BenchFailure::BadInput(e)) => {
+                eprintln!("error: {e}");
+                ExitCode::from(EXIT_BAD_INPUT)
+            }
+            Err(BenchFailure::Failed(e)) => {
+                eprintln!("error: {e}");
+                ExitCode::from(EXIT_FAILED_RUN)
+            }
         },
         None => run_world(cli.run),
     }

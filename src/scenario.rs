@@ -117,6 +117,19 @@ impl Scenario {
     }
 }
 
+/// Validates an `avoidance:` value found under `prefix` in some RON file
+/// (the bench suite reuses the world syntax).
+pub fn validate_avoidance(
+    path: &Path,
+    source: &str,
+    prefix: &[&str],
+    a: &AvoidanceFile,
+    has_radius: bool,
+    sampled: bool,
+) -> Result<Strategy, InputError> {
+    Validator { path, source }.avoidance(prefix, a, has_radius, sampled)
+}
+
 struct Validator<'a> {
     path: &'a Path,
     source: &'a str,
@@ -253,7 +266,7 @@ impl Validator<'_> {
                 "remove it or switch to rigid dynamics",
             ));
         }
-        let avoidance = self.avoidance(&f.avoidance, robot_radius.is_some(), control_stride.is_some())?;
+        let avoidance = self.avoidance(&[], &f.avoidance, robot_radius.is_some(), control_stride.is_some())?;
         Ok(Scenario {
             name: f.name.clone(),
             duration,
@@ -276,7 +289,23 @@ impl Validator<'_> {
         })
     }
 
-    fn avoidance(&self, a: &AvoidanceFile, has_radius: bool, sampled: bool) -> Result<Strategy, InputError> {
+    /// `prefix` is the field path leading to `avoidance` (empty in a world file).
+    fn avoidance(
+        &self,
+        prefix: &[&str],
+        a: &AvoidanceFile,
+        has_radius: bool,
+        sampled: bool,
+    ) -> Result<Strategy, InputError> {
+        let field = |name: &'static str| -> Vec<&str> {
+            let mut v = prefix.to_vec();
+            v.push("avoidance");
+            if !name.is_empty() {
+                v.push(name);
+            }
+            v
+        };
+        let name = |n: &str| format!("avoidance.{n}");
         let strategy = match *a {
             AvoidanceFile::None => return Ok(Strategy::None),
             AvoidanceFile::GainModulation {
@@ -286,37 +315,32 @@ impl Validator<'_> {
                 yield_policy,
                 sidestep,
             } => Strategy::GainModulation(GainModulation {
-                factor: self.positive(&["avoidance", "factor"], "avoidance.factor", "(a multiplier)", factor)?,
-                hold: self.non_negative(&["avoidance", "hold"], "avoidance.hold", "s", hold)?,
-                margin: self.non_negative(&["avoidance", "margin"], "avoidance.margin", "m", margin)?,
+                factor: self.positive(&field("factor"), &name("factor"), "(a multiplier)", factor)?,
+                hold: self.non_negative(&field("hold"), &name("hold"), "s", hold)?,
+                margin: self.non_negative(&field("margin"), &name("margin"), "m", margin)?,
                 yield_policy: match yield_policy {
                     YieldPolicyFile::Both => YieldPolicy::Both,
                     YieldPolicyFile::HigherIndex => YieldPolicy::HigherIndex,
                 },
-                sidestep: self.non_negative(
-                    &["avoidance", "sidestep"],
-                    "avoidance.sidestep",
-                    "(dimensionless)",
-                    sidestep,
-                )?,
+                sidestep: self.non_negative(&field("sidestep"), &name("sidestep"), "(dimensionless)", sidestep)?,
             }),
             AvoidanceFile::Cbf { gamma, margin } => {
                 if !sampled {
                     return Err(self.err(
-                        &["avoidance"],
+                        &field(""),
                         "the Cbf safety filter needs a sampled controller, but `control_rate` is unset (continuous RK4 control)".into(),
                         "set e.g. `control_rate: 100.0`",
                     ));
                 }
                 Strategy::Cbf(CbfParams {
-                    gamma: self.positive(&["avoidance", "gamma"], "avoidance.gamma", "1/s", gamma)?,
-                    margin: self.non_negative(&["avoidance", "margin"], "avoidance.margin", "m", margin)?,
+                    gamma: self.positive(&field("gamma"), &name("gamma"), "1/s", gamma)?,
+                    margin: self.non_negative(&field("margin"), &name("margin"), "m", margin)?,
                 })
             }
         };
         if !has_radius {
             return Err(self.err(
-                &["avoidance"],
+                &field(""),
                 format!(
                     "`avoidance: {}` needs the robots' radius, but `robot_radius` is unset",
                     strategy.label()

@@ -1,1 +1,7 @@
-//! placeholder
+//! The collision-avoidance benchmark suite (`dronesim bench`): suite files,
+//! deterministic trials, parallel and sharded runs, and the report.
+
+pub mod report;
+pub mod runner;
+pub mod suite;
+pub mod trial;

@@ -1,0 +1,295 @@
+//! Per-trial rows → per-cell statistics, and the files and table of a
+//! bench run. Everything is computed from the rows alone, so a merge of
+//! shard outputs (which hold their rows) reproduces a single run exactly.
+
+use super::trial::TrialRow;
+use serde::{Deserialize, Serialize};
+use std::fmt::Write as _;
+
+/// z for a two-sided 95 % interval.
+const Z95: f64 = 1.959_963_984_540_054;
+
+/// What a bench output is of.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Meta {
+    pub suite: String,
+    /// FNV-1a of the suite file, hex.
+    pub suite_hash: String,
+    pub seed: u64,
+    /// Trials in the whole suite (all shards).
+    pub total_trials: usize,
+    /// "K/M" for a shard's output; `None` for a full run or a merge.
+    pub shard: Option<String>,
+}
+
+/// Statistics of one family × dynamics × strategy cell.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CellStats {
+    pub family: String,
+    pub dynamics: String,
+    pub strategy: String,
+    pub trials: usize,
+    /// Trials with at least one counted collision.
+    pub collided: usize,
+    pub collision_rate: f64,
+    /// Wilson score interval, 95 %.
+    pub collision_rate_ci95: [f64; 2],
+    /// Mean predicted encounters per trial.
+    pub predicted_mean: f64,
+    /// Trials that reached γ < 1e-3 γ₀.
+    pub converged: usize,
+    pub success: usize,
+    /// Nearest-rank percentiles over all trials, a non-converged trial
+    /// counting as +∞; `None` when the percentile falls on one.
+    pub converge_time_median: Option<f64>,
+    pub converge_time_p95: Option<f64>,
+    pub min_separation_median: Option<f64>,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Report {
+    #[serde(flatten)]
+    pub meta: Meta,
+    /// Trials in this output.
+    pub trials: usize,
+    pub cells: Vec<CellStats>,
+}
+
+/// Wilson score interval for k successes in n trials.
+pub fn wilson(k: usize, n: usize) -> [f64; 2] {
+    if n == 0 {
+        return [0.0, 1.0];
+    }
+    let (k, n) = (k as f64, n as f64);
+    let p = k / n;
+    let z2 = Z95 * Z95;
+    let centre = (p + z2 / (2.0 * n)) / (1.0 + z2 / n);
+    let half = Z95 / (1.0 + z2 / n) * (p * (1.0 - p) / n + z2 / (4.0 * n * n)).sqrt();
+    [(centre - half).max(0.0), (centre + half).min(1.0)]
+}
+
+/// Nearest-rank percentile (p in (0, 1]) of sorted values; `None` if it is
+/// not finite.
+fn percentile(sorted: &[f64], p: f64) -> Option<f64> {
+    if sorted.is_empty() {
+        return None;
+    }
+    let rank = ((p * sorted.len() as f64).ceil() as usize).clamp(1, sorted.len());
+    Some(sorted[rank - 1]).filter(|x| x.is_finite())
+}
+
+/// Aggregates rows (any order) into cells, in trial-index order of their
+/// first trial.
+pub fn aggregate(meta: Meta, rows: &[TrialRow]) -> Report {
+    let mut sorted: Vec<&TrialRow> = rows.iter().collect();
+    sorted.sort_by_key(|r| r.index);
+    let mut keys: Vec<(&str, &str, &str)> = Vec::new();
+    for r in &sorted {
+        let key = (r.family.as_str(), r.dynamics.as_str(), r.strategy.as_str());
+        if !keys.contains(&key) {
+            keys.push(key);
+        }
+    }
+    let cells = keys
+        .into_iter()
+        .map(|(f, d, s)| {
+            let cell: Vec<&TrialRow> = sorted
+                .iter()
+                .copied()
+                .filter(|r| r.family == f && r.dynamics == d && r.strategy == s)
+                .collect();
+            let n = cell.len();
+            let collided = cell.iter().filter(|r| r.collisions() > 0).count();
+            let mut times: Vec<f64> = cell
+                .iter()
+                .map(|r| r.time_to_converge.unwrap_or(f64::INFINITY))
+                .collect();
+            times.sort_by(f64::total_cmp);
+            let mut seps: Vec<f64> = cell.iter().map(|r| r.min_separation).collect();
+            seps.sort_by(f64::total_cmp);
+            CellStats {
+                family: f.to_string(),
+                dynamics: d.to_string(),
+                strategy: s.to_string(),
+                trials: n,
+                collided,
+                collision_rate: collided as f64 / n as f64,
+                collision_rate_ci95: wilson(collided, n),
+                predicted_mean: cell.iter().map(|r| r.predicted as f64).sum::<f64>() / n as f64,
+                converged: cell.iter().filter(|r| r.time_to_converge.is_some()).count(),
+                success: cell.iter().filter(|r| r.success).count(),
+                converge_time_median: percentile(&times, 0.5),
+                converge_time_p95: percentile(&times, 0.95),
+                min_separation_median: percentile(&seps, 0.5),
+            }
+        })
+        .collect();
+    Report {
+        meta,
+        trials: rows.len(),
+        cells,
+    }
+}
+
+const TRIALS_HEADER: &str = "index,family,dynamics,strategy,k,robots,outcome,collisions_robot_robot,collisions_robot_target,predicted,min_separation,min_target_distance,time_to_converge,final_gamma_ratio,success";
+
+fn opt(v: Option<f64>) -> String {
+    v.map_or(String::new(), |x| x.to_string())
+}
+
+/// `trials.csv`: one row per trial, floats in Rust's shortest round-trip
+/// form (so reading them back is exact).
+pub fn trials_csv(rows: &[TrialRow]) -> String {
+    let mut o = String::from(TRIALS_HEADER);
+    o.push('\n');
+    for r in rows {
+        let _ = writeln!(
+            o,
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            r.index,
+            r.family,
+            r.dynamics,
+            r.strategy,
+            r.k,
+            r.robots,
+            r.outcome,
+            r.collisions_robot_robot,
+            r.collisions_robot_target,
+            r.predicted,
+            r.min_separation,
+            r.min_target_distance,
+            opt(r.time_to_converge),
+            r.final_gamma_ratio,
+            r.success
+        );
+    }
+    o
+}
+
+/// Parses `trials.csv` back.
+pub fn parse_trials_csv(text: &str) -> Result<Vec<TrialRow>, String> {
+    let mut lines = text.lines();
+    if lines.next() != Some(TRIALS_HEADER) {
+        return Err("not a dronesim trials.csv (unexpected header)".into());
+    }
+    lines
+        .enumerate()
+        .filter(|(_, l)| !l.is_empty())
+        .map(|(n, line)| {
+            let f: Vec<&str> = line.split(',').collect();
+            let bad = |what: &str| format!("line {}: bad {what}", n + 2);
+            if f.len() != 15 {
+                return Err(bad("field count"));
+            }
+            let us = |i: usize, w: &str| f[i].parse::<usize>().map_err(|_| bad(w));
+            let fl = |i: usize, w: &str| f[i].parse::<f64>().map_err(|_| bad(w));
+            Ok(TrialRow {
+                index: us(0, "index")?,
+                family: f[1].to_string(),
+                dynamics: f[2].to_string(),
+                strategy: f[3].to_string(),
+                k: us(4, "k")?,
+                robots: us(5, "robots")?,
+                outcome: f[6].to_string(),
+                collisions_robot_robot: us(7, "collisions_robot_robot")?,
+                collisions_robot_target: us(8, "collisions_robot_target")?,
+                predicted: us(9, "predicted")?,
+                min_separation: fl(10, "min_separation")?,
+                min_target_distance: fl(11, "min_target_distance")?,
+                time_to_converge: if f[12].is_empty() {
+                    None
+                } else {
+                    Some(fl(12, "time_to_converge")?)
+                },
+                final_gamma_ratio: fl(13, "final_gamma_ratio")?,
+                success: f[14].parse::<bool>().map_err(|_| bad("success"))?,
+            })
+        })
+        .collect()
+}
+
+/// `summary.csv`: one row per cell.
+pub fn summary_csv(rep: &Report) -> String {
+    let mut o = String::from(
+        "family,dynamics,strategy,trials,collided,collision_rate,ci95_low,ci95_high,predicted_mean,converged,success,converge_time_median,converge_time_p95,min_separation_median\n",
+    );
+    for c in &rep.cells {
+        let _ = writeln!(
+            o,
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            c.family,
+            c.dynamics,
+            c.strategy,
+            c.trials,
+            c.collided,
+            c.collision_rate,
+            c.collision_rate_ci95[0],
+            c.collision_rate_ci95[1],
+            c.predicted_mean,
+            c.converged,
+            c.success,
+            opt(c.converge_time_median),
+            opt(c.converge_time_p95),
+            opt(c.min_separation_median)
+        );
+    }
+    o
+}
+
+pub fn summary_json(rep: &Report) -> String {
+    let mut s = serde_json::to_string_pretty(rep).expect("report serialises");
+    s.push('\n');
+    s
+}
+
+/// The printed table (Markdown, so it pastes into docs).
+pub fn table(rep: &Report) -> String {
+    let t = |v: Option<f64>| v.map_or("—".into(), |x| format!("{x:.2}"));
+    let mut o = String::new();
+    let _ = writeln!(
+        o,
+        "| family | dynamics | strategy | trials | collision rate [95 % CI] | predicted/trial | converged | t_conv median (s) | t_conv p95 (s) | min sep. median (m) |"
+    );
+    let _ = writeln!(o, "|---|---|---|---:|---|---:|---:|---:|---:|---:|");
+    for c in &rep.cells {
+        let _ = writeln!(
+            o,
+            "| {} | {} | {} | {} | {:.3} [{:.3}, {:.3}] | {:.2} | {}/{} | {} | {} | {} |",
+            c.family,
+            c.dynamics,
+            c.strategy,
+            c.trials,
+            c.collision_rate,
+            c.collision_rate_ci95[0],
+            c.collision_rate_ci95[1],
+            c.predicted_mean,
+            c.converged,
+            c.trials,
+            t(c.converge_time_median),
+            t(c.converge_time_p95),
+            c.min_separation_median.map_or("—".into(), |x| format!("{x:.3}")),
+        );
+    }
+    o
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn wilson_matches_known_values() {
+        // 0 of 10: [0, 0.2775]; 5 of 10: [0.2366, 0.7634].
+        let [lo, hi] = wilson(0, 10);
+        assert!(lo == 0.0 && (hi - 0.2775).abs() < 1e-4, "{hi}");
+        let [lo, hi] = wilson(5, 10);
+        assert!((lo - 0.2366).abs() < 1e-4 && (hi - 0.7634).abs() < 1e-4);
+    }
+
+    #[test]
+    fn nearest_rank_percentiles() {
+        let v = [1.0, 2.0, 3.0, 4.0, f64::INFINITY];
+        assert_eq!(percentile(&v, 0.5), Some(3.0));
+        assert_eq!(percentile(&v, 0.95), None);
+    }
+}

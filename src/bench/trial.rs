@@ -1,0 +1,259 @@
+//! One trial: a deterministic function of (suite, seed, trial index).
+//!
+//! Trials are numbered cell by cell — families, then dynamics, then
+//! strategies, in suite order — and within a cell k = 0, 1, …. The starts
+//! are drawn from (seed, family, k) only, so every strategy and every
+//! dynamics of a family meets the same starts (paired comparison).
+
+use super::suite::{DynamicsKind, Start, Suite};
+use crate::control::enclosing::{ControllerParams, Frames, Law};
+use crate::metrics::CONVERGED_RATIO;
+use crate::scenario::{DynamicsSpec, Scenario};
+use crate::sim::run::run;
+use crate::target::TargetMotion;
+use nalgebra::Vector3;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, Normal};
+
+/// The bench's convergence threshold: γ < 1e-3 γ₀.
+pub const BENCH_CONVERGED_RATIO: f64 = 1e-3;
+
+// The run summary's own threshold is stricter; keep them distinct.
+const _: () = assert!(CONVERGED_RATIO < BENCH_CONVERGED_RATIO);
+
+/// Which trial.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct TrialSpec {
+    /// Global index (what `--shard` slices).
+    pub index: usize,
+    pub family: usize,
+    pub dynamics: usize,
+    pub strategy: usize,
+    /// Index within its cell.
+    pub k: usize,
+}
+
+/// One row of `trials.csv`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrialRow {
+    pub index: usize,
+    pub family: String,
+    pub dynamics: String,
+    pub strategy: String,
+    pub k: usize,
+    pub robots: usize,
+    pub outcome: String,
+    /// Counted encounters (engine contacts for Rigid, ‖q_ij‖ < r_i + r_j for the Integrator).
+    pub collisions_robot_robot: usize,
+    pub collisions_robot_target: usize,
+    pub predicted: usize,
+    /// Minimum robot–robot centre distance (m).
+    pub min_separation: f64,
+    /// Minimum robot–target centre distance (m).
+    pub min_target_distance: f64,
+    /// First recorded time with γ < 1e-3 γ₀ (s).
+    pub time_to_converge: Option<f64>,
+    /// γ_final / γ₀.
+    pub final_gamma_ratio: f64,
+    pub success: bool,
+}
+
+impl TrialRow {
+    pub fn collisions(&self) -> usize {
+        self.collisions_robot_robot + self.collisions_robot_target
+    }
+}
+
+/// Trials in one cell.
+pub fn cell_trials(suite: &Suite, dynamics: usize, trials_override: Option<usize>) -> usize {
+    suite.dynamics[dynamics]
+        .trials
+        .unwrap_or(trials_override.unwrap_or(suite.trials))
+}
+
+/// Every trial of the suite, in index order.
+pub fn enumerate(suite: &Suite, trials_override: Option<usize>) -> Vec<TrialSpec> {
+    let mut out = Vec::new();
+    for family in 0..suite.families.len() {
+        for dynamics in 0..suite.dynamics.len() {
+            for strategy in 0..suite.strategies.len() {
+                for k in 0..cell_trials(suite, dynamics, trials_override) {
+                    out.push(TrialSpec {
+                        index: out.len(),
+                        family,
+                        dynamics,
+                        strategy,
+                        k,
+                    });
+                }
+            }
+        }
+    }
+    out
+}
+
+/// splitmix64: decorrelates consecutive seeds.
+fn mix(mut z: u64) -> u64 {
+    z = z.wrapping_add(0x9e37_79b9_7f4a_7c15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    z ^ (z >> 31)
+}
+
+/// The seed of a family's k-th start.
+pub fn start_seed(seed: u64, family: usize, k: usize) -> u64 {
+    mix(mix(mix(seed) ^ family as u64) ^ k as u64)
+}
+
+/// Draws the starts for a family (target at the origin).
+pub fn starts(start: &Start, offsets: &[Vector3<f64>], rng: &mut ChaCha8Rng) -> Vec<Vector3<f64>> {
+    let n = offsets.len();
+    let spread = |rng: &mut ChaCha8Rng, h: Vector3<f64>, min_d: f64| -> Vec<Vector3<f64>> {
+        let mut pts: Vec<Vector3<f64>> = Vec::with_capacity(n);
+        let mut tries = 0usize;
+        while pts.len() < n {
+            let p = Vector3::from_fn(|k, _| {
+                if h[k] > 0.0 {
+                    h[k] * rng.random_range(-1.0..=1.0)
+                } else {
+                    0.0
+                }
+            });
+            tries += 1;
+            // After many rejections accept anyway, so a crowded box still ends.
+            let clear = p.norm() >= min_d && pts.iter().all(|q| (p - q).norm() >= min_d);
+            if clear || tries > 10_000 {
+                pts.push(p);
+                tries = 0;
+            }
+        }
+        pts
+    };
+    match start {
+        Start::Box {
+            half_extent,
+            min_distance,
+        } => spread(rng, *half_extent, *min_distance),
+        Start::Plane {
+            half_extent,
+            min_distance,
+        } => spread(rng, Vector3::new(half_extent[0], half_extent[1], 0.0), *min_distance),
+        Start::Swap { pairs, jitter } => {
+            let mut idx: Vec<usize> = (0..n).collect();
+            // Fisher–Yates on the first 2·pairs slots.
+            for a in 0..(2 * pairs).min(n) {
+                let b = rng.random_range(a..n);
+                idx.swap(a, b);
+            }
+            let mut q: Vec<Vector3<f64>> = offsets.to_vec();
+            for p in 0..*pairs {
+                let (i, j) = (idx[2 * p], idx[2 * p + 1]);
+                q[i] = offsets[j];
+                q[j] = offsets[i];
+            }
+            if *jitter > 0.0 {
+                let d = Normal::new(0.0, *jitter).expect("validated jitter");
+                for p in &mut q {
+                    for x in p.iter_mut() {
+                        *x += d.sample(rng);
+                    }
+                }
+            }
+            q
+        }
+    }
+}
+
+/// The trial's scenario, built programmatically.
+pub fn scenario(suite: &Suite, spec: &TrialSpec, seed: u64) -> Scenario {
+    let fam = &suite.families[spec.family];
+    let dynm = &suite.dynamics[spec.dynamics];
+    let strat = &suite.strategies[spec.strategy];
+    let mut rng = ChaCha8Rng::seed_from_u64(start_seed(seed, spec.family, spec.k));
+    let robots = starts(&fam.start, &fam.offsets, &mut rng);
+    let (dynamics, robot_radius) = match &dynm.kind {
+        DynamicsKind::Integrator { robot_radius } => (DynamicsSpec::Integrator, *robot_radius),
+        DynamicsKind::Rigid { vehicle, vehicle_path } => (
+            DynamicsSpec::Rigid {
+                vehicle_path: vehicle_path.clone(),
+                vehicle: (**vehicle).clone(),
+            },
+            vehicle.radius,
+        ),
+    };
+    let (target, feedforward) = match fam.target_velocity {
+        None => (TargetMotion::Static(Vector3::zeros()), false),
+        Some((v, ff)) => (
+            TargetMotion::Sinusoid {
+                center: Vector3::zeros(),
+                drift: v,
+                amplitude: Vector3::zeros(),
+                omega: Vector3::zeros(),
+                phase: Vector3::zeros(),
+            },
+            ff,
+        ),
+    };
+    Scenario {
+        name: format!("{}-{}-{}-{}", fam.name, dynm.label, strat.label, spec.k),
+        duration: dynm.duration,
+        dt: dynm.dt,
+        control_stride: Some(dynm.control_stride),
+        dynamics,
+        controller: ControllerParams {
+            gain: fam.gain,
+            cyclic_pursuit: 0.0,
+            target_feedforward: feedforward,
+            max_speed: None,
+            frames: Frames::Global,
+        },
+        law: Law::Enclosing,
+        offsets: fam.offsets.clone(),
+        target,
+        target_radius: fam.target_radius,
+        robot_radius: Some(robot_radius),
+        robots,
+        record_stride: dynm.control_stride,
+        record_attitude: false,
+        comm_radius: None,
+        sensing_noise: None,
+        stop_on_collision: false,
+        avoidance: strat.strategy,
+    }
+}
+
+/// Runs one trial.
+pub fn run_trial(suite: &Suite, spec: &TrialSpec, seed: u64) -> TrialRow {
+    let s = scenario(suite, spec, seed);
+    let r = run(&s);
+    let rows = &r.trajectory.rows;
+    let gamma0 = rows.first().map_or(0.0, |row| row.gamma);
+    let time_to_converge = rows
+        .iter()
+        .find(|row| row.gamma < BENCH_CONVERGED_RATIO * gamma0)
+        .map(|row| row.t);
+    let sum = &r.summary;
+    let (rr, rt) = sum
+        .contacts
+        .as_ref()
+        .map_or((0, 0), |c| (c.robot_robot, c.robot_target));
+    let completed = r.outcome == crate::sim::run::Outcome::Completed;
+    TrialRow {
+        index: spec.index,
+        family: suite.families[spec.family].name.clone(),
+        dynamics: suite.dynamics[spec.dynamics].label.to_string(),
+        strategy: suite.strategies[spec.strategy].label.clone(),
+        k: spec.k,
+        robots: s.robot_count(),
+        outcome: r.outcome.label().to_string(),
+        collisions_robot_robot: rr,
+        collisions_robot_target: rt,
+        predicted: sum.predicted_collisions.unwrap_or(0),
+        min_separation: sum.min_inter_robot_distance.unwrap_or(f64::INFINITY),
+        min_target_distance: sum.min_robot_target_distance.unwrap_or(f64::INFINITY),
+        time_to_converge,
+        final_gamma_ratio: if gamma0 > 0.0 { sum.gamma_final / gamma0 } else { 0.0 },
+        success: completed && rr + rt == 0 && time_to_converge.is_some(),
+    }
+}
