@@ -6,12 +6,18 @@
 //! For each pair the barrier is h_ij = ‖q_ij‖² − D², D = r_i + r_j + margin,
 //! and safety requires ḣ_ij = 2 q_ijᵀ(u_i − u_j) ≥ −γ h_ij. As in Wang et al.
 //! the pairwise constraint is split between the two robots, each taking
-//! half: −2 q_ijᵀ u_i ≤ γ h_ij / 2. Against the (uncontrolled) target the
-//! robot takes all of it, with the target's broadcast velocity v_N:
-//! −2 q_iNᵀ u_i ≤ γ h_iN − 2 q_iNᵀ v_N. We use the linear class-K function
-//! α(h) = γ h (Wang et al. allow any extended class-K function).
+//! half. We write every constraint for the velocity relative to the
+//! target, w_i = u_i − v_N (v_N: the target's broadcast velocity, 0 for a
+//! static target): h depends only on relative positions, so a velocity
+//! common to all agents cannot change it, and the halves still add up to
+//! ḣ_ij = 2 q_ijᵀ(w_i − w_j) ≥ −γ h_ij. Each robot: −2 q_ijᵀ w_i ≤ γ h_ij / 2
+//! per robot j, and (the target is not controlled, so the robot takes it
+//! all) −2 q_iNᵀ w_i ≤ γ h_iN. Written on u instead, the split would make
+//! robots that translate with a moving target brake for one another. We use
+//! the linear class-K function α(h) = γ h (Wang et al. allow any extended
+//! class-K function).
 //!
-//! Each robot then solves its own QP, min ‖u − û‖² s.t. a_kᵀ u ≤ b_k: the
+//! Each robot then solves its own QP, min ‖w − ŵ‖² s.t. a_kᵀ w ≤ b_k: the
 //! Euclidean projection of the nominal command û onto a polyhedron in R³.
 //! **Why no QP crate:** with three unknowns the optimum is the projection of
 //! û onto the affine set of at most three linearly independent active
@@ -19,10 +25,9 @@
 //! candidate nearest to û is exact, allocation-free, deterministic to the
 //! bit and has no solver tolerances. For m constraints it costs O(m⁴) dot
 //! products — about 10⁴ for a 12-robot formation, microseconds. When all
-//! h ≥ 0 and the target is static, u = 0 is feasible, so a solution exists;
-//! otherwise (a moving target, or robots already overlapping) the QP may be
-//! infeasible and we return the candidate with the smallest worst
-//! violation, counted as `infeasible` in the stats.
+//! h ≥ 0, w = 0 is feasible, so a solution exists; robots already
+//! overlapping may make it infeasible, and then we return the candidate
+//! with the smallest worst violation, counted as `infeasible` in the stats.
 
 use nalgebra::{Matrix2, Matrix3, Vector2, Vector3};
 
@@ -74,6 +79,7 @@ pub fn filter(
     let mut stats = FilterStats::default();
     let d_rr = 2.0 * robot_radius + params.margin;
     let d_rt = robot_radius + target_radius + params.margin;
+    let vn = target.and(target_velocity).unwrap_or_default();
     for i in 0..robots.len() {
         scratch.clear();
         for (j, qj) in robots.iter().enumerate() {
@@ -86,10 +92,10 @@ pub fn filter(
         if let Some(qn) = target {
             let q = robots[i] - qn;
             let h = q.norm_squared() - d_rt * d_rt;
-            let vn = target_velocity.unwrap_or_default();
-            scratch.push((-2.0 * q, params.gamma * h - 2.0 * q.dot(&vn)));
+            scratch.push((-2.0 * q, params.gamma * h));
         }
-        let (u, feasible) = project(&cmds[i], scratch);
+        let (w, feasible) = project(&(cmds[i] - vn), scratch);
+        let u = w + vn;
         if u != cmds[i] {
             stats.modified += 1;
         }

@@ -29,7 +29,7 @@ pub struct CellStats {
     pub dynamics: String,
     pub strategy: String,
     pub trials: usize,
-    /// Trials with at least one counted collision.
+    /// Trials with a counted collision or a touch ([`super::trial::TOUCH_TOLERANCE`]).
     pub collided: usize,
     pub collision_rate: f64,
     /// Wilson score interval, 95 %.
@@ -99,7 +99,7 @@ pub fn aggregate(meta: Meta, rows: &[TrialRow]) -> Report {
                 .filter(|r| r.family == f && r.dynamics == d && r.strategy == s)
                 .collect();
             let n = cell.len();
-            let collided = cell.iter().filter(|r| r.collisions() > 0).count();
+            let collided = cell.iter().filter(|r| r.collided()).count();
             let mut times: Vec<f64> = cell
                 .iter()
                 .map(|r| r.time_to_converge.unwrap_or(f64::INFINITY))
@@ -131,7 +131,7 @@ pub fn aggregate(meta: Meta, rows: &[TrialRow]) -> Report {
     }
 }
 
-const TRIALS_HEADER: &str = "index,family,dynamics,strategy,k,robots,outcome,collisions_robot_robot,collisions_robot_target,predicted,min_separation,min_target_distance,time_to_converge,final_gamma_ratio,success";
+const TRIALS_HEADER: &str = "index,family,dynamics,strategy,k,robots,outcome,collisions_robot_robot,collisions_robot_target,predicted,touched,min_separation,min_target_distance,time_to_converge,final_gamma_ratio,success";
 
 fn opt(v: Option<f64>) -> String {
     v.map_or(String::new(), |x| x.to_string())
@@ -145,7 +145,7 @@ pub fn trials_csv(rows: &[TrialRow]) -> String {
     for r in rows {
         let _ = writeln!(
             o,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             r.index,
             r.family,
             r.dynamics,
@@ -156,6 +156,7 @@ pub fn trials_csv(rows: &[TrialRow]) -> String {
             r.collisions_robot_robot,
             r.collisions_robot_target,
             r.predicted,
+            r.touched,
             r.min_separation,
             r.min_target_distance,
             opt(r.time_to_converge),
@@ -178,7 +179,7 @@ pub fn parse_trials_csv(text: &str) -> Result<Vec<TrialRow>, String> {
         .map(|(n, line)| {
             let f: Vec<&str> = line.split(',').collect();
             let bad = |what: &str| format!("line {}: bad {what}", n + 2);
-            if f.len() != 15 {
+            if f.len() != 16 {
                 return Err(bad("field count"));
             }
             let us = |i: usize, w: &str| f[i].parse::<usize>().map_err(|_| bad(w));
@@ -194,15 +195,16 @@ pub fn parse_trials_csv(text: &str) -> Result<Vec<TrialRow>, String> {
                 collisions_robot_robot: us(7, "collisions_robot_robot")?,
                 collisions_robot_target: us(8, "collisions_robot_target")?,
                 predicted: us(9, "predicted")?,
-                min_separation: fl(10, "min_separation")?,
-                min_target_distance: fl(11, "min_target_distance")?,
-                time_to_converge: if f[12].is_empty() {
+                touched: f[10].parse::<bool>().map_err(|_| bad("touched"))?,
+                min_separation: fl(11, "min_separation")?,
+                min_target_distance: fl(12, "min_target_distance")?,
+                time_to_converge: if f[13].is_empty() {
                     None
                 } else {
-                    Some(fl(12, "time_to_converge")?)
+                    Some(fl(13, "time_to_converge")?)
                 },
-                final_gamma_ratio: fl(13, "final_gamma_ratio")?,
-                success: f[14].parse::<bool>().map_err(|_| bad("success"))?,
+                final_gamma_ratio: fl(14, "final_gamma_ratio")?,
+                success: f[15].parse::<bool>().map_err(|_| bad("success"))?,
             })
         })
         .collect()

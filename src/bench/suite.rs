@@ -332,7 +332,7 @@ impl Suite {
                 min_distance: d,
             } = &start
             {
-                if !h.iter().all(|x| x.is_finite() && *x > 0.0) || !(d.is_finite() && *d >= 0.0) {
+                if !(h.iter().all(|x| x.is_finite() && *x > 0.0) && d.is_finite() && *d >= 0.0) {
                     return Err(err(
                         &["families", "start"],
                         format!("family {}: Box needs half_extent > 0 and min_distance ≥ 0", fam.name),
@@ -345,7 +345,7 @@ impl Suite {
                 min_distance: d,
             } = &start
             {
-                if !h.iter().all(|x| x.is_finite() && *x > 0.0) || !(d.is_finite() && *d >= 0.0) {
+                if !(h.iter().all(|x| x.is_finite() && *x > 0.0) && d.is_finite() && *d >= 0.0) {
                     return Err(err(
                         &["families", "start"],
                         format!("family {}: Plane needs half_extent > 0 and min_distance ≥ 0", fam.name),

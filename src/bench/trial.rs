@@ -48,6 +48,8 @@ pub struct TrialRow {
     pub collisions_robot_robot: usize,
     pub collisions_robot_target: usize,
     pub predicted: usize,
+    /// Centres came within r_i + r_j + [`TOUCH_TOLERANCE`] (see there).
+    pub touched: bool,
     /// Minimum robot–robot centre distance (m).
     pub min_separation: f64,
     /// Minimum robot–target centre distance (m).
@@ -63,7 +65,19 @@ impl TrialRow {
     pub fn collisions(&self) -> usize {
         self.collisions_robot_robot + self.collisions_robot_target
     }
+
+    /// The trial counts as collided: a counted contact or a touch.
+    pub fn collided(&self) -> bool {
+        self.collisions() > 0 || self.touched
+    }
 }
+
+/// m. A trial also counts as collided when two centres come within the sum
+/// of radii plus this: rapier's speculative contacts can stop two drones a
+/// hair apart (dist > 0), which the engine's contact count (real touch,
+/// dist ≤ 0) does not see; in the standard suite, Rigid pairs met at centre
+/// distances of 0.1096–0.1100 m (2r = 0.110 m) with no contact counted.
+pub const TOUCH_TOLERANCE: f64 = 1e-3;
 
 /// Trials in one cell.
 pub fn cell_trials(suite: &Suite, dynamics: usize, trials_override: Option<usize>) -> usize {
@@ -239,6 +253,13 @@ pub fn run_trial(suite: &Suite, spec: &TrialSpec, seed: u64) -> TrialRow {
         .as_ref()
         .map_or((0, 0), |c| (c.robot_robot, c.robot_target));
     let completed = r.outcome == crate::sim::run::Outcome::Completed;
+    let r_robot = s.robot_radius.unwrap_or(0.0);
+    let touched = sum
+        .min_inter_robot_distance
+        .is_some_and(|d| d < 2.0 * r_robot + TOUCH_TOLERANCE)
+        || sum
+            .min_robot_target_distance
+            .is_some_and(|d| d < r_robot + s.target_radius + TOUCH_TOLERANCE);
     TrialRow {
         index: spec.index,
         family: suite.families[spec.family].name.clone(),
@@ -250,10 +271,11 @@ pub fn run_trial(suite: &Suite, spec: &TrialSpec, seed: u64) -> TrialRow {
         collisions_robot_robot: rr,
         collisions_robot_target: rt,
         predicted: sum.predicted_collisions.unwrap_or(0),
+        touched,
         min_separation: sum.min_inter_robot_distance.unwrap_or(f64::INFINITY),
         min_target_distance: sum.min_robot_target_distance.unwrap_or(f64::INFINITY),
         time_to_converge,
         final_gamma_ratio: if gamma0 > 0.0 { sum.gamma_final / gamma0 } else { 0.0 },
-        success: completed && rr + rt == 0 && time_to_converge.is_some(),
+        success: completed && rr + rt == 0 && !touched && time_to_converge.is_some(),
     }
 }

@@ -1,0 +1,233 @@
+//! Issue 4: collision prediction against simulated paths, and the
+//! strategies on the exactly head-on swap.
+
+use crate::common::*;
+use dronesim::avoidance::predict::{predict_all, PredictInput};
+use dronesim::control::enclosing::Controller;
+use dronesim::metrics::Agent;
+use dronesim::scenario::Scenario;
+use nalgebra::{Matrix3, Vector3};
+
+/// Six robots, target at the origin; robots 0 and 1 start at each other's
+/// offsets, the other four at theirs. A = diag(−2, 18, 19) so Kabsch gives
+/// R = I and robots 0 and 1 swap exactly head-on.
+fn head_on(avoidance: &str, extra: &str) -> Scenario {
+    scenario(&format!(
+        "(name: \"head_on\", duration: 10.0, dt: 0.001, control_rate: 100.0,
+          controller: (gain: 1.0),
+          formation: Offsets([(1.0, 0.0, 0.5), (-1.0, 0.0, 0.5), (0.0, 3.0, 0.0), (0.0, -3.0, 0.0), (0.0, 0.0, 2.5), (0.0, 0.0, -3.5)]),
+          target: Static((0.0, 0.0, 0.0)),
+          robots: Positions([(-1.0, 0.0, 0.5), (1.0, 0.0, 0.5), (0.0, 3.0, 0.0), (0.0, -3.0, 0.0), (0.0, 0.0, 2.5), (0.0, 0.0, -3.5)]),
+          avoidance: {avoidance}, {extra})"
+    ))
+}
+
+fn integrator(avoidance: &str) -> Scenario {
+    head_on(avoidance, "robot_radius: 0.1")
+}
+
+/// (counted contacts, min robot–robot distance, time to converge).
+fn outcome(s: &Scenario) -> (usize, f64, Option<f64>) {
+    let r = simulate(s);
+    let c = r.summary.contacts.expect("contacts are counted");
+    (
+        c.robot_robot + c.robot_target,
+        r.summary.min_inter_robot_distance.unwrap(),
+        r.summary.time_to_converge,
+    )
+}
+
+#[test]
+fn head_on_world_has_identity_rotation() {
+    let s = integrator("None");
+    let ctl = Controller::new(s.controller.clone(), s.law, s.offsets.clone());
+    let target = s.target.position(0.0);
+    // A = Σ c_k q_kᵀ over robots and target (both sets already centred).
+    let mut a = Matrix3::zeros();
+    for (c, q) in s.offsets.iter().zip(&s.robots) {
+        a += c * q.transpose();
+    }
+    assert_eq!(a, Matrix3::from_diagonal(&Vector3::new(-2.0, 18.0, 19.0)));
+    let k = ctl.rotation(&s.robots, target);
+    assert!((k.rotation - Matrix3::identity()).norm() < 1e-12, "{}", k.rotation);
+    // Distinct singular values 19 > 18 > 2: A1 holds, R is unique.
+    let sv = k.singular_values;
+    assert!((sv[0] - 19.0).abs() < 1e-9 && (sv[1] - 18.0).abs() < 1e-9 && (sv[2] - 2.0).abs() < 1e-9);
+    // The paper's head-on condition for the pair (0, 1).
+    let q01 = s.robots[0] - s.robots[1];
+    let rc01 = k.rotation * (s.offsets[0] - s.offsets[1]);
+    assert!(q01.cross(&rc01).norm() < 1e-12);
+    assert!(q01.dot(&rc01) < 0.0);
+}
+
+#[test]
+fn issue_4_head_on_pair_collides_without_avoidance() {
+    let s = integrator("None");
+    let r = simulate(&s);
+    let c = r.summary.contacts.as_ref().unwrap();
+    assert_eq!(c.robot_robot, 1, "{c:?}");
+    assert_eq!((c.pairs[0].a, c.pairs[0].b), (Agent::Robot(0), Agent::Robot(1)));
+    // Predicted at t = 0, first contact at t* = −ln(1 − 0.45)/K (|q| = 2 = |Rc|, contact 2r = 0.2).
+    let a = r.summary.avoidance.as_ref().unwrap();
+    let first = a.first_prediction.unwrap();
+    assert_eq!((first.t, first.a, first.b), (0.0, Agent::Robot(0), Agent::Robot(1)));
+    let t_star = first.time_of_contact.unwrap();
+    assert!((t_star + (0.55f64).ln()).abs() < 1e-9, "{t_star}");
+    // The 100 Hz zero-order hold reaches contact within one update of t*.
+    assert!((c.first_contact_time.unwrap() - t_star).abs() <= 0.01, "{c:?}");
+    assert_eq!(r.summary.predicted_collisions, Some(1));
+}
+
+#[test]
+fn issue_4_head_on_pair_is_avoided_by_gain_modulation_with_sidestep() {
+    let none = integrator("None");
+    let s = integrator("GainModulation(factor: 1.0, sidestep: 1.0)");
+    let (contacts, min_sep, t_conv) = outcome(&s);
+    assert_eq!(contacts, 0);
+    assert!(min_sep > 0.5, "{min_sep}");
+    let (_, _, t_none) = outcome(&none);
+    // Converges, and not much later than without avoidance.
+    assert!(t_conv.unwrap() <= 1.5 * t_none.unwrap(), "{t_conv:?} vs {t_none:?}");
+    // The same with the default slow-down factor.
+    let (contacts, _, t_conv) = outcome(&integrator("GainModulation(sidestep: 1.0)"));
+    assert_eq!(contacts, 0);
+    assert!(t_conv.is_some());
+}
+
+/// The honest result: the paper's plain scalar modulation does not separate
+/// an exactly head-on pair. With `Both` the two robots get the same gain,
+/// so R stays I; with `HigherIndex` R turns, but the four anchor robots
+/// keep the turn to a few centimetres. Even stopping the yielding robot
+/// (factor 1e-4) leaves the other one flying into it.
+#[test]
+fn plain_gain_modulation_does_not_break_an_exact_head_on() {
+    for av in [
+        "GainModulation()",
+        "GainModulation(yield_policy: HigherIndex)",
+        "GainModulation(factor: 0.0001, yield_policy: HigherIndex)",
+    ] {
+        let (contacts, min_sep, _) = outcome(&integrator(av));
+        assert!(contacts >= 1, "{av}: {contacts} contacts, min separation {min_sep}");
+    }
+}
+
+/// The CBF filter keeps the pair apart but deadlocks it: the symmetric
+/// pair stops face to face (a known limitation of CBF filters).
+#[test]
+fn cbf_keeps_the_head_on_pair_apart_but_deadlocks() {
+    let (contacts, min_sep, t_conv) = outcome(&integrator("Cbf()"));
+    assert_eq!(contacts, 0);
+    assert!(min_sep >= 0.2, "{min_sep}");
+    assert_eq!(t_conv, None);
+}
+
+#[test]
+fn rigid_head_on_collides_without_avoidance_and_not_with_sidestep() {
+    let rigid = |av: &str| {
+        let mut s = head_on(av, "dynamics: Rigid(vehicle: \"vehicles/crazyflie.ron\")");
+        s.duration = 4.0;
+        s
+    };
+    let (contacts, _, _) = outcome(&rigid("None"));
+    assert!(contacts >= 1);
+    let (contacts, min_sep, _) = outcome(&rigid("GainModulation(factor: 1.0, sidestep: 1.0)"));
+    assert_eq!(contacts, 0, "min separation {min_sep}");
+}
+
+#[test]
+fn avoidance_needs_a_radius_and_cbf_a_sampled_controller() {
+    let src = |av: &str, extra: &str| {
+        format!(
+            "(name: \"x\", duration: 1.0, formation: Tetrahedron(radius: 1.0), target: Static((0.0, 0.0, 0.0)),
+              robots: Positions([(3.0, 0.0, 0.0), (0.0, 3.0, 0.0), (0.0, 0.0, 3.0), (1.0, 1.0, 1.0)]),
+              {extra}
+              avoidance: {av})"
+        )
+    };
+    let e = load_error(&src("GainModulation()", ""));
+    assert!(
+        e.starts_with("bad.ron:4:15: `avoidance: gain_modulation` needs the robots' radius"),
+        "{e}"
+    );
+    let e = load_error(&src("Cbf()", "robot_radius: 0.1,"));
+    assert!(e.contains("bad.ron:4:15:") && e.contains("control_rate"), "{e}");
+    let e = load_error(&src("GainModulation(factor: -1.0)", "robot_radius: 0.1,"));
+    assert!(e.contains("bad.ron:4:41:") && e.contains("avoidance.factor"), "{e}");
+    // Accepted with a radius (and, for the CBF, a control rate).
+    scenario(&src("Cbf(gamma: 2.0)", "robot_radius: 0.1, control_rate: 100.0,"));
+}
+
+/// Prediction at t₀ = 0 against brute-force sampling of the simulated path
+/// (continuous RK4 control, equal gains: (20) is exact up to RK4 error).
+/// For every pair of 30 random worlds: the sampled minimum distance matches
+/// the predicted one, and a predicted contact happens at t*.
+#[test]
+fn prediction_matches_the_simulated_path() {
+    let mut pairs = 0;
+    let mut hits = 0;
+    for seed in 0..30 {
+        let mut s = random_world(seed, "Global", "", "Static((0.5, -1.0, 0.0))");
+        s.duration = 12.0;
+        s.record_stride = 1;
+        let radius = 0.15;
+        s.robot_radius = Some(radius);
+        let r = simulate(&s);
+        let rows = &r.trajectory.rows;
+        let ctl = Controller::new(s.controller.clone(), s.law, s.offsets.clone());
+        let target = s.target.position(0.0);
+        let rot = ctl.rotation(&s.robots, target).rotation;
+        let mut preds = Vec::new();
+        predict_all(
+            &PredictInput {
+                t0: 0.0,
+                robots: &s.robots,
+                target,
+                rotation: &rot,
+                offsets: &s.offsets,
+                gains: ctl.gains(),
+                rate_factor: 1.0,
+                robot_radius: radius,
+                target_radius: s.target_radius,
+                margin: 0.0,
+            },
+            &mut preds,
+        );
+        let pos = |row: &dronesim::record::Row, a: Agent| match a {
+            Agent::Robot(i) => row.robots[i],
+            Agent::Target => row.target.unwrap(),
+        };
+        for p in &preds {
+            pairs += 1;
+            let contact = match p.b {
+                Agent::Target => radius + s.target_radius,
+                _ => 2.0 * radius,
+            };
+            let (mut best, mut first) = (f64::INFINITY, None);
+            for row in rows {
+                let d = (pos(row, p.a) - pos(row, p.b)).norm();
+                best = best.min(d);
+                if first.is_none() && d <= contact {
+                    first = Some(row.t);
+                }
+            }
+            // 1 ms sampling, speeds of a few m/s: a few mm; the run stops at
+            // 12 s, where e^{−12} of the path is left.
+            let tol = 5e-3 + (p.start - p.end).norm() * (-12.0f64).exp();
+            assert!(
+                (best - p.path.min_distance).abs() <= tol,
+                "seed {seed} {}-{}: sampled {best}, predicted {}",
+                p.a,
+                p.b,
+                p.path.min_distance
+            );
+            if p.path.min_distance < contact - tol {
+                hits += 1;
+                let (tp, ts) = (p.time_of_contact.unwrap(), first.expect("predicted contact happens"));
+                assert!((tp - ts).abs() <= 2e-3, "seed {seed} {}-{}: t* {tp} vs {ts}", p.a, p.b);
+            } else if p.path.min_distance > contact + tol {
+                assert!(first.is_none(), "seed {seed} {}-{}: unpredicted contact", p.a, p.b);
+            }
+        }
+    }
+    assert!(pairs > 300 && hits > 0, "{pairs} pairs, {hits} predicted contacts");
+}

@@ -1,0 +1,154 @@
+//! Issue 4: the benchmark suite is deterministic, shardable and parallel
+//! without changing a number.
+
+use crate::common::repo;
+use dronesim::bench::runner::{run_suite, write_outputs, BenchOptions, Shard};
+use dronesim::bench::suite::Suite;
+use dronesim::bench::trial::{enumerate, scenario};
+use std::path::Path;
+use std::process::Command;
+
+fn tiny() -> Suite {
+    Suite::from_file(&repo().join("benches/suites/tiny.ron")).unwrap_or_else(|e| panic!("{e}"))
+}
+
+fn opts(jobs: usize, shard: Option<Shard>) -> BenchOptions {
+    BenchOptions {
+        trials: None,
+        seed: None,
+        jobs,
+        shard,
+        progress: false,
+    }
+}
+
+fn dronesim(args: &[&str]) -> std::process::Output {
+    let o = Command::new(env!("CARGO_BIN_EXE_dronesim"))
+        .args(args)
+        .current_dir(repo())
+        .output()
+        .expect("run dronesim");
+    assert!(o.status.success(), "{args:?}: {}", String::from_utf8_lossy(&o.stderr));
+    o
+}
+
+fn read(dir: &Path, name: &str) -> String {
+    std::fs::read_to_string(dir.join(name)).unwrap_or_else(|e| panic!("{}: {e}", dir.join(name).display()))
+}
+
+#[test]
+fn shipped_suites_load_and_the_standard_one_is_big_enough() {
+    let standard = Suite::from_file(&repo().join("benches/suites/standard.ron")).unwrap_or_else(|e| panic!("{e}"));
+    assert!(enumerate(&standard, None).len() >= 1000);
+    assert_eq!(enumerate(&tiny(), None).len(), 16);
+}
+
+#[test]
+fn a_trial_is_a_function_of_suite_seed_and_index() {
+    let s = tiny();
+    let specs = enumerate(&s, None);
+    let a = scenario(&s, &specs[5], 7);
+    assert_eq!(a, scenario(&s, &specs[5], 7));
+    assert_ne!(a.robots, scenario(&s, &specs[5], 8).robots);
+    // Strategies of a family share its starts.
+    let other = specs
+        .iter()
+        .find(|t| t.family == specs[5].family && t.k == specs[5].k && t.strategy != specs[5].strategy)
+        .unwrap();
+    assert_eq!(a.robots, scenario(&s, other, 7).robots);
+}
+
+#[test]
+fn issue_4_jobs_1_and_jobs_2_give_identical_results() {
+    let s = tiny();
+    let (m1, r1) = run_suite(&s, &opts(1, None)).unwrap();
+    let (m2, r2) = run_suite(&s, &opts(2, None)).unwrap();
+    assert_eq!(m1, m2);
+    assert_eq!(r1, r2);
+    let d = tempfile::tempdir().unwrap();
+    write_outputs(&d.path().join("a"), m1, &r1).unwrap();
+    write_outputs(&d.path().join("b"), m2, &r2).unwrap();
+    for f in ["trials.csv", "summary.csv", "summary.json"] {
+        assert_eq!(read(&d.path().join("a"), f), read(&d.path().join("b"), f), "{f}");
+    }
+    // The tiny suite's swap family collides without avoidance and not with sidestep.
+    let coll = |strategy: &str| {
+        r1.iter()
+            .filter(|r| r.family == "swap" && r.dynamics == "integrator" && r.strategy == strategy)
+            .map(|r| r.collisions())
+            .sum::<usize>()
+    };
+    assert!(coll("none") > 0 && coll("gm_sidestep") == 0);
+}
+
+#[test]
+fn issue_4_merging_two_shards_gives_exactly_the_unsharded_output() {
+    let d = tempfile::tempdir().unwrap();
+    let p = |n: &str| d.path().join(n).to_str().unwrap().to_string();
+    let suite = "benches/suites/tiny.ron";
+    let full = dronesim(&["bench", suite, "--jobs", "2", "--out", &p("full")]);
+    dronesim(&[
+        "bench",
+        suite,
+        "--shard",
+        "0/2",
+        "--jobs",
+        "1",
+        "--out",
+        &p("s0"),
+        "--quiet",
+    ]);
+    dronesim(&[
+        "bench",
+        suite,
+        "--shard",
+        "1/2",
+        "--jobs",
+        "2",
+        "--out",
+        &p("s1"),
+        "--quiet",
+    ]);
+    let shard0 = read(&d.path().join("s0"), "trials.csv");
+    assert_eq!(shard0.lines().count(), 1 + 8);
+    let merged = dronesim(&["bench", "merge", &p("s1"), &p("s0"), "--out", &p("merged")]);
+    for f in ["trials.csv", "summary.csv", "summary.json"] {
+        assert_eq!(
+            read(&d.path().join("full"), f),
+            read(&d.path().join("merged"), f),
+            "{f}"
+        );
+    }
+    // And the printed table, less the "wrote" lines.
+    let table = |o: &std::process::Output| {
+        String::from_utf8_lossy(&o.stdout)
+            .lines()
+            .filter(|l| !l.contains("wrote"))
+            .collect::<Vec<_>>()
+            .join("\n")
+    };
+    assert_eq!(table(&full), table(&merged));
+    // An incomplete merge is refused.
+    let o = Command::new(env!("CARGO_BIN_EXE_dronesim"))
+        .args(["bench", "merge", &p("s0")])
+        .current_dir(repo())
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("8 of 16 trials"));
+}
+
+#[test]
+fn bad_suites_are_rejected_with_a_location() {
+    let src = std::fs::read_to_string(repo().join("benches/suites/tiny.ron")).unwrap();
+    let bad = src.replace("trials: 3,", "trials: 0,");
+    let e = Suite::from_source(&repo().join("benches/suites/tiny.ron"), &bad)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("tiny.ron:5:5:") && e.contains("trials"), "{e}");
+    let bad = src.replace("GainModulation(factor: 1.0,", "GainModulation(factor: -1.0,");
+    let e = Suite::from_source(&repo().join("benches/suites/tiny.ron"), &bad)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("avoidance.factor"), "{e}");
+}
