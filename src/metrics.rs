@@ -1,6 +1,7 @@
 //! Run metrics, gathered while the run goes and turned into the
 //! [`Summary`] that is printed and written as `summary.json`.
 
+use crate::avoidance::modulate::AvoidanceSummary;
 use crate::control::kabsch::Kabsch;
 use crate::geometry::{min_pair_distance, pairs_within};
 use nalgebra::{Rotation3, UnitQuaternion, Vector3};
@@ -125,6 +126,10 @@ pub struct Summary {
     pub trajectory_hash: String,
     /// Scenario assertions and their verdicts (empty when none are set).
     pub expectations: Vec<crate::expect::Verdict>,
+    /// Encounters predicted by (20) at control updates (see `avoidance`);
+    /// `None` when no robot radius is known.
+    pub predicted_collisions: Option<usize>,
+    pub avoidance: Option<AvoidanceSummary>,
 }
 
 /// What the tracker sees at one instant.
@@ -353,6 +358,8 @@ impl Tracker {
             contacts: contacts.or(self.overlap.map(|o| o.log)),
             trajectory_hash: String::new(),
             expectations: Vec::new(),
+            predicted_collisions: None,
+            avoidance: None,
         }
     }
 }

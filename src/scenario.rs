@@ -1,6 +1,8 @@
 //! World file → validated [`Scenario`]: SI units, every default resolved,
 //! random starts drawn. Every rejection points at the offending field.
 
+use crate::avoidance::cbf::CbfParams;
+use crate::avoidance::modulate::{GainModulation, Strategy, YieldPolicy};
 use crate::config::world::*;
 use crate::control::enclosing::{ControllerParams, Frames, Law};
 use crate::error::{locate_field, parse_ron, InputError};
@@ -60,6 +62,8 @@ pub struct Scenario {
     pub sensing_noise: Option<(f64, u64)>,
     pub stop_on_collision: bool,
     pub expect: Expectations,
+    /// Collision avoidance; anything but `None` implies `robot_radius` is set.
+    pub avoidance: Strategy,
 }
 
 impl Scenario {
@@ -113,6 +117,19 @@ impl Scenario {
         self.record_attitude = true;
         Ok(self)
     }
+}
+
+/// Validates an `avoidance:` value found under `prefix` in some RON file
+/// (the bench suite reuses the world syntax).
+pub fn validate_avoidance(
+    path: &Path,
+    source: &str,
+    prefix: &[&str],
+    a: &AvoidanceFile,
+    has_radius: bool,
+    sampled: bool,
+) -> Result<Strategy, InputError> {
+    Validator { path, source }.avoidance(prefix, a, has_radius, sampled)
 }
 
 struct Validator<'a> {
@@ -252,6 +269,7 @@ impl Validator<'_> {
             ));
         }
         let expect = self.expectations(&f.expect, robot_radius.is_some(), target.exists())?;
+        let avoidance = self.avoidance(&[], &f.avoidance, robot_radius.is_some(), control_stride.is_some())?;
         Ok(Scenario {
             name: f.name.clone(),
             duration,
@@ -271,6 +289,7 @@ impl Validator<'_> {
             sensing_noise: (noise > 0.0).then_some((noise, f.sensing.seed)),
             stop_on_collision: f.stop_on_collision,
             expect,
+            avoidance,
         })
     }
 
@@ -316,6 +335,80 @@ impl Validator<'_> {
             target_inside_hull_after: check("target_inside_hull_after", e.target_inside_hull_after, true)?,
             max_peak_speed: check("max_peak_speed", e.max_peak_speed, false)?,
         })
+    }
+
+    /// `prefix` is the field path leading to `avoidance` (empty in a world file).
+    fn avoidance(
+        &self,
+        prefix: &[&str],
+        a: &AvoidanceFile,
+        has_radius: bool,
+        sampled: bool,
+    ) -> Result<Strategy, InputError> {
+        let field = |name: &'static str| -> Vec<&str> {
+            let mut v = prefix.to_vec();
+            v.push("avoidance");
+            if !name.is_empty() {
+                v.push(name);
+            }
+            v
+        };
+        let name = |n: &str| format!("avoidance.{n}");
+        let strategy = match *a {
+            AvoidanceFile::None => return Ok(Strategy::None),
+            AvoidanceFile::GainModulation {
+                factor,
+                hold,
+                margin,
+                yield_policy,
+                sidestep,
+            } => Strategy::GainModulation(GainModulation {
+                factor: self.positive(&field("factor"), &name("factor"), "(a multiplier)", factor)?,
+                hold: self.non_negative(&field("hold"), &name("hold"), "s", hold)?,
+                margin: self.non_negative(&field("margin"), &name("margin"), "m", margin)?,
+                yield_policy: match yield_policy {
+                    YieldPolicyFile::Both => YieldPolicy::Both,
+                    YieldPolicyFile::HigherIndex => YieldPolicy::HigherIndex,
+                },
+                sidestep: self.non_negative(&field("sidestep"), &name("sidestep"), "(dimensionless)", sidestep)?,
+            }),
+            AvoidanceFile::Cbf { gamma, margin } => {
+                if !sampled {
+                    return Err(self.err(
+                        &field(""),
+                        "the Cbf safety filter needs a sampled controller, but `control_rate` is unset (continuous RK4 control)".into(),
+                        "set e.g. `control_rate: 100.0`",
+                    ));
+                }
+                Strategy::Cbf(CbfParams {
+                    gamma: self.positive(&field("gamma"), &name("gamma"), "1/s", gamma)?,
+                    margin: self.non_negative(&field("margin"), &name("margin"), "m", margin)?,
+                })
+            }
+        };
+        if !has_radius {
+            return Err(self.err(
+                &field(""),
+                format!(
+                    "`avoidance: {}` needs the robots' radius, but `robot_radius` is unset",
+                    strategy.label()
+                ),
+                "set `robot_radius` (m) for Integrator dynamics",
+            ));
+        }
+        Ok(strategy)
+    }
+
+    fn non_negative(&self, field: &[&str], name: &str, unit: &str, v: f64) -> Result<f64, InputError> {
+        if v.is_finite() && v >= 0.0 {
+            Ok(v)
+        } else {
+            Err(self.err(
+                field,
+                format!("`{name}` must be a finite number ≥ 0 {unit}, got {v}"),
+                "set a value ≥ 0",
+            ))
+        }
     }
 
     /// A period as a whole number of steps.

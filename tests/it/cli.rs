@@ -15,13 +15,7 @@ fn dronesim(args: &[&str]) -> std::process::Output {
 fn a_world_runs_and_writes_csv_and_json() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("oct");
-    let o = dronesim(&[
-        "worlds/octahedron.ron",
-        "--out",
-        out.to_str().unwrap(),
-        "--duration",
-        "2",
-    ]);
+    let o = dronesim(&["worlds/octahedron.ron", "--out", out.to_str().unwrap()]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let stdout = String::from_utf8_lossy(&o.stdout);
     assert!(stdout.contains("gamma"), "{stdout}");
@@ -31,10 +25,10 @@ fn a_world_runs_and_writes_csv_and_json() {
         lines.next().unwrap(),
         "t,target_x,target_y,target_z,r0_x,r0_y,r0_z,r1_x,r1_y,r1_z,r2_x,r2_y,r2_z,r3_x,r3_y,r3_z,r4_x,r4_y,r4_z,r5_x,r5_y,r5_z,gamma"
     );
-    // Rows every 0.01 s from 0 to 2 s inclusive.
-    assert_eq!(csv.lines().count(), 1 + 201);
+    // Rows every 0.01 s from 0 to 10 s inclusive.
+    assert_eq!(csv.lines().count(), 1 + 1001);
     let last = csv.lines().last().unwrap();
-    assert!(last.starts_with("2,"), "{last}");
+    assert!(last.starts_with("10,"), "{last}");
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     assert_eq!(json["robots"], 6);
@@ -47,7 +41,7 @@ fn a_world_runs_and_writes_csv_and_json() {
 fn quiet_prints_nothing() {
     let dir = tempfile::tempdir().unwrap();
     let o = dronesim(&[
-        "worlds/line.ron",
+        "worlds/cube_moving.ron",
         "--quiet",
         "--duration",
         "0.5",
@@ -56,6 +50,30 @@ fn quiet_prints_nothing() {
     ]);
     assert!(o.status.success());
     assert!(o.stdout.is_empty());
+}
+
+/// A world's `expect:` is a CI gate: a failed expectation exits 1 and says
+/// which and why (here the run is cut short before the promised time).
+#[test]
+fn a_failed_expectation_exits_1_with_the_reason() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = dronesim(&[
+        "worlds/octahedron.ron",
+        "--duration",
+        "2",
+        "--out",
+        dir.path().to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains(
+            "error: expectation `converged_by` failed: converge (γ < 1e-6 γ₀) by 7 s: did not converge in 2 s"
+        ),
+        "{err}"
+    );
+    let summary = std::fs::read_to_string(dir.path().join("summary.json")).unwrap();
+    assert!(summary.contains("\"passed\": false"), "{summary}");
 }
 
 #[test]
