@@ -5,9 +5,12 @@
 //! converted to nalgebra here and nowhere else. rapier runs in f64 so a
 //! scene 1 km from the origin behaves as one at the origin.
 //!
-//! Contact counting: after each step we poll the narrow phase and count a
-//! pair only when its deepest contact has `dist ≤ 0`, i.e. the spheres
-//! really touch. rapier's `CollisionEvent::Started` is predictive (it fires
+//! Contact counting: after each step we poll the narrow phase for candidate
+//! pairs and count one only when the spheres really touch: their surface
+//! gap (exact, from the body centres) is ≤ 0, or ≤ [`TOUCH_GAP`] while the
+//! solver applies a contact impulse (rapier's speculative contacts stop
+//! closing spheres a hair apart). Manifold point distances are not used:
+//! they can be stale for persistent ball–ball manifolds. rapier's `CollisionEvent::Started` is predictive (it fires
 //! within the prediction distance, on near-misses too), so events are not
 //! used. One encounter counts once: a counted pair is latched and only
 //! counts again after its surfaces have been more than [`REARM_GAP`] apart,
@@ -25,6 +28,13 @@ use crate::vehicle::params::{VehicleParams, GRAVITY};
 /// 0.02 × `length_unit` 1 m. It only affects how early speculative contacts
 /// are built; counting filters on real touch regardless.
 pub const DEFAULT_PREDICTION_DISTANCE: f64 = 0.02;
+
+/// Surface gap (m) within which a pair that the solver pushes apart (contact
+/// impulse > 0) counts as touching. rapier's speculative contacts stop two
+/// closing spheres a fraction of a millimetre apart, so "dist ≤ 0" alone
+/// misses real collisions (seen: centres 0.1096–0.1100 m apart at 2r = 0.110 m
+/// with no count); near-misses get no impulse and still do not count.
+pub const TOUCH_GAP: f64 = 1e-3;
 
 /// Surface gap (m) a counted pair must exceed before it can count again.
 /// Larger than the millimetre separations of a bounce at rapier's default
@@ -341,13 +351,16 @@ impl RigidWorld {
         let t = self.time();
         let mut new = Vec::new();
         for pair in self.world.narrow_phase.contact_pairs() {
-            let touching = pair.find_deepest_contact().is_some_and(|(_, c)| c.dist <= 0.0);
-            if !touching {
-                continue;
-            }
             let (Some(x), Some(y)) = (self.agent_of(pair.collider1), self.agent_of(pair.collider2)) else {
                 continue;
             };
+            // Every collider is a ball, so the gap from the body centres is
+            // exact and current (a manifold point's `dist` can be stale).
+            let gap = self.gap(x, y);
+            let touching = gap <= 0.0 || (gap <= TOUCH_GAP && pair.total_impulse_magnitude() > 0.0);
+            if !touching {
+                continue;
+            }
             let (a, b) = if x <= y { (x, y) } else { (y, x) };
             if !self.latched.contains(&(a, b)) {
                 new.push((a, b));
@@ -558,6 +571,34 @@ mod tests {
             b.omega_b.norm()
         );
         assert!(tilt < 1e-2 && yaw.abs() < 2e-2 && b.omega_b.norm() < 0.05);
+    }
+
+    /// A slow approach: rapier's speculative contact stops the pair with the
+    /// surfaces a hair apart (dist > 0), yet they are in contact and pushing.
+    /// That counts, once.
+    #[test]
+    fn a_slow_touch_that_rapier_stops_short_counts_once() {
+        let p = vehicle("crazyflie.ron");
+        let mut closest = f64::INFINITY;
+        let mut min_dist = f64::INFINITY;
+        let robots = [Vector3::new(-0.1, 0.0, 1.0), Vector3::new(0.1, 0.0, 1.0)];
+        let mut w = RigidWorld::new(&p, &robots, None, &cfg());
+        let toward = [Vector3::new(0.05, 0.0, 0.0), Vector3::new(-0.05, 0.0, 0.0)];
+        let mut n = 0;
+        for _ in 0..steps(3.0) {
+            n += w.step(&toward, None).len();
+            closest = closest.min(w.gap(Agent::Robot(0), Agent::Robot(1)));
+            for pair in w.world.narrow_phase.contact_pairs() {
+                if let Some((_, c)) = pair.find_deepest_contact() {
+                    min_dist = min_dist.min(c.dist);
+                }
+            }
+        }
+        // The manifold's own distance never reflects the touch (stale), which
+        // is why counting uses the centre gap.
+        eprintln!("slow touch: closest surface gap {closest:e} m, deepest manifold dist {min_dist:e} m, {n} events");
+        assert!(closest < TOUCH_GAP, "the pair never reached contact: gap {closest}");
+        assert_eq!(n, 1);
     }
 
     #[test]
