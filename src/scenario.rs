@@ -64,6 +64,8 @@ pub struct Scenario {
     pub expect: Expectations,
     /// Collision avoidance; anything but `None` implies `robot_radius` is set.
     pub avoidance: Strategy,
+    /// Predict and count collisions even with `avoidance: None`.
+    pub count_predictions: bool,
 }
 
 impl Scenario {
@@ -290,6 +292,7 @@ impl Validator<'_> {
             stop_on_collision: f.stop_on_collision,
             expect,
             avoidance,
+            count_predictions: f.count_predictions,
         })
     }
 

@@ -148,16 +148,50 @@ pub struct PredictInput<'a> {
     pub margin: f64,
 }
 
-/// Predicts every robot–robot pair and every robot–target pair. In a
-/// common frame every robot computes the same prediction for a pair (and
-/// with local frames the same up to its frame rotation, since R c_ij is
-/// frame-independent, §III), so each unordered pair is evaluated once.
+/// Predicts every robot–robot pair and every robot–target pair that can
+/// collide. In a common frame every robot computes the same prediction for
+/// a pair (and with local frames the same up to its frame rotation, since
+/// R c_ij is frame-independent, §III), so each unordered pair is evaluated
+/// once.
+///
+/// Culling: q_ij(s) = p_i(s) − p_j(s) with each robot on its own segment
+/// p_i(s) = (1 − s) q_i + s R c_i, so a pair can only come within the
+/// contact distance d if the two segments' bounding boxes come within d. A
+/// sort-and-sweep on those boxes skips the other pairs (they cannot be
+/// predicted to collide and are left out of `out`), which keeps a control
+/// update near O(N log N) for a spread-out swarm instead of O(N²). Output
+/// order is as the full double loop would give it: for each i, pairs (i, j)
+/// by j, then (i, target).
 pub fn predict_all(inp: &PredictInput, out: &mut Vec<Prediction>) {
     out.clear();
     let n = inp.robots.len();
     let robot_contact = 2.0 * inp.robot_radius + inp.margin;
+    let boxes: Vec<(Vector3<f64>, Vector3<f64>)> = (0..n)
+        .map(|i| {
+            let (a, b) = (inp.robots[i], inp.rotation * inp.offsets[i]);
+            (a.inf(&b), a.sup(&b))
+        })
+        .collect();
+    let mut order: Vec<usize> = (0..n).collect();
+    order.sort_by(|&a, &b| boxes[a].0.x.total_cmp(&boxes[b].0.x).then(a.cmp(&b)));
+    let mut candidates = Vec::new();
+    for (k, &i) in order.iter().enumerate() {
+        for &j in &order[k + 1..] {
+            if boxes[j].0.x > boxes[i].1.x + robot_contact {
+                break;
+            }
+            let near = (1..3).all(|ax| {
+                boxes[j].0[ax] <= boxes[i].1[ax] + robot_contact && boxes[i].0[ax] <= boxes[j].1[ax] + robot_contact
+            });
+            if near {
+                candidates.push((i.min(j), i.max(j)));
+            }
+        }
+    }
+    candidates.sort_unstable();
+    let mut next = candidates.iter().peekable();
     for i in 0..n {
-        for j in i + 1..n {
+        while let Some(&(_, j)) = next.next_if(|(a, _)| *a == i) {
             let start = inp.robots[i] - inp.robots[j];
             let end = inp.rotation * (inp.offsets[i] - inp.offsets[j]);
             let rate = 0.5 * (inp.gains[i] + inp.gains[j]) * inp.rate_factor;

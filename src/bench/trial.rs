@@ -234,6 +234,7 @@ pub fn scenario(suite: &Suite, spec: &TrialSpec, seed: u64) -> Scenario {
         sensing_noise: None,
         stop_on_collision: false,
         avoidance: strat.strategy,
+        count_predictions: true,
         expect: Default::default(),
     }
 }

@@ -50,6 +50,11 @@ pub struct WorldFile {
     /// Integrator, the vehicle's `radius` for Rigid).
     #[serde(default)]
     pub avoidance: AvoidanceFile,
+    /// Evaluate the collision prediction of (20) at every control update
+    /// and report `predicted_collisions` even with `avoidance: None` (costs
+    /// a pair sweep per update; on whenever a strategy is set).
+    #[serde(default)]
+    pub count_predictions: bool,
 }
 
 /// `avoidance:` — see `avoidance::modulate` for what each strategy does.

@@ -3,7 +3,7 @@
 //! measure and compute commands → record and observe metrics → advance
 //! the dynamics. A run always ends with a value ([`Outcome`]), never a panic.
 
-use crate::avoidance::modulate::Avoidance;
+use crate::avoidance::modulate::{Avoidance, Strategy};
 use crate::control::enclosing::{Controller, Measurement};
 use crate::metrics::{record_contact, Agent, Contacts, Instant, Summary, Tracker};
 use crate::record::{RobotAttitude, Row, Trajectory};
@@ -148,10 +148,13 @@ pub fn run(scenario: &Scenario) -> RunResult {
         ..Default::default()
     });
     let mut new_contact: Option<(f64, Agent, Agent)> = None;
-    // Prediction runs whenever the robots' radius is known; the strategy
-    // decides whether anything acts on it.
+    // Prediction runs when a strategy is set or the world asks to count
+    // predictions (it needs the robots' radius); the strategy decides
+    // whether anything acts on it.
+    let predict = scenario.avoidance != Strategy::None || scenario.count_predictions;
     let mut avoidance = scenario
         .robot_radius
+        .filter(|_| predict)
         .map(|r| Avoidance::new(scenario.avoidance, n, r, scenario.target_radius));
     let mut tracker = Tracker::new(&scenario.offsets, scenario.comm_radius, overlap_radii);
     let mut noise = scenario.sensing_noise.map(|(std, seed)| SensorNoise {

@@ -23,7 +23,7 @@ fn head_on(avoidance: &str, extra: &str) -> Scenario {
 }
 
 fn integrator(avoidance: &str) -> Scenario {
-    head_on(avoidance, "robot_radius: 0.1")
+    head_on(avoidance, "robot_radius: 0.1, count_predictions: true")
 }
 
 /// (counted contacts, min robot–robot distance, time to converge).
@@ -229,5 +229,7 @@ fn prediction_matches_the_simulated_path() {
             }
         }
     }
-    assert!(pairs > 300 && hits > 0, "{pairs} pairs, {hits} predicted contacts");
+    // Pairs whose paths cannot meet are culled by `predict_all`; the rest
+    // (a few hundred over the 30 worlds) are all checked.
+    assert!(pairs > 200 && hits > 0, "{pairs} pairs, {hits} predicted contacts");
 }
