@@ -171,13 +171,21 @@ pub fn run(scenario: &Scenario) -> RunResult {
     let mut k = 0usize;
     loop {
         let t = k as f64 * dt;
-        dynamics.positions(&mut pos);
         let target_now = target.position(t);
+        let control_tick = scenario.control_stride.is_none_or(|s| k % s == 0);
+        let stopping = k == steps || (scenario.stop_on_collision && new_contact.is_some());
+        // The integrator is observed every step. Rigid runs are observed at
+        // control ticks, recorded rows and the end (metrics sampled at the
+        // control rate), while the engine counts contacts every step: the
+        // per-step path stays inner loops + rapier.
+        let sample = !rigid || control_tick || k % scenario.record_stride == 0 || stopping;
+        if sample {
+            dynamics.positions(&mut pos);
+        }
 
         // Control: continuously (every step; RK4 evaluates the stages
         // itself) or at control ticks, on possibly noisy measurements:
         // predict → modulate gains → commands → safety filter.
-        let control_tick = scenario.control_stride.is_none_or(|s| k % s == 0);
         if control_tick && k < steps {
             measured.copy_from_slice(&pos);
             let mut target_meas = target_now;
@@ -201,12 +209,23 @@ pub fn run(scenario: &Scenario) -> RunResult {
             }
         }
 
+        if !sample {
+            if let Dynamics::Rigid(w) = &mut dynamics {
+                step_rigid(
+                    w,
+                    &cmds,
+                    target.position(t + dt),
+                    &mut engine_contacts,
+                    &mut new_contact,
+                );
+            }
+            k += 1;
+            continue;
+        }
+
         // Observe and record the state at t.
         let (gamma, kabsch) = ctl.min_cost(&pos, target_now);
         let speed = dynamics.peak_speed(&cmds, &mut velocities);
-        // Pair metrics every step for the integrator; at control ticks for
-        // rigid robots, whose real touches the engine counts every step.
-        let pairwise = !rigid || control_tick || k == steps;
         let overlaps = tracker.observe(&Instant {
             t,
             robots: &pos,
@@ -214,7 +233,7 @@ pub fn run(scenario: &Scenario) -> RunResult {
             gamma,
             rotation: &kabsch,
             speed_max: speed,
-            pairwise,
+            pairwise: true,
         });
         if overlaps > 0 && new_contact.is_none() {
             let (a, b) = first_overlap(&pos, target_now, scenario);
@@ -263,14 +282,13 @@ pub fn run(scenario: &Scenario) -> RunResult {
                 None => rk4.step(&mut ctl, target, t, dt, q, &cmds),
                 Some(_) => hold_step(q, &cmds, dt),
             },
-            Dynamics::Rigid(w) => {
-                for ev in w.step(&cmds, target.position(t + dt)) {
-                    if let Some(log) = &mut engine_contacts {
-                        record_contact(log, ev.t, ev.a, ev.b);
-                    }
-                    new_contact.get_or_insert((ev.t, ev.a, ev.b));
-                }
-            }
+            Dynamics::Rigid(w) => step_rigid(
+                w,
+                &cmds,
+                target.position(t + dt),
+                &mut engine_contacts,
+                &mut new_contact,
+            ),
         }
         k += 1;
         dynamics.positions(&mut pos);
@@ -303,6 +321,23 @@ pub fn run(scenario: &Scenario) -> RunResult {
         outcome,
         summary,
         trajectory,
+    }
+}
+
+/// One rapier step; new engine contacts go into the log and the first one
+/// is remembered (for `stop_on_collision`).
+fn step_rigid(
+    w: &mut RigidWorld,
+    cmds: &[Vector3<f64>],
+    target_next: Option<Vector3<f64>>,
+    log: &mut Option<Contacts>,
+    first: &mut Option<(f64, Agent, Agent)>,
+) {
+    for ev in w.step(cmds, target_next) {
+        if let Some(log) = log {
+            record_contact(log, ev.t, ev.a, ev.b);
+        }
+        first.get_or_insert((ev.t, ev.a, ev.b));
     }
 }
 
