@@ -327,29 +327,23 @@ impl Suite {
                     }
                 }
             };
-            if let Start::Box {
-                half_extent: h,
-                min_distance: d,
-            } = &start
-            {
-                if !(h.iter().all(|x| x.is_finite() && *x > 0.0) && d.is_finite() && *d >= 0.0) {
+            let area = match &start {
+                Start::Box {
+                    half_extent: h,
+                    min_distance: d,
+                } => Some(("Box", h.iter().all(|x| x.is_finite() && *x > 0.0), *d)),
+                Start::Plane {
+                    half_extent: h,
+                    min_distance: d,
+                } => Some(("Plane", h.iter().all(|x| x.is_finite() && *x > 0.0), *d)),
+                _ => None,
+            };
+            if let Some((kind, extent_ok, d)) = area {
+                if !(extent_ok && d.is_finite() && d >= 0.0) {
                     return Err(err(
                         &["families", "start"],
-                        format!("family {}: Box needs half_extent > 0 and min_distance ≥ 0", fam.name),
-                        "fix the box",
-                    ));
-                }
-            }
-            if let Start::Plane {
-                half_extent: h,
-                min_distance: d,
-            } = &start
-            {
-                if !(h.iter().all(|x| x.is_finite() && *x > 0.0) && d.is_finite() && *d >= 0.0) {
-                    return Err(err(
-                        &["families", "start"],
-                        format!("family {}: Plane needs half_extent > 0 and min_distance ≥ 0", fam.name),
-                        "fix the plane",
+                        format!("family {}: {kind} needs half_extent > 0 and min_distance ≥ 0", fam.name),
+                        "fix the start area",
                     ));
                 }
             }
