@@ -70,8 +70,11 @@ pub struct Connectivity {
     pub desired_graph_connected: bool,
     /// 𝓔_d ⊆ 𝓔_0: every desired edge is present at t = 0 (§V-B).
     pub desired_subgraph_of_initial: bool,
-    /// Desired edges whose length reached `comm_radius` at some step.
+    /// Desired edges present at t = 0 whose length later reached
+    /// `comm_radius` (what §V-B says cannot happen when 𝓔_d ⊆ 𝓔_0).
     pub lost_desired_edges: Vec<(usize, usize)>,
+    /// Desired edges already absent at t = 0.
+    pub initially_missing_desired_edges: Vec<(usize, usize)>,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -169,6 +172,8 @@ struct CommTracker {
     desired: Vec<(usize, usize)>,
     connected: bool,
     subgraph: Option<bool>,
+    /// Desired edges absent at t = 0 (they cannot be "lost").
+    missing: BTreeSet<(usize, usize)>,
     lost: BTreeSet<(usize, usize)>,
 }
 
@@ -201,6 +206,7 @@ impl Tracker {
                 connected: is_connected(n, &desired),
                 desired,
                 subgraph: None,
+                missing: BTreeSet::new(),
                 lost: BTreeSet::new(),
             }
         });
@@ -246,7 +252,7 @@ impl Tracker {
             self.rotation0 = Some(RotationSummary::from_kabsch(rotation));
         }
         self.gamma_last = gamma;
-        if self.time_to_converge.is_none() && gamma <= CONVERGED_RATIO * gamma0 {
+        if self.time_to_converge.is_none() && gamma < CONVERGED_RATIO * gamma0 {
             self.time_to_converge = Some(t);
         }
         if let Some(p) = target {
@@ -265,10 +271,11 @@ impl Tracker {
         if let Some(c) = &mut self.comm {
             let present = |(i, j): (usize, usize)| (robots[i] - robots[j]).norm() < c.radius;
             if c.subgraph.is_none() {
-                c.subgraph = Some(c.desired.iter().all(|&e| present(e)));
+                c.missing = c.desired.iter().copied().filter(|&e| !present(e)).collect();
+                c.subgraph = Some(c.missing.is_empty());
             }
             for &e in &c.desired {
-                if !present(e) {
+                if !present(e) && !c.missing.contains(&e) {
                     c.lost.insert(e);
                 }
             }
@@ -354,6 +361,7 @@ impl Tracker {
                 desired_graph_connected: c.connected,
                 desired_subgraph_of_initial: c.subgraph.unwrap_or(false),
                 lost_desired_edges: c.lost.into_iter().collect(),
+                initially_missing_desired_edges: c.missing.into_iter().collect(),
             }),
             contacts: contacts.or(self.overlap.map(|o| o.log)),
             trajectory_hash: String::new(),

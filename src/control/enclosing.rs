@@ -188,19 +188,17 @@ impl Controller {
     pub fn cost(&self, robots: &[Vector3<f64>], target: Option<Vector3<f64>>, r: &Matrix3<f64>) -> f64 {
         let target = self.law_target(target);
         let n = robots.len() + usize::from(target.is_some());
-        let xs = robots
-            .iter()
-            .zip(&self.offsets)
-            .map(|(q, c)| q - r * c)
-            .chain(target.iter().copied());
-        let mut sum = Vector3::zeros();
-        let mut sum_sq = 0.0;
-        for x in xs {
-            sum += x;
-            sum_sq += x.norm_squared();
-        }
-        let n_f = n as f64;
-        (2.0 * n_f * (sum_sq - sum.norm_squared() / n_f)).max(0.0)
+        let xs = || {
+            robots
+                .iter()
+                .zip(&self.offsets)
+                .map(|(q, c)| q - r * c)
+                .chain(target.iter().copied())
+        };
+        // Two passes (mean first): the one-pass Σ‖x‖² − ‖Σx‖²/n cancels
+        // badly when the formation sits far from the origin.
+        let mean = xs().sum::<Vector3<f64>>() / n as f64;
+        2.0 * n as f64 * xs().map(|x| (x - mean).norm_squared()).sum::<f64>()
     }
 
     /// The minimum of γ over rotations, and the minimising R.
@@ -259,6 +257,10 @@ impl Controller {
         let k = self.gains[i];
         let qi = robots[i];
         let ci = self.offsets[i];
+        debug_assert!(
+            self.law == Law::FormationOnly || target.is_some(),
+            "law (6) needs a target"
+        );
         let mut u = match (self.law, target) {
             // Law (6): K_i (q_Ni − R c_Ni) with c_Ni = −c_i.
             (Law::Enclosing, Some(qn)) => k * (qn - qi + r * ci),

@@ -9,6 +9,14 @@
 //! deterministic function of A. For A exactly zero (every agent at one
 //! point, or a formation that is a single point) R is the identity. R is
 //! never NaN for finite input.
+//!
+//! Remark 1 says R c_ij is the same for every minimiser. That holds when
+//! A1 holds or the *desired* layout is collinear (Fig. 4: every minimiser
+//! maps the line's direction to the same vector), but not when the
+//! *current* agents are collinear and the layout is not: the minimisers then
+//! differ by a spin about the agents' line, so which one is returned — and
+//! the trajectory from such a start — depends on the SVD implementation, and
+//! robots in different local frames may pick different ones at that instant.
 
 use nalgebra::{Matrix3, Vector3};
 

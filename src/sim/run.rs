@@ -225,6 +225,13 @@ pub fn run(scenario: &Scenario) -> RunResult {
 
         // Observe and record the state at t.
         let (gamma, kabsch) = ctl.min_cost(&pos, target_now);
+        if !gamma.is_finite() {
+            // Finite but astronomically large positions overflow γ: the run
+            // has diverged; stop before recording it.
+            let robot = (0..n).max_by(|&a, &b| pos[a].norm().total_cmp(&pos[b].norm())).unwrap_or(0);
+            outcome = Outcome::NonFinite { t, robot };
+            break;
+        }
         let speed = dynamics.peak_speed(&cmds, &mut velocities);
         let overlaps = tracker.observe(&Instant {
             t,

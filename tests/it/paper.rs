@@ -113,7 +113,7 @@ fn target_ends_at_the_centroid_and_the_formation_is_r0_c() {
         assert!((rel - r0 * c).norm() < 1e-7, "q_i − q_N = {rel}, R₀c_i = {}", r0 * c);
         assert!((rel + r0 * c).norm() > 1.9, "mirrored formation");
     }
-    // And the run converged: γ < 1e-6 γ₀ within the 10 s.
+    // And the run converged: γ < 1e-6 γ₀ within the 20 s.
     assert!(r.summary.time_to_converge.is_some());
 }
 
@@ -220,7 +220,7 @@ fn target_feedforward_tracks_a_moving_target_exactly() {
         simulate(&s)
     };
     let ff = with(true);
-    let gain = 2.0;
+    let gain = world("cube_moving.ron").controller.gain;
     assert_relative_eq!(ff.summary.fitted_gamma_rate.unwrap(), 2.0 * gain, max_relative = 1e-5);
     assert!(ff.summary.time_to_converge.is_some());
     let plain = with(false);
@@ -278,5 +278,25 @@ fn kabsch_rotation_minimises_the_cost() {
     for r in dronesim::control::enclosing::random_rotations(2000, 9) {
         assert!(ctl.cost(&s.robots, target, &r) >= gamma - 1e-9);
     }
+    // Exact optimality, checked with an independent (dynamic-size) SVD: the
+    // maximum of tr(R A) over SO(3) is s₁ + s₂ + sign(det A)·s₃, and at the
+    // optimum A R is symmetric (stationarity, eq. 8).
+    let mut q = s.robots.clone();
+    q.push(target.unwrap());
+    let mut c = s.offsets.clone();
+    c.push(nalgebra::Vector3::zeros());
+    let a = dronesim::control::kabsch::cross_covariance(&c, &q);
+    let sv = nalgebra::DMatrix::from_iterator(3, 3, a.iter().copied()).singular_values();
+    let mut sv: Vec<f64> = sv.iter().copied().collect();
+    sv.sort_by(|x, y| y.total_cmp(x));
+    let best = sv[0] + sv[1] + a.determinant().signum() * sv[2];
+    assert!(a.determinant() < 0.0, "this start exercises d = −1");
+    assert!(
+        ((k.rotation * a).trace() - best).abs() < 1e-9 * best,
+        "tr(RA) = {}, max {best}",
+        (k.rotation * a).trace()
+    );
+    let ar = a * k.rotation;
+    assert!((ar - ar.transpose()).norm() < 1e-9 * a.norm(), "A R not symmetric");
     assert!((k.rotation * k.rotation.transpose() - Matrix3::identity()).norm() < 1e-12);
 }
