@@ -12,6 +12,7 @@ pub mod config;
 pub mod control;
 pub mod error;
 pub mod expect;
+pub mod figures;
 pub mod formation;
 pub mod geometry;
 pub mod metrics;

@@ -8,13 +8,15 @@ use std::fmt::Write as _;
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
-/// Writes every output of a run into `dir` (created if needed); returns the
-/// files written.
+/// Writes every output of a run into `dir` (created if needed): the CSV,
+/// the JSON summary and the SVG figures; returns the files written.
 pub fn write_all(dir: &Path, result: &RunResult) -> std::io::Result<Vec<PathBuf>> {
     std::fs::create_dir_all(dir)?;
     let mut json = serde_json::to_string_pretty(&result.summary).map_err(std::io::Error::other)?;
     json.push('\n');
-    let files = [("trajectory.csv", result.trajectory.to_csv()), ("summary.json", json)];
+    // Everything is rendered before anything is written.
+    let mut files = vec![("trajectory.csv", result.trajectory.to_csv()), ("summary.json", json)];
+    files.extend(crate::figures::render(&result.summary.name, &result.trajectory).map_err(std::io::Error::other)?);
     let mut written = Vec::new();
     for (name, content) in files {
         let path = dir.join(name);

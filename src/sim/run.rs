@@ -228,7 +228,9 @@ pub fn run(scenario: &Scenario) -> RunResult {
         if !gamma.is_finite() {
             // Finite but astronomically large positions overflow γ: the run
             // has diverged; stop before recording it.
-            let robot = (0..n).max_by(|&a, &b| pos[a].norm().total_cmp(&pos[b].norm())).unwrap_or(0);
+            let robot = (0..n)
+                .max_by(|&a, &b| pos[a].norm().total_cmp(&pos[b].norm()))
+                .unwrap_or(0);
             outcome = Outcome::NonFinite { t, robot };
             break;
         }
