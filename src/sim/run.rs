@@ -181,6 +181,10 @@ pub fn run(scenario: &Scenario) -> RunResult {
         let sample = !rigid || control_tick || k % scenario.record_stride == 0 || stopping;
         if sample {
             dynamics.positions(&mut pos);
+            if let Some(robot) = pos.iter().position(|p| !p.iter().all(|x| x.is_finite())) {
+                outcome = Outcome::NonFinite { t, robot };
+                break;
+            }
         }
 
         // Control: continuously (every step; RK4 evaluates the stages
@@ -300,14 +304,6 @@ pub fn run(scenario: &Scenario) -> RunResult {
             ),
         }
         k += 1;
-        dynamics.positions(&mut pos);
-        if let Some(robot) = pos.iter().position(|p| !p.iter().all(|x| x.is_finite())) {
-            outcome = Outcome::NonFinite {
-                t: k as f64 * dt,
-                robot,
-            };
-            break;
-        }
     }
 
     let simulated_time = trajectory.rows.last().map_or(0.0, |r| r.t);
