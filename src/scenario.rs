@@ -18,6 +18,10 @@ use std::path::{Path, PathBuf};
 /// Control rate used by Rigid dynamics when the world names none (Hz).
 pub const DEFAULT_RIGID_CONTROL_RATE: f64 = 100.0;
 
+/// Largest number of steps a world may ask for (guards against typos such
+/// as `dt: 1e-12` that would run for days).
+pub const MAX_STEPS: f64 = 1e9;
+
 /// Offsets must sum to zero within this tolerance times their largest norm.
 const OFFSET_SUM_TOL: f64 = 1e-9;
 
@@ -98,9 +102,9 @@ impl Scenario {
                 "--duration must be a finite number > 0 s, got {duration}"
             )));
         }
-        if duration < self.dt {
+        if duration < self.dt || duration / self.dt > MAX_STEPS {
             return Err(InputError::new(format!(
-                "--duration {duration} s is shorter than one step (dt = {} s)",
+                "--duration {duration} s must be between one step (dt = {} s) and {MAX_STEPS:e} steps",
                 self.dt
             )));
         }
@@ -183,6 +187,16 @@ impl Validator<'_> {
         }
         let duration = self.positive(&["duration"], "duration", "s", f.duration)?;
         let dt = self.positive(&["dt"], "dt", "s", f.dt)?;
+        if duration / dt > MAX_STEPS {
+            return Err(self.err(
+                &["duration"],
+                format!(
+                    "`duration` / `dt` = {:.3e} steps is more than dronesim runs in one world ({MAX_STEPS:e})",
+                    duration / dt
+                ),
+                "shorten the run or use a larger dt",
+            ));
+        }
         if dt > duration {
             return Err(self.err(
                 &["dt"],

@@ -62,6 +62,15 @@ fn non_positive_dt_is_rejected_at_its_line() {
 }
 
 #[test]
+fn absurd_step_counts_are_rejected() {
+    let e = load_error(&GOOD.replace("dt: 0.001", "dt: 1e-12"));
+    assert!(
+        e.starts_with("bad.ron:3:5: `duration` / `dt` = 1.000e12 steps is more than dronesim runs"),
+        "{e}"
+    );
+}
+
+#[test]
 fn nan_values_are_rejected() {
     let e = load_error(&GOOD.replace("(2.0, 1.0, 0.0)", "(2.0, NaN, 0.0)"));
     assert!(
