@@ -141,4 +141,23 @@ mod tests {
         }
         assert_eq!(rotation(&Matrix3::zeros()).rotation, Matrix3::identity());
     }
+
+    /// Equal smallest singular values with d = −1 (A1 fails): infinitely
+    /// many minimisers; the one returned is a proper rotation reaching the
+    /// optimum tr(RA) = s₁ + s₂ − s₃.
+    #[test]
+    fn equal_singular_values_give_an_optimal_proper_rotation() {
+        let q = Rotation3::from_axis_angle(&Unit::new_normalize(Vector3::new(1.0, 2.0, -0.5)), 0.7);
+        for a in [
+            Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, -1.0)),
+            Matrix3::from_diagonal(&Vector3::new(3.0, 1.0, -1.0)) * q.matrix(),
+        ] {
+            let k = rotation(&a);
+            let s = k.singular_values;
+            assert!(k.rotation.iter().all(|x| x.is_finite()));
+            assert_relative_eq!(k.rotation.determinant(), 1.0, epsilon = 1e-12);
+            assert_relative_eq!((k.rotation * a).trace(), s[0] + s[1] - s[2], epsilon = 1e-12);
+            assert!(!k.satisfies_a1(1e-9));
+        }
+    }
 }
