@@ -66,6 +66,8 @@ pub struct Controller {
     params: ControllerParams,
     law: Law,
     offsets: Vec<Vector3<f64>>,
+    /// c̄, the mean offset (law 23).
+    offsets_mean: Vector3<f64>,
     /// Desired positions of the agents that enter A (robots, then the target
     /// for law (6)), centred on their centroid: the rows of C_o.
     desired_centred: Vec<Vector3<f64>>,
@@ -96,6 +98,7 @@ impl Controller {
             skews: vec![Vector3::zeros(); n],
             params,
             law,
+            offsets_mean: offsets.iter().sum::<Vector3<f64>>() / offsets.len().max(1) as f64,
             offsets,
             desired_centred,
             frame_rotations,
@@ -216,8 +219,17 @@ impl Controller {
         let target = self.law_target(m.target);
         if self.frame_rotations.is_empty() {
             let k = self.rotation(m.robots, target);
+            let q_mean = m.robots.iter().sum::<Vector3<f64>>() / m.robots.len() as f64;
             for (i, u) in out.iter_mut().enumerate() {
-                *u = self.command_in_frame(i, m.robots, target, m.target_velocity, &k.rotation, self.skews[i]);
+                *u = self.command_in_frame(
+                    i,
+                    m.robots,
+                    q_mean,
+                    target,
+                    m.target_velocity,
+                    &k.rotation,
+                    self.skews[i],
+                );
             }
             return k;
         }
@@ -231,7 +243,16 @@ impl Controller {
             let target_local = target.map(|q| p * (q - qi));
             let vel_local = m.target_velocity.map(|v| p * v);
             let k = self.rotation(&local, target_local);
-            let u_local = self.command_in_frame(i, &local, target_local, vel_local, &k.rotation, p * self.skews[i]);
+            let q_mean_local = local.iter().sum::<Vector3<f64>>() / local.len() as f64;
+            let u_local = self.command_in_frame(
+                i,
+                &local,
+                q_mean_local,
+                target_local,
+                vel_local,
+                &k.rotation,
+                p * self.skews[i],
+            );
             *u = p.transpose() * u_local;
             if i == 0 {
                 reported = Some(Kabsch {
@@ -249,6 +270,7 @@ impl Controller {
         &self,
         i: usize,
         robots: &[Vector3<f64>],
+        q_mean: Vector3<f64>,
         target: Option<Vector3<f64>>,
         target_velocity: Option<Vector3<f64>>,
         r: &Matrix3<f64>,
@@ -265,12 +287,7 @@ impl Controller {
             // Law (6): K_i (q_Ni − R c_Ni) with c_Ni = −c_i.
             (Law::Enclosing, Some(qn)) => k * (qn - qi + r * ci),
             // Law (23): K_i [Σ_j q_ji − R Σ_j c_ji] = K_i M [(q̄ − q_i) − R (c̄ − c_i)].
-            _ => {
-                let m = robots.len() as f64;
-                let q_mean = robots.iter().sum::<Vector3<f64>>() / m;
-                let c_mean = self.offsets.iter().sum::<Vector3<f64>>() / m;
-                k * m * ((q_mean - qi) - r * (c_mean - ci))
-            }
+            _ => k * robots.len() as f64 * ((q_mean - qi) - r * (self.offsets_mean - ci)),
         };
         if skew != Vector3::zeros() {
             u += skew.cross(&u);
