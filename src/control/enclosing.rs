@@ -221,15 +221,8 @@ impl Controller {
             let k = self.rotation(m.robots, target);
             let q_mean = m.robots.iter().sum::<Vector3<f64>>() / m.robots.len() as f64;
             for (i, u) in out.iter_mut().enumerate() {
-                *u = self.command_in_frame(
-                    i,
-                    m.robots,
-                    q_mean,
-                    target,
-                    m.target_velocity,
-                    &k.rotation,
-                    self.skews[i],
-                );
+                let frame = Measurement { target, ..*m };
+                *u = self.command_in_frame(i, &frame, q_mean, &k.rotation, self.skews[i]);
             }
             return k;
         }
@@ -244,15 +237,12 @@ impl Controller {
             let vel_local = m.target_velocity.map(|v| p * v);
             let k = self.rotation(&local, target_local);
             let q_mean_local = local.iter().sum::<Vector3<f64>>() / local.len() as f64;
-            let u_local = self.command_in_frame(
-                i,
-                &local,
-                q_mean_local,
-                target_local,
-                vel_local,
-                &k.rotation,
-                p * self.skews[i],
-            );
+            let frame = Measurement {
+                robots: &local,
+                target: target_local,
+                target_velocity: vel_local,
+            };
+            let u_local = self.command_in_frame(i, &frame, q_mean_local, &k.rotation, p * self.skews[i]);
             *u = p.transpose() * u_local;
             if i == 0 {
                 reported = Some(Kabsch {
@@ -265,17 +255,21 @@ impl Controller {
         reported.unwrap_or_else(|| self.rotation(m.robots, target))
     }
 
-    /// Robot i's command from positions all expressed in one frame.
+    /// Robot i's command from a measurement in one frame (`q_mean` = mean of
+    /// its robot positions, used by law (23)).
     fn command_in_frame(
         &self,
         i: usize,
-        robots: &[Vector3<f64>],
+        frame: &Measurement,
         q_mean: Vector3<f64>,
-        target: Option<Vector3<f64>>,
-        target_velocity: Option<Vector3<f64>>,
         r: &Matrix3<f64>,
         skew: Vector3<f64>,
     ) -> Vector3<f64> {
+        let Measurement {
+            robots,
+            target,
+            target_velocity,
+        } = *frame;
         let k = self.gains[i];
         let qi = robots[i];
         let ci = self.offsets[i];
