@@ -131,7 +131,7 @@ pub fn aggregate(meta: Meta, rows: &[TrialRow]) -> Report {
     }
 }
 
-const TRIALS_HEADER: &str = "index,family,dynamics,strategy,k,robots,outcome,collisions_robot_robot,collisions_robot_target,predicted,touched,min_separation,min_target_distance,time_to_converge,final_gamma_ratio,success";
+const TRIALS_HEADER: &str = "index,family,dynamics,strategy,k,robots,outcome,collisions_robot_robot,collisions_robot_target,predicted,touched,min_separation,min_target_distance,time_to_converge,final_gamma_ratio,success,trajectory_hash";
 
 fn opt(v: Option<f64>) -> String {
     v.map_or(String::new(), |x| x.to_string())
@@ -145,7 +145,7 @@ pub fn trials_csv(rows: &[TrialRow]) -> String {
     for r in rows {
         let _ = writeln!(
             o,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             r.index,
             r.family,
             r.dynamics,
@@ -161,7 +161,8 @@ pub fn trials_csv(rows: &[TrialRow]) -> String {
             r.min_target_distance,
             opt(r.time_to_converge),
             r.final_gamma_ratio,
-            r.success
+            r.success,
+            r.trajectory_hash
         );
     }
     o
@@ -179,7 +180,7 @@ pub fn parse_trials_csv(text: &str) -> Result<Vec<TrialRow>, String> {
         .map(|(n, line)| {
             let f: Vec<&str> = line.split(',').collect();
             let bad = |what: &str| format!("line {}: bad {what}", n + 2);
-            if f.len() != 16 {
+            if f.len() != 17 {
                 return Err(bad("field count"));
             }
             let us = |i: usize, w: &str| f[i].parse::<usize>().map_err(|_| bad(w));
@@ -205,6 +206,7 @@ pub fn parse_trials_csv(text: &str) -> Result<Vec<TrialRow>, String> {
                 },
                 final_gamma_ratio: fl(14, "final_gamma_ratio")?,
                 success: f[15].parse::<bool>().map_err(|_| bad("success"))?,
+                trajectory_hash: f[16].to_string(),
             })
         })
         .collect()

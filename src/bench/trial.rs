@@ -59,6 +59,9 @@ pub struct TrialRow {
     /// γ_final / γ₀.
     pub final_gamma_ratio: f64,
     pub success: bool,
+    /// The run's full-precision state hash (`summary.json`'s
+    /// `trajectory_hash`): equal hashes mean bit-identical trials.
+    pub trajectory_hash: String,
 }
 
 impl TrialRow {
@@ -279,5 +282,6 @@ pub fn run_trial(suite: &Suite, spec: &TrialSpec, seed: u64) -> TrialRow {
         time_to_converge,
         final_gamma_ratio: if gamma0 > 0.0 { sum.gamma_final / gamma0 } else { 0.0 },
         success: completed && rr + rt == 0 && !touched && time_to_converge.is_some(),
+        trajectory_hash: sum.trajectory_hash.clone(),
     }
 }
