@@ -114,6 +114,17 @@ fn to_glam(v: &Vector3<f64>) -> Vector {
     Vector::new(v.x, v.y, v.z)
 }
 
+/// The controller's view of a rapier body.
+fn state_of(rb: &RigidBody) -> BodyState {
+    let rot_wb = quat_to_na(rb.rotation());
+    BodyState {
+        pos_w: to_na(rb.translation()),
+        vel_w: to_na(rb.linvel()),
+        rot_wb,
+        omega_b: rot_wb.inverse() * to_na(rb.angvel()),
+    }
+}
+
 /// rapier keeps its rotations normalised, so no renormalisation here.
 fn quat_to_na(q: &Rotation) -> UnitQuaternion<f64> {
     UnitQuaternion::new_unchecked(Quaternion::new(q.w, q.x, q.y, q.z))
@@ -259,14 +270,7 @@ impl RigidWorld {
     }
 
     fn body_state(&self, i: usize) -> BodyState {
-        let rb = &self.world.bodies[self.robots[i]];
-        let rot_wb = quat_to_na(rb.rotation());
-        BodyState {
-            pos_w: to_na(rb.translation()),
-            vel_w: to_na(rb.linvel()),
-            rot_wb,
-            omega_b: rot_wb.inverse() * to_na(rb.angvel()),
-        }
+        state_of(&self.world.bodies[self.robots[i]])
     }
 
     /// Attitude, body rates and rotor thrusts of robot `i` (panics if `i` is
@@ -287,11 +291,12 @@ impl RigidWorld {
     /// kinematic target to `target_next`, step rapier, and return the
     /// encounters that started in this step.
     pub fn step(&mut self, vel_cmds: &[Vector3<f64>], target_next: Option<Vector3<f64>>) -> &[ContactEvent] {
-        for i in 0..self.robots.len() {
-            let body = self.body_state(i);
+        for (i, (h, state)) in self.robots.iter().zip(&mut self.states).enumerate() {
+            // One body lookup per drone: read its state, then set its wrench.
+            let rb = &mut self.world.bodies[*h];
+            let body = state_of(rb);
             let cmd = vel_cmds.get(i).copied().unwrap_or_else(Vector3::zeros);
-            let w = control::wrench_with(&self.params, &self.loop_constants, &mut self.states[i], &body, cmd);
-            let rb = &mut self.world.bodies[self.robots[i]];
+            let w = control::wrench_with(&self.params, &self.loop_constants, state, &body, cmd);
             // User forces persist across rapier steps: clear, then set.
             rb.reset_forces(false);
             rb.reset_torques(false);
