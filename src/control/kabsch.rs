@@ -8,7 +8,7 @@
 //! that A: still a proper rotation (det +1) that globally minimises γ, and a
 //! deterministic function of A. For A exactly zero (every agent at one
 //! point, or a formation that is a single point) R is the identity. R is
-//! never NaN for finite input.
+//! never NaN for finite input; a non-finite A (a diverging run) gives the identity.
 //!
 //! Remark 1 says R c_ij is the same for every minimiser. That holds when
 //! A1 holds or the *desired* layout is collinear (Fig. 4: every minimiser
@@ -63,7 +63,10 @@ pub fn cross_covariance(desired: &[Vector3<f64>], current: &[Vector3<f64>]) -> M
 
 /// Kabsch rotation from A (eq. 5).
 pub fn rotation(a: &Matrix3<f64>) -> Kabsch {
-    if a.iter().all(|x| *x == 0.0) {
+    // A = 0 has every rotation as minimiser; a non-finite A only arises
+    // inside a diverging run (the loop then stops it) and must not reach
+    // the iterative SVD.
+    if a.iter().all(|x| *x == 0.0) || !a.iter().all(|x| x.is_finite()) {
         return Kabsch {
             rotation: Matrix3::identity(),
             singular_values: Vector3::zeros(),
