@@ -112,16 +112,74 @@ const FEAS_TOL: f64 = 1e-9;
 
 /// Euclidean projection of `u_hat` onto {u : aᵀu ≤ b for all (a, b)}.
 /// Returns the point and whether it is feasible (see the module docs).
-pub fn project(u_hat: &Vector3<f64>, cons: &[(Vector3<f64>, f64)]) -> (Vector3<f64>, bool) {
-    let violation = |u: &Vector3<f64>| {
+///
+/// The active-set enumeration is O(m³) candidates, so constraints that
+/// cannot be active are dropped first: when every b ≥ 0 the origin is
+/// feasible, so the projection lies within ρ = ‖û‖ of û, and a constraint
+/// whose plane is farther than ρ from û (on its feasible side) holds
+/// strictly in that whole ball. This keeps large swarms, where most
+/// neighbours are far away, cheap without changing the result.
+pub fn project(u_hat: &Vector3<f64>, all: &[(Vector3<f64>, f64)]) -> (Vector3<f64>, bool) {
+    let signed_distance = |(a, b): &(Vector3<f64>, f64), u: &Vector3<f64>| (a.dot(u) - b) / a.norm().max(1e-300);
+    let tol = |u: &Vector3<f64>| FEAS_TOL * (1.0 + u.norm() + u_hat.norm());
+    let violation_in = |cons: &[(Vector3<f64>, f64)], u: &Vector3<f64>| {
         cons.iter()
-            .map(|(a, b)| (a.dot(u) - b) / a.norm().max(1e-300))
+            .map(|c| signed_distance(c, u))
             .fold(f64::NEG_INFINITY, f64::max)
     };
-    let tol = |u: &Vector3<f64>| FEAS_TOL * (1.0 + u.norm() + u_hat.norm());
-    if cons.is_empty() || violation(u_hat) <= tol(u_hat) {
+    if all.is_empty() || violation_in(all, u_hat) <= tol(u_hat) {
         return (*u_hat, true);
     }
+    let pruned: Vec<(Vector3<f64>, f64)>;
+    let cons = if all.iter().all(|(_, b)| *b >= 0.0) {
+        let rho = u_hat.norm() * (1.0 + 1e-9) + tol(u_hat);
+        pruned = all
+            .iter()
+            .copied()
+            .filter(|c| signed_distance(c, u_hat) >= -rho)
+            .collect();
+        &pruned[..]
+    } else {
+        all
+    };
+    if cons.len() <= WORKING_SET {
+        return enumerate(u_hat, cons);
+    }
+    // Cutting planes: solve on the most violated constraints, add any the
+    // result violates, repeat. The subset's region contains the full one,
+    // so a subset optimum that satisfies every constraint is the projection.
+    let mut by_violation: Vec<usize> = (0..cons.len()).collect();
+    by_violation.sort_by(|&x, &y| signed_distance(&cons[y], u_hat).total_cmp(&signed_distance(&cons[x], u_hat)));
+    let mut chosen: Vec<usize> = by_violation[..WORKING_SET].to_vec();
+    loop {
+        chosen.sort_unstable();
+        let subset: Vec<_> = chosen.iter().map(|&k| cons[k]).collect();
+        let (u, ok) = enumerate(u_hat, &subset);
+        let violated: Vec<usize> = (0..cons.len())
+            .filter(|&k| signed_distance(&cons[k], &u) > tol(&u))
+            .collect();
+        if ok && violated.is_empty() {
+            return (u, true);
+        }
+        if !ok || chosen.len() + violated.len() > 3 * WORKING_SET {
+            return enumerate(u_hat, cons);
+        }
+        chosen.extend(violated);
+    }
+}
+
+/// Constraints the cutting-plane loop starts from.
+const WORKING_SET: usize = 8;
+
+/// Exact projection by enumerating every active set of ≤ 3 constraints.
+fn enumerate(u_hat: &Vector3<f64>, cons: &[(Vector3<f64>, f64)]) -> (Vector3<f64>, bool) {
+    let signed_distance = |(a, b): &(Vector3<f64>, f64), u: &Vector3<f64>| (a.dot(u) - b) / a.norm().max(1e-300);
+    let tol = |u: &Vector3<f64>| FEAS_TOL * (1.0 + u.norm() + u_hat.norm());
+    let violation = |u: &Vector3<f64>| {
+        cons.iter()
+            .map(|c| signed_distance(c, u))
+            .fold(f64::NEG_INFINITY, f64::max)
+    };
     let mut best: Option<(f64, Vector3<f64>)> = None;
     let mut least_bad: Option<(f64, Vector3<f64>)> = None;
     let mut consider = |u: Vector3<f64>| {
@@ -187,6 +245,36 @@ mod tests {
 
     /// The enumeration is the optimum: no feasible random point is closer to
     /// û (1,000 seeded random QPs with 1–8 constraints, u = 0 feasible).
+    #[test]
+    fn pruned_cutting_plane_projection_equals_full_enumeration() {
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        for case in 0..300 {
+            let m = rng.random_range(9..40);
+            let mut v = || Vector3::from_fn(|_, _| rng.random_range(-1.0..1.0));
+            let u_hat = v() * 4.0;
+            let cons: Vec<_> = (0..m).map(|_| (v(), 0.0)).collect();
+            let cons: Vec<_> = cons.into_iter().map(|(a, _)| (a, rng.random_range(0.0..2.0))).collect();
+            let (fast, ok_fast) = project(&u_hat, &cons);
+            // The reference: û itself when feasible, else every active set.
+            let feasible = cons.iter().all(|(a, b)| a.dot(&u_hat) <= *b);
+            let (full, ok_full) = if feasible {
+                (u_hat, true)
+            } else {
+                enumerate(&u_hat, &cons)
+            };
+            assert_eq!(ok_fast, ok_full, "case {case}");
+            let viol = |u: &Vector3<f64>| cons.iter().map(|(a, b)| a.dot(u) - b).fold(f64::NEG_INFINITY, f64::max);
+            assert!(
+                (fast - full).norm() <= 1e-9 * (1.0 + full.norm()),
+                "case {case}: fast d {} viol {}, full d {} viol {}",
+                (fast - u_hat).norm(),
+                viol(&fast),
+                (full - u_hat).norm(),
+                viol(&full)
+            );
+        }
+    }
+
     #[test]
     fn projection_beats_random_feasible_points() {
         let mut rng = ChaCha8Rng::seed_from_u64(3);

@@ -2,8 +2,9 @@
 //! per-update runtime the loop calls: predict → modulate gains → (the
 //! controller computes commands) → safety filter.
 //!
-//! * [`Strategy::None`]: predictions are still made and counted (when a
-//!   robot radius is known), but nothing acts on them.
+//! * [`Strategy::None`]: nothing acts; with `count_predictions: true` in
+//!   the world (every bench trial sets it) predictions are still made and
+//!   counted.
 //! * [`Strategy::GainModulation`]: the paper's suggestion (§V-A). A robot
 //!   that predicts a collision (by (20), see [`super::predict`]) multiplies
 //!   its gain by `factor` for `hold` seconds after the last update at which
