@@ -2,6 +2,14 @@
 //! vehicle model, rapier, contact counting, metrics and recording) against
 //! the same scene as bare rapier bodies (same bodies and colliders, no
 //! controller or vehicle model), for N = 6, 64, 512 drones at dt = 1 ms.
+//!
+//! Two bare scenes: `bare_rapier` bodies translate at the enclosing law's
+//! initial velocities but never rotate; `bare_rapier_spinning` bodies also
+//! rotate, each at the angular velocity its controlled drone has in the
+//! middle of the window (drones tilt at 1–5 rad/s there). rapier integrates
+//! a rotating body at a measurably higher cost than a still one, so the
+//! spinning scene is the engine doing the same work as in the controlled
+//! run; the overhead target is stated against it, and both are reported.
 //! Throughput is drone-steps per second; real-time factor = simulated
 //! seconds / wall seconds = STEPS·dt / time.
 
@@ -10,7 +18,7 @@ use dronesim::control::enclosing::{Controller, Measurement};
 use dronesim::scenario::{DynamicsSpec, Scenario};
 use dronesim::sim::rigid::{RigidConfig, RigidWorld};
 use dronesim::sim::run::run;
-use nalgebra::Vector3;
+use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 use std::hint::black_box;
 use std::path::Path;
 
@@ -47,6 +55,24 @@ fn scene(n: usize) -> Scenario {
     Scenario::from_source(&root.join("bench.ron"), &src).expect("bench scene is valid")
 }
 
+/// World-frame angular velocity of every drone of the controlled run at
+/// the middle of the benchmark window (t = STEPS·dt / 2).
+fn mid_window_angular_velocities(s: &Scenario) -> Vec<Vector3<f64>> {
+    let mut probe = s.clone().with_attitude_recording().expect("valid");
+    probe.record_stride = STEPS / 2;
+    let result = run(&probe);
+    let mid = &result.trajectory.rows[1];
+    assert!((mid.t - STEPS as f64 * s.dt / 2.0).abs() < 1e-9, "row at {}", mid.t);
+    let attitude = mid.attitude.as_ref().expect("attitude recorded");
+    attitude
+        .iter()
+        .map(|a| {
+            let [w, x, y, z] = a.quaternion;
+            UnitQuaternion::from_quaternion(Quaternion::new(w, x, y, z)) * a.omega_b
+        })
+        .collect()
+}
+
 fn rigid(c: &mut Criterion) {
     let mut group = c.benchmark_group("rigid");
     group.sample_size(10);
@@ -72,6 +98,7 @@ fn rigid(c: &mut Criterion) {
             },
             &mut v0,
         );
+        let w_mid = mid_window_angular_velocities(&s);
         group.throughput(Throughput::Elements((n * STEPS) as u64));
         group.bench_with_input(BenchmarkId::new("dronesim", n), &n, |b, _| {
             b.iter(|| black_box(run(&s)))
@@ -80,6 +107,17 @@ fn rigid(c: &mut Criterion) {
             b.iter(|| {
                 let mut w = RigidWorld::bare(vehicle, &s.robots, s.target.position(0.0), &cfg);
                 w.set_robot_velocities(&v0);
+                for _ in 0..STEPS {
+                    w.step_physics_only();
+                }
+                black_box(w.len())
+            })
+        });
+        group.bench_with_input(BenchmarkId::new("bare_rapier_spinning", n), &n, |b, _| {
+            b.iter(|| {
+                let mut w = RigidWorld::bare(vehicle, &s.robots, s.target.position(0.0), &cfg);
+                w.set_robot_velocities(&v0);
+                w.set_robot_angular_velocities(&w_mid);
                 for _ in 0..STEPS {
                     w.step_physics_only();
                 }

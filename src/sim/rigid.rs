@@ -219,6 +219,14 @@ impl RigidWorld {
         }
     }
 
+    /// Sets every robot's angular velocity (rad/s, world), e.g. so a bare
+    /// benchmark scene rotates like the controlled one.
+    pub fn set_robot_angular_velocities(&mut self, w: &[Vector3<f64>]) {
+        for (h, w) in self.robots.iter().zip(w) {
+            self.world.bodies[*h].set_angvel(to_glam(w), true);
+        }
+    }
+
     /// One rapier step and nothing else (pairs with [`Self::bare`]).
     pub fn step_physics_only(&mut self) {
         self.world.step();
@@ -664,6 +672,22 @@ mod tests {
         w.robot_positions(&mut pos);
         for (a, b) in pos.iter().zip(&robots) {
             assert!((a - b).norm() < 1e-3, "{a} vs {b}");
+        }
+    }
+
+    #[test]
+    fn bare_bodies_spin_at_the_set_angular_velocity() {
+        let p = vehicle("crazyflie.ron");
+        let robots = [Vector3::new(0.0, 0.0, 1.0), Vector3::new(2.0, 0.0, 1.0)];
+        let mut w = RigidWorld::bare(&p, &robots, None, &cfg());
+        // A spin about the principal z axis is torque-free and steady.
+        w.set_robot_angular_velocities(&[Vector3::new(0.0, 0.0, 2.0), Vector3::new(0.0, 0.0, -1.0)]);
+        for _ in 0..100 {
+            w.step_physics_only();
+        }
+        for (i, rate) in [2.0, -1.0].into_iter().enumerate() {
+            let yaw = control::yaw_of(&w.body_state(i).rot_wb);
+            assert!((yaw - rate * 0.1).abs() < 1e-6, "robot {i}: yaw {yaw}");
         }
     }
 }
