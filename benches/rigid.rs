@@ -6,10 +6,11 @@
 //! Two bare scenes: `bare_rapier` bodies translate at the enclosing law's
 //! initial velocities but never rotate; `bare_rapier_spinning` bodies also
 //! rotate, each at the angular velocity its controlled drone has in the
-//! middle of the window (drones tilt at 1–5 rad/s there). rapier integrates
-//! a rotating body at a measurably higher cost than a still one, so the
-//! spinning scene is the engine doing the same work as in the controlled
-//! run; the overhead target is stated against it, and both are reported.
+//! middle of the window (drones tilt at 1–5 rad/s there). rapier takes
+//! early exits for a body with ω = 0 (the atan2 in `pose_errors`, the
+//! gyroscopic correction) that no flying drone takes, so the spinning scene
+//! is the engine doing the same work as in the controlled run; the overhead
+//! target is stated against it, and both are reported.
 //! Throughput is drone-steps per second; real-time factor = simulated
 //! seconds / wall seconds = STEPS·dt / time.
 
@@ -18,7 +19,7 @@ use dronesim::control::enclosing::{Controller, Measurement};
 use dronesim::scenario::{DynamicsSpec, Scenario};
 use dronesim::sim::rigid::{RigidConfig, RigidWorld};
 use dronesim::sim::run::run;
-use nalgebra::{Quaternion, UnitQuaternion, Vector3};
+use nalgebra::Vector3;
 use std::hint::black_box;
 use std::path::Path;
 
@@ -64,13 +65,7 @@ fn mid_window_angular_velocities(s: &Scenario) -> Vec<Vector3<f64>> {
     let mid = &result.trajectory.rows[1];
     assert!((mid.t - STEPS as f64 * s.dt / 2.0).abs() < 1e-9, "row at {}", mid.t);
     let attitude = mid.attitude.as_ref().expect("attitude recorded");
-    attitude
-        .iter()
-        .map(|a| {
-            let [w, x, y, z] = a.quaternion;
-            UnitQuaternion::from_quaternion(Quaternion::new(w, x, y, z)) * a.omega_b
-        })
-        .collect()
+    attitude.iter().map(|a| a.omega_world()).collect()
 }
 
 fn rigid(c: &mut Criterion) {

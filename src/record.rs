@@ -7,7 +7,7 @@
 //! `gamma`: `r{i}_qw,r{i}_qx,r{i}_qy,r{i}_qz,r{i}_wx,r{i}_wy,r{i}_wz,
 //! r{i}_f1..r{i}_f4,r{i}_cmd_x,r{i}_cmd_y,r{i}_cmd_z`.
 
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::{Matrix3, Quaternion, UnitQuaternion, Vector3};
 use std::fmt::Write as _;
 use std::hash::Hasher as _;
 
@@ -22,6 +22,15 @@ pub struct RobotAttitude {
     pub rotor_thrusts: [f64; 4],
     /// Commanded velocity (m/s, world).
     pub vel_cmd: Vector3<f64>,
+}
+
+impl RobotAttitude {
+    /// Angular velocity in the world frame (rad/s): the body rates rotated
+    /// by the recorded attitude.
+    pub fn omega_world(&self) -> Vector3<f64> {
+        let [w, x, y, z] = self.quaternion;
+        UnitQuaternion::from_quaternion(Quaternion::new(w, x, y, z)) * self.omega_b
+    }
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -106,5 +115,27 @@ impl Trajectory {
             s.push('\n');
         }
         s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn body_rates_rotate_into_the_world_frame() {
+        // Body → world: 90° about world x, so body y points along world z.
+        let h = std::f64::consts::FRAC_1_SQRT_2;
+        let a = RobotAttitude {
+            quaternion: [h, h, 0.0, 0.0],
+            omega_b: Vector3::new(0.0, 2.0, 0.0),
+            rotor_thrusts: [0.0; 4],
+            vel_cmd: Vector3::zeros(),
+        };
+        assert!(
+            (a.omega_world() - Vector3::new(0.0, 0.0, 2.0)).norm() < 1e-12,
+            "{}",
+            a.omega_world()
+        );
     }
 }

@@ -675,6 +675,29 @@ mod tests {
         }
     }
 
+    /// On a tilted body (body and world frames differ) the angular velocity
+    /// set in the world frame reads back as body rates Rᵀω and, through the
+    /// recorded attitude, as ω again (the benchmark's conversion).
+    #[test]
+    fn angular_velocity_is_set_and_read_back_in_the_world_frame() {
+        let p = vehicle("crazyflie.ron");
+        let mut w = RigidWorld::bare(&p, &[Vector3::new(0.0, 0.0, 1.0)], None, &cfg());
+        let tilt = UnitQuaternion::from_euler_angles(0.4, -0.3, 1.1);
+        let q = tilt.into_inner();
+        w.world.bodies[w.robots[0]].set_rotation(Rotation::from_xyzw(q.i, q.j, q.k, q.w), true);
+        let omega = Vector3::new(0.3, -1.2, 0.7);
+        w.set_robot_angular_velocities(&[omega]);
+        let a = w.attitude(0);
+        assert!((a.omega_b - tilt.inverse() * omega).norm() < 1e-12, "{}", a.omega_b);
+        let recorded = crate::record::RobotAttitude {
+            quaternion: a.quat_wxyz,
+            omega_b: a.omega_b,
+            rotor_thrusts: a.rotor_thrusts,
+            vel_cmd: Vector3::zeros(),
+        };
+        assert!((recorded.omega_world() - omega).norm() < 1e-12);
+    }
+
     #[test]
     fn bare_bodies_spin_at_the_set_angular_velocity() {
         let p = vehicle("crazyflie.ron");
