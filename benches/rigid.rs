@@ -98,26 +98,22 @@ fn rigid(c: &mut Criterion) {
         group.bench_with_input(BenchmarkId::new("dronesim", n), &n, |b, _| {
             b.iter(|| black_box(run(&s)))
         });
+        let fly_bare = |spin: Option<&[Vector3<f64>]>| {
+            let mut w = RigidWorld::bare(vehicle, &s.robots, s.target.position(0.0), &cfg);
+            w.set_robot_velocities(&v0);
+            if let Some(spin) = spin {
+                w.set_robot_angular_velocities(spin);
+            }
+            for _ in 0..STEPS {
+                w.step_physics_only();
+            }
+            w.len()
+        };
         group.bench_with_input(BenchmarkId::new("bare_rapier", n), &n, |b, _| {
-            b.iter(|| {
-                let mut w = RigidWorld::bare(vehicle, &s.robots, s.target.position(0.0), &cfg);
-                w.set_robot_velocities(&v0);
-                for _ in 0..STEPS {
-                    w.step_physics_only();
-                }
-                black_box(w.len())
-            })
+            b.iter(|| black_box(fly_bare(None)))
         });
         group.bench_with_input(BenchmarkId::new("bare_rapier_spinning", n), &n, |b, _| {
-            b.iter(|| {
-                let mut w = RigidWorld::bare(vehicle, &s.robots, s.target.position(0.0), &cfg);
-                w.set_robot_velocities(&v0);
-                w.set_robot_angular_velocities(&w_mid);
-                for _ in 0..STEPS {
-                    w.step_physics_only();
-                }
-                black_box(w.len())
-            })
+            b.iter(|| black_box(fly_bare(Some(&w_mid))))
         });
     }
     group.finish();
