@@ -4,7 +4,7 @@
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use dronesim::control::enclosing::{Controller, ControllerParams, Frames, Law, Measurement};
 use dronesim::scenario::Scenario;
-use dronesim::sim::run::run;
+use dronesim::simulate;
 use nalgebra::Vector3;
 use rand::{Rng, SeedableRng};
 use std::hint::black_box;
@@ -35,6 +35,7 @@ fn controller_update(c: &mut Criterion) {
             frames: Frames::Global,
         };
         let mut ctl = Controller::new(params, Law::Enclosing, offsets);
+        let gains = ctl.nominal_gains();
         let mut out = vec![Vector3::zeros(); n];
         let target = Some(Vector3::new(1.0, 2.0, 0.5));
         group.throughput(Throughput::Elements(n as u64));
@@ -45,7 +46,7 @@ fn controller_update(c: &mut Criterion) {
                     target,
                     target_velocity: None,
                 };
-                black_box(ctl.commands(&m, &mut out));
+                black_box(ctl.solve_and_command(&m, &gains, &mut out));
             })
         });
     }
@@ -57,7 +58,9 @@ fn octahedron_world(c: &mut Criterion) {
     let scenario = Scenario::from_file(&path).expect("shipped world");
     let mut group = c.benchmark_group("world");
     group.sample_size(10);
-    group.bench_function("octahedron_10s_integrator", |b| b.iter(|| black_box(run(&scenario))));
+    group.bench_function("octahedron_10s_integrator", |b| {
+        b.iter(|| black_box(simulate(&scenario)))
+    });
     group.finish();
 }
 

@@ -16,9 +16,9 @@
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use dronesim::control::enclosing::{Controller, Measurement};
-use dronesim::scenario::{DynamicsSpec, Scenario};
-use dronesim::sim::rigid::{RigidConfig, RigidWorld};
-use dronesim::sim::run::run;
+use dronesim::physics::rigid_world::{RigidConfig, RigidWorld};
+use dronesim::scenario::{DynamicsModel, Scenario};
+use dronesim::simulate;
 use nalgebra::Vector3;
 use std::hint::black_box;
 use std::path::Path;
@@ -61,7 +61,7 @@ fn scene(n: usize) -> Scenario {
 fn mid_window_angular_velocities(s: &Scenario) -> Vec<Vector3<f64>> {
     let mut probe = s.clone().with_attitude_recording().expect("valid");
     probe.record_stride = STEPS / 2;
-    let result = run(&probe);
+    let result = simulate(&probe);
     let mid = &result.trajectory.rows[1];
     assert!((mid.t - STEPS as f64 * s.dt / 2.0).abs() < 1e-9, "row at {}", mid.t);
     let attitude = mid.attitude.as_ref().expect("attitude recorded");
@@ -73,7 +73,7 @@ fn rigid(c: &mut Criterion) {
     group.sample_size(10);
     for n in [6usize, 64, 512] {
         let s = scene(n);
-        let DynamicsSpec::Rigid { vehicle, .. } = &s.dynamics else {
+        let DynamicsModel::Rigid { vehicle, .. } = &s.dynamics else {
             unreachable!()
         };
         let cfg = RigidConfig {
@@ -85,18 +85,21 @@ fn rigid(c: &mut Criterion) {
         // the engine sees a moving swarm (broad phase and BVH refits) as in
         // the controlled run, not a static one.
         let mut v0 = vec![Vector3::zeros(); n];
-        Controller::new(s.controller.clone(), s.law, s.offsets.clone()).commands(
+        let mut ctl = Controller::new(s.controller.clone(), s.law, s.offsets.clone());
+        let gains = ctl.nominal_gains();
+        ctl.solve_and_command(
             &Measurement {
                 robots: &s.robots,
                 target: s.target.position(0.0),
                 target_velocity: None,
             },
+            &gains,
             &mut v0,
         );
         let w_mid = mid_window_angular_velocities(&s);
         group.throughput(Throughput::Elements((n * STEPS) as u64));
         group.bench_with_input(BenchmarkId::new("dronesim", n), &n, |b, _| {
-            b.iter(|| black_box(run(&s)))
+            b.iter(|| black_box(simulate(&s)))
         });
         let fly_bare = |spin: Option<&[Vector3<f64>]>| {
             let mut w = RigidWorld::bare(vehicle, &s.robots, s.target.position(0.0), &cfg);
@@ -107,7 +110,9 @@ fn rigid(c: &mut Criterion) {
             for _ in 0..STEPS {
                 w.step_physics_only();
             }
-            w.len()
+            let mut first = [Vector3::zeros()];
+            w.robot_positions(&mut first);
+            first[0]
         };
         group.bench_with_input(BenchmarkId::new("bare_rapier", n), &n, |b, _| {
             b.iter(|| black_box(fly_bare(None)))

@@ -1,8 +1,44 @@
-//! Input errors: every bad world or vehicle file is reported once, with the
-//! place in the file (`file:line:col`) and what to do about it.
+//! Errors: every bad world, vehicle or suite file is reported once, with
+//! the place in the file (`file:line:col`) and what to do about it; [`Error`]
+//! is what a command can fail with, and its [`Error::code`] is the exit
+//! status.
 
 use std::fmt;
 use std::path::{Path, PathBuf};
+
+/// Exit status of a run that failed (outcome, expectation, unwritable output).
+pub const EXIT_FAILED_RUN: u8 = 1;
+/// Exit status of bad input.
+pub const EXIT_BAD_INPUT: u8 = 2;
+
+/// What a `dronesim` command can fail with.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// A file or argument that cannot be read, parsed or validated.
+    #[error("{0}")]
+    Input(#[from] InputError),
+    /// The outputs could not be written.
+    #[error("cannot write outputs to {}: {source}", dir.display())]
+    Output {
+        dir: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    /// The run ended in failure: each line says why (a failed outcome, a
+    /// failed expectation).
+    #[error("{}", .0.join("\nerror: "))]
+    RunFailed(Vec<String>),
+}
+
+impl Error {
+    /// The process exit status: 2 for bad input, 1 for a failed run.
+    pub fn code(&self) -> u8 {
+        match self {
+            Error::Input(_) => EXIT_BAD_INPUT,
+            Error::Output { .. } | Error::RunFailed(_) => EXIT_FAILED_RUN,
+        }
+    }
+}
 
 /// A 1-based position inside an input file.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -79,25 +115,45 @@ impl fmt::Display for InputError {
 
 impl std::error::Error for InputError {}
 
+/// One step of a path into a RON file: a field key, or the n-th (0-based)
+/// element of the list that the path has reached.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Seg<'a> {
+    Key(&'a str),
+    Index(usize),
+}
+
 /// Locates a field's value in RON source text, so that semantic errors (a
 /// value that parses but is not allowed) point into the file like parse
 /// errors do. `path` is a chain of field names, e.g. `["controller", "gain"]`;
 /// each is searched for as `name:` after the previous one, skipping comments
 /// and strings. Falls back to the last field found (or 1:1).
 pub fn locate_field(file: &Path, source: &str, path: &[&str]) -> SourceLocation {
-    let mut from = 0usize;
+    let segs: Vec<Seg> = path.iter().map(|k| Seg::Key(k)).collect();
+    locate(file, source, &segs)
+}
+
+/// [`locate_field`] with list indices: after a key whose value is a list,
+/// `Seg::Index(n)` moves to its n-th element, and later keys are searched
+/// inside that element only.
+pub fn locate(file: &Path, source: &str, path: &[Seg]) -> SourceLocation {
+    let (mut from, mut to) = (0usize, source.len());
     let mut found = None;
-    for name in path {
-        match find_key(source, from, name) {
-            Some(pos) => {
+    for seg in path {
+        let hit = match *seg {
+            Seg::Key(name) => find_key(source, from, to, name).map(|pos| (pos, pos + name.len(), to)),
+            Seg::Index(n) => find_element(source, from, to, n).map(|(start, end)| (start, start, end)),
+        };
+        match hit {
+            Some((pos, next, end)) => {
                 found = Some(pos);
-                from = pos + name.len();
+                from = next;
+                to = end;
             }
             None => break,
         }
     }
-    let offset = found.unwrap_or(0);
-    offset_to_location(file, source, offset)
+    offset_to_location(file, source, found.unwrap_or(0))
 }
 
 /// Byte offset → 1-based line and column (columns count characters).
@@ -113,48 +169,107 @@ pub fn offset_to_location(file: &Path, source: &str, offset: usize) -> SourceLoc
     }
 }
 
+/// Skips a comment or string starting at byte i; returns the byte after it,
+/// or `None` if there is none at i. Block comments nest, as in RON.
+fn skip_comment_or_string(bytes: &[u8], i: usize) -> Option<usize> {
+    match bytes[i] {
+        b'/' if bytes.get(i + 1) == Some(&b'/') => {
+            let mut j = i;
+            while j < bytes.len() && bytes[j] != b'\n' {
+                j += 1;
+            }
+            Some(j)
+        }
+        b'/' if bytes.get(i + 1) == Some(&b'*') => {
+            let (mut j, mut depth) = (i + 2, 1usize);
+            while j < bytes.len() && depth > 0 {
+                if bytes[j] == b'/' && bytes.get(j + 1) == Some(&b'*') {
+                    depth += 1;
+                    j += 2;
+                } else if bytes[j] == b'*' && bytes.get(j + 1) == Some(&b'/') {
+                    depth -= 1;
+                    j += 2;
+                } else {
+                    j += 1;
+                }
+            }
+            Some(j.min(bytes.len()))
+        }
+        b'"' => {
+            let mut j = i + 1;
+            while j < bytes.len() && bytes[j] != b'"' {
+                if bytes[j] == b'\\' {
+                    j += 1;
+                }
+                j += 1;
+            }
+            Some((j + 1).min(bytes.len()))
+        }
+        _ => None,
+    }
+}
+
+/// The n-th element of the list that starts at the first `[` at or after
+/// `from`: (start, end) byte offsets.
+fn find_element(source: &str, from: usize, to: usize, n: usize) -> Option<(usize, usize)> {
+    let bytes = &source.as_bytes()[..to];
+    let mut i = from;
+    while i < bytes.len() && bytes[i] != b'[' {
+        i = skip_comment_or_string(bytes, i).unwrap_or(i + 1);
+    }
+    i += 1;
+    let (mut depth, mut index, mut start) = (0usize, 0usize, None);
+    while i < bytes.len() {
+        if let Some(j) = skip_comment_or_string(bytes, i) {
+            if bytes[i] == b'"' {
+                start.get_or_insert(i);
+            }
+            i = j;
+            continue;
+        }
+        match bytes[i] {
+            b'(' | b'[' | b'{' => depth += 1,
+            b')' | b']' | b'}' if depth == 0 => return (index == n).then(|| (start.unwrap_or(i), i)),
+            b')' | b']' | b'}' => depth -= 1,
+            b',' if depth == 0 => {
+                if index == n {
+                    return Some((start.unwrap_or(i), i));
+                }
+                index += 1;
+                start = None;
+                i += 1;
+                continue;
+            }
+            _ => {}
+        }
+        if start.is_none() && !bytes[i].is_ascii_whitespace() {
+            start = Some(i);
+        }
+        i += 1;
+    }
+    None
+}
+
 /// Position of `name` used as a field key (`name` followed by optional
-/// whitespace and `:`) at or after byte `from`, outside comments and strings.
-fn find_key(source: &str, from: usize, name: &str) -> Option<usize> {
-    let bytes = source.as_bytes();
+/// whitespace and `:`) in bytes `from..to`, outside comments and strings.
+fn find_key(source: &str, from: usize, to: usize, name: &str) -> Option<usize> {
+    let bytes = &source.as_bytes()[..to];
     let mut i = from;
     while i < bytes.len() {
-        match bytes[i] {
-            b'/' if bytes.get(i + 1) == Some(&b'/') => {
-                while i < bytes.len() && bytes[i] != b'\n' {
-                    i += 1;
-                }
-            }
-            b'/' if bytes.get(i + 1) == Some(&b'*') => {
-                i += 2;
-                while i + 1 < bytes.len() && !(bytes[i] == b'*' && bytes[i + 1] == b'/') {
-                    i += 1;
-                }
-                i += 2;
-            }
-            b'"' => {
-                i += 1;
-                while i < bytes.len() && bytes[i] != b'"' {
-                    if bytes[i] == b'\\' {
-                        i += 1;
-                    }
-                    i += 1;
-                }
-                i += 1;
-            }
-            _ => {
-                let is_ident_start = i == 0 || !is_ident(bytes[i - 1]);
-                if is_ident_start && source[i..].starts_with(name) {
-                    let after = i + name.len();
-                    let boundary = bytes.get(after).is_none_or(|b| !is_ident(*b));
-                    let rest = source[after..].trim_start();
-                    if boundary && rest.starts_with(':') && !rest.starts_with("::") {
-                        return Some(i);
-                    }
-                }
-                i += 1;
+        if let Some(j) = skip_comment_or_string(bytes, i) {
+            i = j;
+            continue;
+        }
+        let is_ident_start = i == 0 || !is_ident(bytes[i - 1]);
+        if is_ident_start && bytes[i..].starts_with(name.as_bytes()) {
+            let after = i + name.len();
+            let boundary = bytes.get(after).is_none_or(|b| !is_ident(*b));
+            let rest = bytes[after..].trim_ascii_start();
+            if boundary && rest.starts_with(b":") && !rest.starts_with(b"::") {
+                return Some(i);
             }
         }
+        i += 1;
     }
     None
 }
@@ -190,5 +305,27 @@ mod tests {
         assert_eq!((loc.line, loc.col), (4, 5));
         let top = locate_field(Path::new("w.ron"), src, &["controller"]);
         assert_eq!((top.line, top.col), (3, 3));
+    }
+
+    #[test]
+    fn locates_inside_the_nth_list_entry() {
+        let src = "(\n  items: [\n    (a: 1, /* (a: 9), */ b: 2),\n    (a: \"x,]\", b: 3),\n  ],\n)";
+        let p = Path::new("s.ron");
+        let second_b = locate(p, src, &[Seg::Key("items"), Seg::Index(1), Seg::Key("b")]);
+        assert_eq!((second_b.line, second_b.col), (4, 16));
+        let first_b = locate(p, src, &[Seg::Key("items"), Seg::Index(0), Seg::Key("b")]);
+        assert_eq!((first_b.line, first_b.col), (3, 26));
+        let second = locate(p, src, &[Seg::Key("items"), Seg::Index(1)]);
+        assert_eq!((second.line, second.col), (4, 5));
+        // A key missing from the entry falls back to the entry, not the next one.
+        let missing = locate(p, src, &[Seg::Key("items"), Seg::Index(0), Seg::Key("c")]);
+        assert_eq!((missing.line, missing.col), (3, 5));
+    }
+
+    #[test]
+    fn nested_block_comments_and_non_ascii_do_not_confuse_locations() {
+        let src = "(\n  /* é /* gain: 1 */ gain: 2 */\n  // ü gain: 3\n  gain: 4,\n)";
+        let loc = locate_field(Path::new("w.ron"), src, &["gain"]);
+        assert_eq!((loc.line, loc.col), (4, 3));
     }
 }

@@ -2,31 +2,44 @@
 //! enclosing (Aranda, López-Nicolás, Sagüés & Zavlanos).
 //!
 //! Data flows world file → [`config`] (serde mirror) → validated
-//! [`scenario::Scenario`] → [`control`] → dynamics ([`sim`]: integrator or
-//! rapier) → [`record`] and [`metrics`] → [`output`] files.
+//! [`scenario::Scenario`] → [`control`] (with [`avoidance`]) → dynamics
+//! ([`sim`]: integrator, or rapier through [`physics`]) → [`record`],
+//! [`metrics`] and [`contacts`] → [`checks`] → [`report`] (summary, files)
+//! → [`cli`]. Imports point the same way: each layer uses only those
+//! before it.
 
+pub mod agent;
 pub mod avoidance;
 pub mod bench;
+pub mod checks;
 pub mod cli;
 pub mod config;
+pub mod contacts;
 pub mod control;
 pub mod error;
-pub mod expect;
-pub mod figures;
 pub mod formation;
 pub mod geometry;
 pub mod metrics;
-pub mod output;
+pub mod physics;
 pub mod record;
+pub mod report;
 pub mod scenario;
 pub mod sim;
 pub mod target;
 pub mod vehicle;
 
-/// Runs a scenario and checks its expectations: what `dronesim WORLD.ron`
-/// does before writing the outputs.
-pub fn simulate(scenario: &scenario::Scenario) -> sim::run::RunResult {
-    let mut result = sim::run::run(scenario);
-    result.summary.expectations = expect::evaluate(&scenario.expect, &result);
-    result
+/// Runs a scenario, checks its expectations and assembles the report: what
+/// `dronesim WORLD.ron` does before writing the outputs.
+pub fn simulate(scenario: &scenario::Scenario) -> report::summary::RunReport {
+    let run = sim::run::run(scenario);
+    let verdicts = checks::evaluate(
+        &scenario.expect,
+        &checks::Observed {
+            metrics: &run.metrics,
+            contacts: run.contacts.as_ref(),
+            simulated_time: run.simulated_time,
+            trajectory: &run.trajectory,
+        },
+    );
+    report::summary::assemble(&scenario.name, scenario.robot_count(), run, verdicts)
 }

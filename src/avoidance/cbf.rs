@@ -40,16 +40,11 @@ pub struct CbfParams {
     pub margin: f64,
 }
 
-/// Default γ (1/s).
-pub const DEFAULT_CBF_GAMMA: f64 = 1.0;
-/// Default margin (m).
-pub const DEFAULT_CBF_MARGIN: f64 = 0.05;
-
 impl Default for CbfParams {
     fn default() -> Self {
         Self {
-            gamma: DEFAULT_CBF_GAMMA,
-            margin: DEFAULT_CBF_MARGIN,
+            gamma: crate::config::defaults::CBF_GAMMA,
+            margin: crate::config::defaults::CBF_MARGIN,
         }
     }
 }

@@ -1,5 +1,6 @@
 //! Collision prediction (§V-A, eq. 20) and the avoidance strategies.
 
 pub mod cbf;
-pub mod modulate;
+pub mod gain_modulation;
 pub mod predict;
+pub mod strategy;

@@ -33,11 +33,9 @@
 //! t₀ + ln((|q_ij(t₀)| + |R₀c_ij|) / |R₀c_ij|) / K. This equals the paper's
 //! t₀ + ln 2 / K only when |q_ij(t₀)| = |R₀c_ij|.
 
-use crate::metrics::Agent;
+use crate::agent::Agent;
+use crate::physics::queries::{ball_sweep_hits_origin, segment_closest_to_origin};
 use nalgebra::{Matrix3, Vector3};
-use rapier3d_f64::math::{Pose, Vector};
-use rapier3d_f64::parry::query::{self, PointQueryWithLocation, ShapeCastOptions};
-use rapier3d_f64::parry::shape::{Ball, Segment};
 
 /// The predicted straight-line path of one relative vector.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -73,18 +71,10 @@ impl Prediction {
     }
 }
 
-fn to_glam(v: &Vector3<f64>) -> Vector {
-    Vector::new(v.x, v.y, v.z)
-}
-
 /// The path of (20) from `start` = q_ij(t₀) to `end` = R₀ c_ij against a
 /// contact distance `contact` (m, ≥ 0), by parry queries.
 pub fn predict_path(start: &Vector3<f64>, end: &Vector3<f64>, contact: f64) -> PathPrediction {
-    let (a, b) = (to_glam(start), to_glam(end));
-    let seg = Segment::new(a, b);
-    let (proj, loc) = seg.project_local_point_and_get_location(Vector::ZERO, true);
-    let [_, s_min] = loc.barycentric_coordinates();
-    let min_distance = proj.point.length();
+    let (min_distance, s_min) = segment_closest_to_origin(start, end);
     if min_distance > contact {
         return PathPrediction {
             collision: false,
@@ -94,27 +84,10 @@ pub fn predict_path(start: &Vector3<f64>, end: &Vector3<f64>, contact: f64) -> P
         };
     }
     // A ball of radius `contact` swept from q_ij(t₀) to R₀c_ij over the unit
-    // "time" s, against a point (zero ball) at the origin.
-    let opts = ShapeCastOptions {
-        max_time_of_impact: 1.0,
-        target_distance: 0.0,
-        stop_at_penetration: true,
-        compute_impact_geometry_on_penetration: false,
-    };
-    let hit = query::cast_shapes(
-        &Pose::from_translation(a),
-        b - a,
-        &Ball::new(contact),
-        &Pose::IDENTITY,
-        Vector::ZERO,
-        &Ball::new(0.0),
-        opts,
-    )
-    .ok()
-    .flatten();
-    // The projection says the segment touches; should the cast miss by
-    // round-off at tangency, the closest point is the first contact.
-    let s_contact = hit.map_or(s_min, |h| h.time_of_impact.clamp(0.0, 1.0));
+    // "time" s, against a point (zero ball) at the origin. The projection
+    // says the segment touches; should the cast miss by round-off at
+    // tangency, the closest point is the first contact.
+    let s_contact = ball_sweep_hits_origin(start, end, contact).unwrap_or(s_min);
     PathPrediction {
         collision: true,
         s_contact: Some(s_contact),

@@ -29,7 +29,7 @@ pub struct CellStats {
     pub dynamics: String,
     pub strategy: String,
     pub trials: usize,
-    /// Trials with a counted collision or a touch ([`super::trial::TOUCH_TOLERANCE`]).
+    /// Trials with at least one counted contact (`contacts`).
     pub collided: usize,
     pub collision_rate: f64,
     /// Wilson score interval, 95 %.

@@ -4,7 +4,8 @@
 use super::report::{aggregate, parse_trials_csv, summary_csv, summary_json, table, trials_csv, Meta, Report};
 use super::suite::Suite;
 use super::trial::{enumerate, run_trial, TrialRow};
-use crate::output::write_atomic;
+use crate::error::InputError;
+use crate::report::files::write_atomic;
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use std::io::IsTerminal;
@@ -51,7 +52,7 @@ pub struct BenchOptions {
 }
 
 /// Runs the suite (or a shard of it); rows in index order.
-pub fn run_suite(suite: &Suite, opts: &BenchOptions) -> Result<(Meta, Vec<TrialRow>), String> {
+pub fn run_suite(suite: &Suite, opts: &BenchOptions) -> Result<(Meta, Vec<TrialRow>), InputError> {
     let seed = opts.seed.unwrap_or(suite.seed);
     let all = enumerate(suite, opts.trials);
     let total = all.len();
@@ -71,7 +72,7 @@ pub fn run_suite(suite: &Suite, opts: &BenchOptions) -> Result<(Meta, Vec<TrialR
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(opts.jobs.max(1))
         .build()
-        .map_err(|e| format!("cannot start {} worker threads: {e}", opts.jobs))?;
+        .map_err(|e| InputError::new(format!("cannot start {} worker threads: {e}", opts.jobs)))?;
     let rows: Vec<TrialRow> = pool.install(|| {
         mine.par_iter()
             .map(|spec| {
@@ -79,8 +80,8 @@ pub fn run_suite(suite: &Suite, opts: &BenchOptions) -> Result<(Meta, Vec<TrialR
                 bar.inc(1);
                 row
             })
-            .collect()
-    });
+            .collect::<Result<_, _>>()
+    })?;
     bar.finish_and_clear();
     let meta = Meta {
         suite: suite.name.clone(),
@@ -175,61 +176,4 @@ pub fn format_report(rep: &Report) -> String {
     );
     o.push_str(&table(rep));
     o
-}
-
-/// Why `dronesim bench` failed: bad input (exit 2) or a failed run (exit 1).
-#[derive(Debug, Clone, PartialEq)]
-pub enum BenchFailure {
-    BadInput(String),
-    Failed(String),
-}
-
-/// `dronesim bench …`: everything but the exit code.
-pub fn run_cli(args: crate::cli::BenchArgs) -> Result<(), BenchFailure> {
-    use crate::cli::BenchCommand;
-    if let Some(BenchCommand::Merge { dirs, out, quiet }) = args.command {
-        let (meta, rows) = merge(&dirs).map_err(BenchFailure::BadInput)?;
-        let dir = out.unwrap_or_else(|| PathBuf::from("out/bench").join(&meta.suite));
-        return finish(&dir, meta, &rows, quiet);
-    }
-    let Some(path) = args.suite else {
-        return Err(BenchFailure::BadInput(
-            "no suite file given; usage: dronesim bench SUITE.ron".into(),
-        ));
-    };
-    let suite = Suite::from_file(&path).map_err(|e| BenchFailure::BadInput(e.to_string()))?;
-    if args.trials == Some(0) || args.jobs == Some(0) {
-        return Err(BenchFailure::BadInput("--trials and --jobs must be ≥ 1".into()));
-    }
-    let jobs = args
-        .jobs
-        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
-    let opts = BenchOptions {
-        trials: args.trials,
-        seed: args.seed,
-        jobs,
-        shard: args.shard,
-        progress: !args.quiet,
-    };
-    let (meta, rows) = run_suite(&suite, &opts).map_err(BenchFailure::Failed)?;
-    let dir = args.out.unwrap_or_else(|| {
-        let base = PathBuf::from("out/bench").join(&suite.name);
-        match args.shard {
-            Some(s) => base.join(format!("shard-{}-of-{}", s.k, s.m)),
-            None => base,
-        }
-    });
-    finish(&dir, meta, &rows, args.quiet)
-}
-
-fn finish(dir: &Path, meta: Meta, rows: &[TrialRow], quiet: bool) -> Result<(), BenchFailure> {
-    let (rep, written) = write_outputs(dir, meta, rows)
-        .map_err(|e| BenchFailure::Failed(format!("cannot write outputs to {}: {e}", dir.display())))?;
-    if !quiet {
-        print!("{}", format_report(&rep));
-        for p in &written {
-            println!("  wrote {}", p.display());
-        }
-    }
-    Ok(())
 }

@@ -1,142 +1,18 @@
-//! Suite files (`benches/suites/*.ron`): their serde mirror and the
-//! validated [`Suite`]. The format is documented in `docs/avoidance.md`.
+//! A validated suite (`benches/suites/*.ron`, mirror in `config::suite`).
+//! Every (family, dynamics, strategy) cell is a world: its scenario is
+//! built once, at load, through the same `scenario::world::validate` as a
+//! world file — with errors located at the suite entries that set each
+//! field — and each trial only replaces the starts. The format is
+//! documented in `docs/avoidance.md`.
 
-use crate::avoidance::modulate::Strategy;
-use crate::config::world::{AvoidanceFile, FormationFile, Vec3File};
-use crate::error::{locate_field, parse_ron, InputError};
+use crate::config::suite::*;
+use crate::config::world::*;
+use crate::error::{locate, InputError, Seg, SourceLocation};
 use crate::formation::Shape;
-use crate::scenario::validate_avoidance;
-use crate::vehicle::params::{load_vehicle, VehicleParams};
+use crate::scenario::validate::Locate;
+use crate::scenario::{world, Scenario};
 use nalgebra::Vector3;
-use serde::Deserialize;
-use std::path::{Path, PathBuf};
-
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct SuiteFile {
-    pub name: String,
-    /// Default master seed (`--seed` overrides).
-    #[serde(default)]
-    pub seed: u64,
-    /// Default trials per (family, dynamics, strategy) cell (`--trials` overrides).
-    pub trials: usize,
-    pub families: Vec<FamilyFile>,
-    pub dynamics: Vec<DynamicsEntryFile>,
-    pub strategies: Vec<StrategyFile>,
-}
-
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct FamilyFile {
-    pub name: String,
-    pub formation: FormationFile,
-    /// Robot count, needed only for `Line`.
-    #[serde(default)]
-    pub count: Option<usize>,
-    pub start: StartFile,
-    #[serde(default)]
-    pub target: BenchTargetFile,
-    /// 1/s (default 1.0).
-    #[serde(default = "default_gain")]
-    pub gain: f64,
-    /// m (default 0.05).
-    #[serde(default = "default_target_radius")]
-    pub target_radius: f64,
-}
-
-fn default_gain() -> f64 {
-    1.0
-}
-
-fn default_target_radius() -> f64 {
-    0.05
-}
-
-fn default_min_distance() -> f64 {
-    0.5
-}
-
-/// How a trial's starts are drawn (target at the origin at t = 0).
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub enum StartFile {
-    /// Uniform in the box ±half_extent around the target, redrawn until
-    /// every pair of agents (target included) is `min_distance` apart.
-    Box {
-        half_extent: Vec3File,
-        #[serde(default = "default_min_distance")]
-        min_distance: f64,
-    },
-    /// Uniform on the plane z = 0 through the target, in ±half_extent.
-    Plane {
-        half_extent: [f64; 2],
-        #[serde(default = "default_min_distance")]
-        min_distance: f64,
-    },
-    /// Every robot at its own offset, except `pairs` random disjoint pairs
-    /// that start at each other's offsets: q_ij(0) = −c_ij, the antipode of
-    /// the desired relative vector, so with R₀ = I they cross head-on.
-    /// Gaussian `jitter` (m, per axis) on every start.
-    Swap {
-        #[serde(default = "default_pairs")]
-        pairs: usize,
-        #[serde(default)]
-        jitter: f64,
-    },
-}
-
-fn default_pairs() -> usize {
-    1
-}
-
-#[derive(Debug, Clone, Default, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub enum BenchTargetFile {
-    #[default]
-    Static,
-    /// Constant velocity (m/s) from the origin; `feedforward` adds it to the
-    /// robots' commands (a friendly target that broadcasts it).
-    Moving {
-        velocity: Vec3File,
-        #[serde(default)]
-        feedforward: bool,
-    },
-}
-
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub enum DynamicsEntryFile {
-    Integrator {
-        /// m
-        robot_radius: f64,
-        /// s
-        dt: f64,
-        /// Hz (a whole number of steps per update)
-        control_rate: f64,
-        /// s
-        duration: f64,
-        /// Overrides the suite's trials for this dynamics.
-        #[serde(default)]
-        trials: Option<usize>,
-    },
-    Rigid {
-        /// Vehicle file, relative to the suite file.
-        vehicle: String,
-        dt: f64,
-        control_rate: f64,
-        duration: f64,
-        #[serde(default)]
-        trials: Option<usize>,
-    },
-}
-
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct StrategyFile {
-    /// Row label (letters, digits, '_' or '-').
-    pub label: String,
-    pub avoidance: AvoidanceFile,
-}
+use std::path::Path;
 
 /// Where trials start from.
 #[derive(Debug, Clone, PartialEq)]
@@ -158,40 +34,22 @@ pub enum Start {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Family {
     pub name: String,
+    /// The validated c_i (starts are drawn around them).
     pub offsets: Vec<Vector3<f64>>,
     pub start: Start,
-    /// Target velocity (m/s) and feed-forward; `None` = static.
-    pub target_velocity: Option<(Vector3<f64>, bool)>,
-    pub gain: f64,
-    pub target_radius: f64,
-}
-
-#[derive(Debug, Clone, PartialEq)]
-pub enum DynamicsKind {
-    Integrator {
-        robot_radius: f64,
-    },
-    Rigid {
-        vehicle: Box<VehicleParams>,
-        vehicle_path: PathBuf,
-    },
 }
 
 #[derive(Debug, Clone, PartialEq)]
 pub struct DynamicsEntry {
+    /// "integrator" or "rigid".
     pub label: &'static str,
-    pub kind: DynamicsKind,
-    pub dt: f64,
-    /// Physics steps per control update.
-    pub control_stride: usize,
-    pub duration: f64,
+    /// Overrides the suite's trials for this dynamics.
     pub trials: Option<usize>,
 }
 
 #[derive(Debug, Clone, PartialEq)]
 pub struct StrategyEntry {
     pub label: String,
-    pub strategy: Strategy,
 }
 
 /// A validated suite.
@@ -203,8 +61,140 @@ pub struct Suite {
     pub families: Vec<Family>,
     pub dynamics: Vec<DynamicsEntry>,
     pub strategies: Vec<StrategyEntry>,
+    /// One validated scenario per cell, indexed by [`Suite::cell`].
+    cells: Vec<Scenario>,
     /// FNV-1a of the suite file's text: shard outputs must agree on it.
     pub source_hash: u64,
+}
+
+/// Maps the fields of a cell's world to the suite entries that set them.
+struct CellLocator<'a> {
+    path: &'a Path,
+    source: &'a str,
+    family: usize,
+    dynamics: usize,
+    strategy: usize,
+}
+
+impl Locate for CellLocator<'_> {
+    fn file(&self) -> &Path {
+        self.path
+    }
+
+    fn locate(&self, field: &[&str]) -> SourceLocation {
+        let (fam, dynm, strat) = (self.family, self.dynamics, self.strategy);
+        let (list, index, rest): (&str, usize, &[&str]) = match field {
+            ["duration" | "dt" | "control_rate" | "robot_radius", ..] => ("dynamics", dynm, &field[..1]),
+            ["dynamics", rest @ ..] => ("dynamics", dynm, rest),
+            // record.every is the control period.
+            ["record", ..] => ("dynamics", dynm, &["control_rate"]),
+            ["controller", "gain"] => ("families", fam, &["gain"]),
+            ["controller", ..] => ("families", fam, &["target"]),
+            ["formation" | "target" | "target_radius", ..] => ("families", fam, field),
+            ["robots", ..] => ("families", fam, &["start"]),
+            ["avoidance", ..] => ("strategies", strat, field),
+            _ => ("families", fam, &[]),
+        };
+        let mut path = vec![Seg::Key(list), Seg::Index(index)];
+        path.extend(rest.iter().map(|k| Seg::Key(k)));
+        locate(self.path, self.source, &path)
+    }
+}
+
+fn plain_name(s: &str) -> bool {
+    !s.is_empty() && s.chars().all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
+}
+
+/// How many robots a formation has (Line: the family's `count`).
+fn robot_count(f: &FormationFile, line_count: usize) -> usize {
+    let shape = match f {
+        FormationFile::Line { .. } => return line_count,
+        FormationFile::Ring { count, .. } => return *count,
+        FormationFile::Offsets(v) => return v.len(),
+        FormationFile::Octahedron { .. } => Shape::Octahedron { radius: 1.0 },
+        FormationFile::Cube { .. } => Shape::Cube { edge: 1.0 },
+        FormationFile::Tetrahedron { .. } => Shape::Tetrahedron { radius: 1.0 },
+        FormationFile::Icosahedron { .. } => Shape::Icosahedron { radius: 1.0 },
+    };
+    shape.offsets().len()
+}
+
+/// The world file a cell stands for (robots are placeholders: each trial
+/// draws its own starts).
+fn cell_world(fam: &FamilyFile, robots: usize, dynm: &DynamicsEntryFile, strat: &StrategyFile) -> WorldFile {
+    let (label, dynamics, dt, rate, duration, robot_radius) = match dynm {
+        DynamicsEntryFile::Integrator {
+            robot_radius,
+            dt,
+            control_rate,
+            duration,
+            ..
+        } => (
+            "integrator",
+            DynamicsFile::Integrator,
+            *dt,
+            *control_rate,
+            *duration,
+            Some(*robot_radius),
+        ),
+        DynamicsEntryFile::Rigid {
+            vehicle,
+            dt,
+            control_rate,
+            duration,
+            ..
+        } => (
+            "rigid",
+            DynamicsFile::Rigid {
+                vehicle: vehicle.clone(),
+            },
+            *dt,
+            *control_rate,
+            *duration,
+            None,
+        ),
+    };
+    let (target, feedforward) = match &fam.target {
+        BenchTargetFile::Static => (TargetFile::Static([0.0; 3]), false),
+        BenchTargetFile::Moving { velocity, feedforward } => (
+            TargetFile::Sinusoid {
+                center: [0.0; 3],
+                drift: *velocity,
+                amplitude: [0.0; 3],
+                omega: [0.0; 3],
+                phase: [0.0; 3],
+            },
+            *feedforward,
+        ),
+    };
+    WorldFile {
+        name: format!("{}-{label}-{}", fam.name, strat.label),
+        duration,
+        dt,
+        control_rate: Some(rate),
+        dynamics,
+        controller: ControllerFile {
+            gain: fam.gain,
+            target_feedforward: feedforward,
+            ..ControllerFile::default()
+        },
+        formation: fam.formation.clone(),
+        target,
+        target_radius: fam.target_radius,
+        robots: RobotsFile::Positions(vec![[0.0; 3]; robots]),
+        // One row per control update: what the bench's convergence time reads.
+        record: RecordFile {
+            every: 1.0 / rate,
+            attitude: false,
+        },
+        comm_radius: None,
+        sensing: SensingFile::default(),
+        stop_on_collision: false,
+        expect: ExpectFile::default(),
+        robot_radius,
+        avoidance: strat.avoidance,
+        count_predictions: true,
+    }
 }
 
 impl Suite {
@@ -213,22 +203,28 @@ impl Suite {
         Self::from_source(path, &source)
     }
 
+    /// The validated scenario of a cell (starts are placeholders).
+    pub fn cell(&self, family: usize, dynamics: usize, strategy: usize) -> &Scenario {
+        &self.cells[(family * self.dynamics.len() + dynamics) * self.strategies.len() + strategy]
+    }
+
     pub fn from_source(path: &Path, source: &str) -> Result<Self, InputError> {
-        let f: SuiteFile = parse_ron(path, source)?;
-        let err = |field: &[&str], msg: String, hint: &str| {
-            InputError::new(msg).at(locate_field(path, source, field)).hint(hint)
-        };
-        let plain_name =
-            |s: &str| !s.is_empty() && s.chars().all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-');
+        let f: SuiteFile = crate::error::parse_ron(path, source)?;
+        let at = |segs: &[Seg]| locate(path, source, segs);
+        let err = |segs: &[Seg], msg: String, hint: &str| InputError::new(msg).at(at(segs)).hint(hint);
         if !plain_name(&f.name) {
             return Err(err(
-                &["name"],
+                &[Seg::Key("name")],
                 format!("suite `name` {:?} is not a plain name", f.name),
                 "use letters, digits, '-' or '_'",
             ));
         }
         if f.trials == 0 {
-            return Err(err(&["trials"], "`trials` must be ≥ 1".into(), "set trials per cell"));
+            return Err(err(
+                &[Seg::Key("trials")],
+                "`trials` must be ≥ 1".into(),
+                "set trials per cell",
+            ));
         }
         for (what, empty) in [
             ("families", f.families.is_empty()),
@@ -236,233 +232,110 @@ impl Suite {
             ("strategies", f.strategies.is_empty()),
         ] {
             if empty {
-                return Err(err(&[what], format!("`{what}` is empty"), "list at least one"));
+                return Err(err(
+                    &[Seg::Key(what)],
+                    format!("`{what}` is empty"),
+                    "list at least one",
+                ));
             }
         }
-        let positive = |field: &[&str], name: &str, v: f64| {
-            if v.is_finite() && v > 0.0 {
-                Ok(v)
-            } else {
-                Err(err(
-                    field,
-                    format!("`{name}` must be a finite number > 0, got {v}"),
-                    "set a positive value",
-                ))
-            }
-        };
-        let mut families = Vec::new();
-        for fam in &f.families {
-            if !plain_name(&fam.name) || families.iter().any(|x: &Family| x.name == fam.name) {
+        // What only suites have: names, labels, counts, start areas.
+        let mut counts = Vec::new();
+        for (i, fam) in f.families.iter().enumerate() {
+            let here = |k: &'static str| [Seg::Key("families"), Seg::Index(i), Seg::Key(k)];
+            if !plain_name(&fam.name) || f.families[..i].iter().any(|x| x.name == fam.name) {
                 return Err(err(
-                    &["families", "name"],
+                    &here("name"),
                     format!("family name {:?} is not a plain, unique name", fam.name),
                     "use letters, digits, '-' or '_', once each",
                 ));
             }
-            let shape = match &fam.formation {
-                FormationFile::Octahedron { radius } => Shape::Octahedron { radius: *radius },
-                FormationFile::Cube { edge } => Shape::Cube { edge: *edge },
-                FormationFile::Line { length } => Shape::Line {
-                    length: *length,
-                    count: fam.count.ok_or_else(|| {
-                        err(
-                            &["families", "formation"],
-                            format!("family {}: `Line` needs `count`", fam.name),
-                            "add count: N",
-                        )
-                    })?,
-                },
-                FormationFile::Tetrahedron { radius } => Shape::Tetrahedron { radius: *radius },
-                FormationFile::Icosahedron { radius } => Shape::Icosahedron { radius: *radius },
-                FormationFile::Ring { radius, count } => Shape::Ring {
-                    radius: *radius,
-                    count: *count,
-                },
-                FormationFile::Offsets(v) => Shape::Offsets(v.iter().map(|o| Vector3::from(*o)).collect()),
+            let line_count = match (&fam.formation, fam.count) {
+                (FormationFile::Line { .. }, None) => {
+                    return Err(err(
+                        &here("formation"),
+                        format!("family {}: `Line` needs `count`", fam.name),
+                        "add count: N",
+                    ))
+                }
+                (_, c) => c.unwrap_or(0),
             };
-            let offsets = shape.offsets();
-            let sum: Vector3<f64> = offsets.iter().sum();
-            if offsets.len() < 2
-                || !offsets.iter().all(|o| o.iter().all(|x| x.is_finite()))
-                || sum.norm() > 1e-9 * offsets.iter().map(|o| o.norm()).fold(1.0, f64::max)
-            {
+            let count = robot_count(&fam.formation, line_count);
+            if count < 2 {
                 return Err(err(
-                    &["families", "formation"],
-                    format!(
-                        "family {}: the formation needs ≥ 2 finite offsets summing to zero",
-                        fam.name
-                    ),
-                    "centre the offsets on the target",
+                    &here("formation"),
+                    format!("family {}: the formation needs ≥ 2 robots, it has {count}", fam.name),
+                    "a benchmark needs pairs of robots",
                 ));
             }
-            let start = match &fam.start {
-                StartFile::Box {
-                    half_extent,
-                    min_distance,
-                } => Start::Box {
-                    half_extent: Vector3::from(*half_extent),
-                    min_distance: *min_distance,
-                },
-                StartFile::Plane {
-                    half_extent,
-                    min_distance,
-                } => Start::Plane {
-                    half_extent: *half_extent,
-                    min_distance: *min_distance,
-                },
-                StartFile::Swap { pairs, jitter } => {
-                    if 2 * pairs > offsets.len() || !(jitter.is_finite() && *jitter >= 0.0) {
-                        return Err(err(
-                            &["families", "start"],
-                            format!(
-                                "family {}: Swap needs 2·pairs ≤ robots and a finite jitter ≥ 0",
-                                fam.name
-                            ),
-                            "lower pairs",
-                        ));
-                    }
-                    Start::Swap {
-                        pairs: *pairs,
-                        jitter: *jitter,
-                    }
-                }
-            };
-            let area = match &start {
-                Start::Box {
-                    half_extent: h,
-                    min_distance: d,
-                } => Some(("Box", h.iter().all(|x| x.is_finite() && *x > 0.0), *d)),
-                Start::Plane {
-                    half_extent: h,
-                    min_distance: d,
-                } => Some(("Plane", h.iter().all(|x| x.is_finite() && *x > 0.0), *d)),
-                _ => None,
-            };
-            if let Some((kind, extent_ok, d)) = area {
-                if !(extent_ok && d.is_finite() && d >= 0.0) {
+            Self::check_start(&fam.start, count, &fam.name, &|m, h| err(&here("start"), m, h))?;
+            if let BenchTargetFile::Moving { velocity, .. } = &fam.target {
+                if !velocity.iter().all(|x| x.is_finite()) {
                     return Err(err(
-                        &["families", "start"],
-                        format!("family {}: {kind} needs half_extent > 0 and min_distance ≥ 0", fam.name),
-                        "fix the start area",
+                        &here("target"),
+                        format!("family {}: velocity must be finite", fam.name),
+                        "fix it",
                     ));
                 }
             }
-            let target_velocity = match &fam.target {
-                BenchTargetFile::Static => None,
-                BenchTargetFile::Moving { velocity, feedforward } => {
-                    let v = Vector3::from(*velocity);
-                    if !v.iter().all(|x| x.is_finite()) {
-                        return Err(err(
-                            &["families", "target"],
-                            format!("family {}: velocity must be finite", fam.name),
-                            "fix it",
-                        ));
-                    }
-                    Some((v, *feedforward))
-                }
-            };
-            families.push(Family {
-                name: fam.name.clone(),
-                offsets,
-                start,
-                target_velocity,
-                gain: positive(&["families", "gain"], "gain", fam.gain)?,
-                target_radius: positive(&["families", "target_radius"], "target_radius", fam.target_radius)?,
-            });
+            counts.push(count);
         }
-        let mut dynamics = Vec::new();
-        for d in &f.dynamics {
-            let (label, kind, dt, rate, duration, trials) = match d {
-                DynamicsEntryFile::Integrator {
-                    robot_radius,
-                    dt,
-                    control_rate,
-                    duration,
-                    trials,
-                } => (
-                    "integrator",
-                    DynamicsKind::Integrator {
-                        robot_radius: positive(&["dynamics", "robot_radius"], "robot_radius", *robot_radius)?,
-                    },
-                    *dt,
-                    *control_rate,
-                    *duration,
-                    *trials,
-                ),
-                DynamicsEntryFile::Rigid {
-                    vehicle,
-                    dt,
-                    control_rate,
-                    duration,
-                    trials,
-                } => {
-                    let vpath: PathBuf = path.parent().unwrap_or(Path::new("")).join(vehicle);
-                    let params = load_vehicle(&vpath).map_err(|e| match e.missing_file {
-                        Some(_) => InputError {
-                            location: Some(locate_field(path, source, &["dynamics", "vehicle"])),
-                            ..e
-                        },
-                        None => e,
-                    })?;
-                    (
-                        "rigid",
-                        DynamicsKind::Rigid {
-                            vehicle: Box::new(params),
-                            vehicle_path: vpath,
-                        },
-                        *dt,
-                        *control_rate,
-                        *duration,
-                        *trials,
-                    )
-                }
+        let mut dynamics: Vec<DynamicsEntry> = Vec::new();
+        for (j, d) in f.dynamics.iter().enumerate() {
+            let (label, trials) = match d {
+                DynamicsEntryFile::Integrator { trials, .. } => ("integrator", *trials),
+                DynamicsEntryFile::Rigid { trials, .. } => ("rigid", *trials),
             };
-            if dynamics.iter().any(|x: &DynamicsEntry| x.label == label) {
+            let here = |k: &'static str| [Seg::Key("dynamics"), Seg::Index(j), Seg::Key(k)];
+            if dynamics.iter().any(|x| x.label == label) {
                 return Err(err(
-                    &["dynamics"],
+                    &[Seg::Key("dynamics"), Seg::Index(j)],
                     format!("`dynamics` lists {label} twice"),
                     "list each dynamics once",
                 ));
             }
-            let dt = positive(&["dynamics", "dt"], "dt", dt)?;
-            let rate = positive(&["dynamics", "control_rate"], "control_rate", rate)?;
-            let duration = positive(&["dynamics", "duration"], "duration", duration)?;
-            let stride = (1.0 / rate / dt).round();
-            if stride < 1.0 || (stride * dt - 1.0 / rate).abs() > 1e-9 {
-                return Err(err(
-                    &["dynamics", "control_rate"],
-                    format!("control period 1/{rate} s is not a whole multiple of dt = {dt} s"),
-                    "choose k·dt",
-                ));
-            }
             if trials == Some(0) {
                 return Err(err(
-                    &["dynamics", "trials"],
+                    &here("trials"),
                     "`trials` must be ≥ 1".into(),
                     "remove it or set ≥ 1",
                 ));
             }
-            dynamics.push(DynamicsEntry {
-                label,
-                kind,
-                dt,
-                control_stride: stride as usize,
-                duration,
-                trials,
-            });
+            dynamics.push(DynamicsEntry { label, trials });
         }
         let mut strategies: Vec<StrategyEntry> = Vec::new();
-        for s in &f.strategies {
+        for (k, s) in f.strategies.iter().enumerate() {
             if !plain_name(&s.label) || strategies.iter().any(|x| x.label == s.label) {
                 return Err(err(
-                    &["strategies", "label"],
+                    &[Seg::Key("strategies"), Seg::Index(k), Seg::Key("label")],
                     format!("strategy label {:?} is not a plain, unique name", s.label),
                     "use letters, digits, '-' or '_', once each",
                 ));
             }
-            strategies.push(StrategyEntry {
-                label: s.label.clone(),
-                strategy: validate_avoidance(path, source, &["strategies"], &s.avoidance, true, true)?,
+            strategies.push(StrategyEntry { label: s.label.clone() });
+        }
+        // Every cell through the world path.
+        let mut cells = Vec::new();
+        let mut families = Vec::new();
+        for (i, fam) in f.families.iter().enumerate() {
+            for (j, d) in f.dynamics.iter().enumerate() {
+                for (k, s) in f.strategies.iter().enumerate() {
+                    let loc = CellLocator {
+                        path,
+                        source,
+                        family: i,
+                        dynamics: j,
+                        strategy: k,
+                    };
+                    cells.push(world::validate(&cell_world(fam, counts[i], d, s), &loc)?);
+                }
+            }
+            let offsets = cells.last().map(|c: &Scenario| c.offsets.clone()).unwrap_or_default();
+            let start = Self::start(&fam.start);
+            families.push(Family {
+                name: fam.name.clone(),
+                offsets,
+                start,
             });
         }
         Ok(Suite {
@@ -472,8 +345,70 @@ impl Suite {
             families,
             dynamics,
             strategies,
+            cells,
             source_hash: fnv1a(source.as_bytes()),
         })
+    }
+
+    fn check_start(
+        s: &StartFile,
+        robots: usize,
+        family: &str,
+        err: &dyn Fn(String, &str) -> InputError,
+    ) -> Result<(), InputError> {
+        let area = |kind: &str, extent_ok: bool, d: f64| {
+            if extent_ok && d.is_finite() && d >= 0.0 {
+                Ok(())
+            } else {
+                Err(err(
+                    format!("family {family}: {kind} needs half_extent > 0 and min_distance ≥ 0"),
+                    "fix the start area",
+                ))
+            }
+        };
+        let positive = |x: &f64| x.is_finite() && *x > 0.0;
+        match s {
+            StartFile::Box {
+                half_extent,
+                min_distance,
+            } => area("Box", half_extent.iter().all(positive), *min_distance),
+            StartFile::Plane {
+                half_extent,
+                min_distance,
+            } => area("Plane", half_extent.iter().all(positive), *min_distance),
+            StartFile::Swap { pairs, jitter } => {
+                if *pairs > robots / 2 || !(jitter.is_finite() && *jitter >= 0.0) {
+                    return Err(err(
+                        format!("family {family}: Swap needs 2·pairs ≤ robots and a finite jitter ≥ 0"),
+                        "lower pairs",
+                    ));
+                }
+                Ok(())
+            }
+        }
+    }
+
+    fn start(s: &StartFile) -> Start {
+        match s {
+            StartFile::Box {
+                half_extent,
+                min_distance,
+            } => Start::Box {
+                half_extent: Vector3::from(*half_extent),
+                min_distance: *min_distance,
+            },
+            StartFile::Plane {
+                half_extent,
+                min_distance,
+            } => Start::Plane {
+                half_extent: *half_extent,
+                min_distance: *min_distance,
+            },
+            StartFile::Swap { pairs, jitter } => Start::Swap {
+                pairs: *pairs,
+                jitter: *jitter,
+            },
+        }
     }
 }
 

@@ -5,18 +5,20 @@
 //! are drawn from (seed, family, k) only, so every strategy and every
 //! dynamics of a family meets the same starts (paired comparison).
 
-use super::suite::{DynamicsKind, Start, Suite};
-use crate::control::enclosing::{ControllerParams, Frames, Law};
-use crate::metrics::CONVERGED_RATIO;
-use crate::scenario::{DynamicsSpec, Scenario};
-use crate::sim::run::run;
-use crate::target::TargetMotion;
+use super::suite::{Start, Suite};
+use crate::contacts::TOUCH_GAP;
+use crate::error::InputError;
+use crate::metrics::convergence::{Convergence, CONVERGED_RATIO};
+use crate::scenario::Scenario;
+use crate::sim::outcome::Outcome;
 use nalgebra::Vector3;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 
-/// The bench's convergence threshold: γ < 1e-3 γ₀.
+/// The bench's convergence threshold: γ < 1e-3 γ₀, observed at the
+/// recorded rows (one per control update), by the run's own definition
+/// ([`Convergence`]).
 pub const BENCH_CONVERGED_RATIO: f64 = 1e-3;
 
 // The run summary's own threshold is stricter; keep them distinct.
@@ -44,11 +46,14 @@ pub struct TrialRow {
     pub k: usize,
     pub robots: usize,
     pub outcome: String,
-    /// Counted encounters (engine contacts for Rigid, ‖q_ij‖ < r_i + r_j for the Integrator).
+    /// Counted encounters, by the run's one criterion (`contacts`).
     pub collisions_robot_robot: usize,
     pub collisions_robot_target: usize,
     pub predicted: usize,
-    /// Centres came within r_i + r_j + [`TOUCH_TOLERANCE`] (see there).
+    /// Diagnostic, kept in `trials.csv` for scripts that read it: the
+    /// sampled minimum centre distance came within r_i + r_j +
+    /// [`TOUCH_GAP`]. It does not decide `collided` (the counted contacts
+    /// do); the tests check that it never flags a trial without one.
     pub touched: bool,
     /// Minimum robot–robot centre distance (m).
     pub min_separation: f64,
@@ -69,18 +74,11 @@ impl TrialRow {
         self.collisions_robot_robot + self.collisions_robot_target
     }
 
-    /// The trial counts as collided: a counted contact or a touch.
+    /// The trial counts as collided: at least one counted contact.
     pub fn collided(&self) -> bool {
-        self.collisions() > 0 || self.touched
+        self.collisions() > 0
     }
 }
-
-/// m. A trial also counts as collided when two centres come within the sum
-/// of radii plus this: rapier's speculative contacts can stop two drones a
-/// hair apart (dist > 0), which the engine's contact count (real touch,
-/// dist ≤ 0) does not see; in the standard suite, Rigid pairs met at centre
-/// distances of 0.1096–0.1100 m (2r = 0.110 m) with no contact counted.
-pub const TOUCH_TOLERANCE: f64 = 1e-3;
 
 /// Trials in one cell.
 pub fn cell_trials(suite: &Suite, dynamics: usize, trials_override: Option<usize>) -> usize {
@@ -182,90 +180,43 @@ pub fn starts(start: &Start, offsets: &[Vector3<f64>], rng: &mut ChaCha8Rng) -> 
     }
 }
 
-/// The trial's scenario, built programmatically.
-pub fn scenario(suite: &Suite, spec: &TrialSpec, seed: u64) -> Scenario {
+/// The trial's scenario: its cell's validated scenario from the trial's
+/// starts.
+pub fn scenario(suite: &Suite, spec: &TrialSpec, seed: u64) -> Result<Scenario, InputError> {
     let fam = &suite.families[spec.family];
-    let dynm = &suite.dynamics[spec.dynamics];
-    let strat = &suite.strategies[spec.strategy];
     let mut rng = ChaCha8Rng::seed_from_u64(start_seed(seed, spec.family, spec.k));
     let robots = starts(&fam.start, &fam.offsets, &mut rng);
-    let (dynamics, robot_radius) = match &dynm.kind {
-        DynamicsKind::Integrator { robot_radius } => (DynamicsSpec::Integrator, *robot_radius),
-        DynamicsKind::Rigid { vehicle, vehicle_path } => (
-            DynamicsSpec::Rigid {
-                vehicle_path: vehicle_path.clone(),
-                vehicle: (**vehicle).clone(),
-            },
-            vehicle.radius,
-        ),
-    };
-    let (target, feedforward) = match fam.target_velocity {
-        None => (TargetMotion::Static(Vector3::zeros()), false),
-        Some((v, ff)) => (
-            TargetMotion::Sinusoid {
-                center: Vector3::zeros(),
-                drift: v,
-                amplitude: Vector3::zeros(),
-                omega: Vector3::zeros(),
-                phase: Vector3::zeros(),
-            },
-            ff,
-        ),
-    };
-    Scenario {
-        name: format!("{}-{}-{}-{}", fam.name, dynm.label, strat.label, spec.k),
-        duration: dynm.duration,
-        dt: dynm.dt,
-        control_stride: Some(dynm.control_stride),
-        dynamics,
-        controller: ControllerParams {
-            gain: fam.gain,
-            cyclic_pursuit: 0.0,
-            target_feedforward: feedforward,
-            max_speed: None,
-            frames: Frames::Global,
-        },
-        law: Law::Enclosing,
-        offsets: fam.offsets.clone(),
-        target,
-        target_radius: fam.target_radius,
-        robot_radius: Some(robot_radius),
-        robots,
-        record_stride: dynm.control_stride,
-        record_attitude: false,
-        comm_radius: None,
-        sensing_noise: None,
-        stop_on_collision: false,
-        avoidance: strat.strategy,
-        count_predictions: true,
-        expect: Default::default(),
-    }
+    let name = format!(
+        "{}-{}-{}-{}",
+        fam.name, suite.dynamics[spec.dynamics].label, suite.strategies[spec.strategy].label, spec.k
+    );
+    suite
+        .cell(spec.family, spec.dynamics, spec.strategy)
+        .clone()
+        .with_starts(name, robots)
 }
 
 /// Runs one trial.
-pub fn run_trial(suite: &Suite, spec: &TrialSpec, seed: u64) -> TrialRow {
-    let s = scenario(suite, spec, seed);
-    let r = run(&s);
+pub fn run_trial(suite: &Suite, spec: &TrialSpec, seed: u64) -> Result<TrialRow, InputError> {
+    let s = scenario(suite, spec, seed)?;
+    let r = crate::simulate(&s);
     let rows = &r.trajectory.rows;
     let gamma0 = rows.first().map_or(0.0, |row| row.gamma);
-    let time_to_converge = rows
-        .iter()
-        .find(|row| row.gamma < BENCH_CONVERGED_RATIO * gamma0)
-        .map(|row| row.t);
+    let time_to_converge = Convergence::of_samples(BENCH_CONVERGED_RATIO, rows.iter().map(|row| (row.t, row.gamma)));
     let sum = &r.summary;
     let (rr, rt) = sum
         .contacts
         .as_ref()
         .map_or((0, 0), |c| (c.robot_robot, c.robot_target));
-    let completed = r.outcome == crate::sim::run::Outcome::Completed;
+    let completed = r.outcome == Outcome::Completed;
     let r_robot = s.robot_radius.unwrap_or(0.0);
     let touched = sum
         .min_inter_robot_distance
-        .is_some_and(|d| d < 2.0 * r_robot + TOUCH_TOLERANCE)
+        .is_some_and(|d| d < 2.0 * r_robot + TOUCH_GAP)
         || sum
             .min_robot_target_distance
-            .is_some_and(|d| d < r_robot + s.target_radius + TOUCH_TOLERANCE);
-    TrialRow {
+            .is_some_and(|d| d < r_robot + s.target_radius + TOUCH_GAP);
+    Ok(TrialRow {
         index: spec.index,
         family: suite.families[spec.family].name.clone(),
         dynamics: suite.dynamics[spec.dynamics].label.to_string(),
@@ -281,7 +232,7 @@ pub fn run_trial(suite: &Suite, spec: &TrialSpec, seed: u64) -> TrialRow {
         min_target_distance: sum.min_robot_target_distance.unwrap_or(f64::INFINITY),
         time_to_converge,
         final_gamma_ratio: if gamma0 > 0.0 { sum.gamma_final / gamma0 } else { 0.0 },
-        success: completed && rr + rt == 0 && !touched && time_to_converge.is_some(),
+        success: completed && rr + rt == 0 && time_to_converge.is_some(),
         trajectory_hash: sum.trajectory_hash.clone(),
-    }
+    })
 }

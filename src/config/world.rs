@@ -1,6 +1,7 @@
 //! Serde mirror of `worlds/*.ron`. Field names here are the file format;
-//! every default is named in a `default_*` function and in README.
+//! every default is named in [`super::defaults`] and in README.
 
+use super::defaults;
 use serde::Deserialize;
 
 pub type Vec3File = [f64; 3];
@@ -12,7 +13,7 @@ pub struct WorldFile {
     /// s
     pub duration: f64,
     /// s, integration (or physics) step.
-    #[serde(default = "default_dt")]
+    #[serde(default = "defaults::dt")]
     pub dt: f64,
     /// Hz. `None`: Integrator evaluates the law continuously (at every RK4
     /// stage); Rigid runs it at 100 Hz.
@@ -25,7 +26,7 @@ pub struct WorldFile {
     pub formation: FormationFile,
     pub target: TargetFile,
     /// m, the target's collision sphere.
-    #[serde(default = "default_target_radius")]
+    #[serde(default = "defaults::target_radius")]
     pub target_radius: f64,
     pub robots: RobotsFile,
     #[serde(default)]
@@ -57,9 +58,8 @@ pub struct WorldFile {
     pub count_predictions: bool,
 }
 
-/// `avoidance:` — see `avoidance::modulate` for what each strategy does.
-/// Every field may be left out; defaults are the `DEFAULT_*` constants of
-/// `avoidance::modulate` and `avoidance::cbf`.
+/// `avoidance:` — see `avoidance::strategy` for what each strategy does.
+/// Every field may be left out; defaults are in [`defaults`].
 #[derive(Debug, Clone, Copy, Default, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub enum AvoidanceFile {
@@ -67,28 +67,28 @@ pub enum AvoidanceFile {
     None,
     GainModulation {
         /// × nominal gain for the yielding robot (default 0.25).
-        #[serde(default = "default_factor")]
+        #[serde(default = "defaults::gm_factor")]
         factor: f64,
         /// s after the last prediction (default 0.5).
-        #[serde(default = "default_hold")]
+        #[serde(default = "defaults::gm_hold")]
         hold: f64,
         /// m added to the contact distance (default 0.05).
-        #[serde(default = "default_margin")]
+        #[serde(default = "defaults::gm_margin")]
         margin: f64,
         /// `Both` (default) or `HigherIndex`.
         #[serde(default)]
         yield_policy: YieldPolicyFile,
         /// λ of the skew gain K (I + λ[n]×) (default 0: the paper's plain version).
-        #[serde(default)]
+        #[serde(default = "defaults::gm_sidestep")]
         sidestep: f64,
     },
     /// Control-barrier-function safety filter (Wang, Ames & Egerstedt 2017).
     Cbf {
         /// 1/s, α(h) = γ h (default 1.0).
-        #[serde(default = "default_cbf_gamma")]
+        #[serde(default = "defaults::cbf_gamma")]
         gamma: f64,
         /// m added to the safety distance (default 0.05).
-        #[serde(default = "default_cbf_margin")]
+        #[serde(default = "defaults::cbf_margin")]
         margin: f64,
     },
 }
@@ -99,34 +99,6 @@ pub enum YieldPolicyFile {
     #[default]
     Both,
     HigherIndex,
-}
-
-pub fn default_factor() -> f64 {
-    crate::avoidance::modulate::DEFAULT_FACTOR
-}
-
-pub fn default_hold() -> f64 {
-    crate::avoidance::modulate::DEFAULT_HOLD
-}
-
-pub fn default_margin() -> f64 {
-    crate::avoidance::modulate::DEFAULT_MARGIN
-}
-
-pub fn default_cbf_gamma() -> f64 {
-    crate::avoidance::cbf::DEFAULT_CBF_GAMMA
-}
-
-pub fn default_cbf_margin() -> f64 {
-    crate::avoidance::cbf::DEFAULT_CBF_MARGIN
-}
-
-pub fn default_dt() -> f64 {
-    1e-3
-}
-
-pub fn default_target_radius() -> f64 {
-    0.05
 }
 
 #[derive(Debug, Clone, Default, Deserialize)]
@@ -142,7 +114,7 @@ pub enum DynamicsFile {
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ControllerFile {
-    #[serde(default = "default_gain")]
+    #[serde(default = "defaults::gain")]
     pub gain: f64,
     #[serde(default)]
     pub cyclic_pursuit: f64,
@@ -154,14 +126,10 @@ pub struct ControllerFile {
     pub frames: FramesFile,
 }
 
-pub fn default_gain() -> f64 {
-    1.0
-}
-
 impl Default for ControllerFile {
     fn default() -> Self {
         Self {
-            gain: default_gain(),
+            gain: defaults::GAIN,
             cyclic_pursuit: 0.0,
             target_feedforward: false,
             max_speed: None,
@@ -232,7 +200,7 @@ pub enum RobotsFile {
 pub struct RecordFile {
     /// s between trajectory rows (a multiple of dt); the final state is
     /// always written too.
-    #[serde(default = "default_record_every")]
+    #[serde(default = "defaults::record_every")]
     pub every: f64,
     /// Add quaternion, body rates, rotor thrusts and commanded velocity per
     /// robot (Rigid only).
@@ -240,14 +208,10 @@ pub struct RecordFile {
     pub attitude: bool,
 }
 
-pub fn default_record_every() -> f64 {
-    0.01
-}
-
 impl Default for RecordFile {
     fn default() -> Self {
         Self {
-            every: default_record_every(),
+            every: defaults::RECORD_EVERY,
             attitude: false,
         }
     }

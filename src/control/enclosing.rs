@@ -59,8 +59,45 @@ pub struct Measurement<'a> {
     pub target_velocity: Option<Vector3<f64>>,
 }
 
-/// The controller: fixed layout plus per-robot gains (which collision
-/// avoidance may modulate).
+/// Per-robot gains for one control update, passed to
+/// [`Controller::commands`]: collision avoidance schedules them, the
+/// controller only reads them.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GainSchedule {
+    /// K_i (1/s).
+    pub gains: Vec<f64>,
+    /// ω_i per robot (dimensionless, common frame): the law term becomes
+    /// K_i (I + [ω_i]×)(q_N − q_i + R c_i). Its symmetric part K_i I is
+    /// positive definite, so for a constant R each robot's error still
+    /// decays as e^{−K_i t}, now turning about ω_i as it shrinks; zero
+    /// unless collision avoidance sidesteps (see `avoidance::gain_modulation`).
+    pub skews: Vec<Vector3<f64>>,
+}
+
+impl GainSchedule {
+    /// Every robot at the nominal gain K, no skew.
+    pub fn nominal(robots: usize, gain: f64) -> Self {
+        Self {
+            gains: vec![gain; robots],
+            skews: vec![Vector3::zeros(); robots],
+        }
+    }
+}
+
+/// The rotations of one control update: solved once, then used for the
+/// commands, the collision prediction and (when the measurement is the
+/// truth) the metrics.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Solve {
+    /// R in the measurement's frame: in `Global` mode the one R; in `Local`
+    /// mode robot 0's own R expressed in the common frame (P_0ᵀ R_0).
+    pub rotation: Kabsch,
+    /// `Local` mode: each robot's own R_i, in its own frame (empty in
+    /// `Global` mode).
+    pub local: Vec<Matrix3<f64>>,
+}
+
+/// The controller: the fixed layout and law; gains come per update.
 #[derive(Debug, Clone)]
 pub struct Controller {
     params: ControllerParams,
@@ -71,11 +108,6 @@ pub struct Controller {
     /// Desired positions of the agents that enter A (robots, then the target
     /// for law (6)), centred on their centroid: the rows of C_o.
     desired_centred: Vec<Vector3<f64>>,
-    gains: Vec<f64>,
-    /// ω_i per robot (dimensionless): the law term becomes
-    /// K_i (I + [ω_i]×)(q_N − q_i + R c_i); zero unless collision avoidance
-    /// sidesteps (see `avoidance::modulate`).
-    skews: Vec<Vector3<f64>>,
     frame_rotations: Vec<Matrix3<f64>>,
     scratch: Vec<Vector3<f64>>,
 }
@@ -94,8 +126,6 @@ impl Controller {
             Frames::Local { seed } => random_rotations(n, seed),
         };
         Self {
-            gains: vec![params.gain; n],
-            skews: vec![Vector3::zeros(); n],
             params,
             law,
             offsets_mean: offsets.iter().sum::<Vector3<f64>>() / offsets.len().max(1) as f64,
@@ -118,29 +148,9 @@ impl Controller {
         &self.offsets
     }
 
-    pub fn robot_count(&self) -> usize {
-        self.offsets.len()
-    }
-
-    /// Current per-robot gains K_i.
-    pub fn gains(&self) -> &[f64] {
-        &self.gains
-    }
-
-    pub fn gains_mut(&mut self) -> &mut [f64] {
-        &mut self.gains
-    }
-
-    /// Per-robot skew vectors ω_i (common frame): the gain matrix is
-    /// K_i (I + [ω_i]×). Its symmetric part K_i I is positive definite, so
-    /// for a constant R each robot's error still decays as e^{−K_i t}, now
-    /// turning about ω_i as it shrinks.
-    pub fn skews(&self) -> &[Vector3<f64>] {
-        &self.skews
-    }
-
-    pub fn skews_mut(&mut self) -> &mut [Vector3<f64>] {
-        &mut self.skews
+    /// Every robot at the nominal gain.
+    pub fn nominal_gains(&self) -> GainSchedule {
+        GainSchedule::nominal(self.offsets.len(), self.params.gain)
     }
 
     /// The frame rotations P_i (empty in `Global` mode).
@@ -210,49 +220,96 @@ impl Controller {
         (self.cost(robots, target, &k.rotation), k)
     }
 
-    /// Velocity commands for every robot, in the measurement's frame. Returns
-    /// the rotation used: in `Global` mode the one R; in `Local` mode robot
-    /// 0's own R expressed in the common frame (P_0ᵀ R_0), for reporting.
-    pub fn commands(&mut self, m: &Measurement, out: &mut [Vector3<f64>]) -> Kabsch {
-        assert_eq!(m.robots.len(), self.offsets.len(), "one position per robot");
-        assert_eq!(out.len(), self.offsets.len(), "one command per robot");
+    /// The update's rotations from a measurement (one SVD in `Global`
+    /// mode; one per robot, each in its own frame, in `Local` mode).
+    pub fn solve(&mut self, m: &Measurement) -> Solve {
         let target = self.law_target(m.target);
         if self.frame_rotations.is_empty() {
-            let k = self.rotation(m.robots, target);
-            let q_mean = m.robots.iter().sum::<Vector3<f64>>() / m.robots.len() as f64;
-            for (i, u) in out.iter_mut().enumerate() {
-                let frame = Measurement { target, ..*m };
-                *u = self.command_in_frame(i, &frame, q_mean, &k.rotation, self.skews[i]);
-            }
-            return k;
-        }
-        let mut reported = None;
-        let mut local = std::mem::take(&mut self.scratch);
-        for (i, u) in out.iter_mut().enumerate() {
-            let p = self.frame_rotations[i];
-            let qi = m.robots[i];
-            local.clear();
-            local.extend(m.robots.iter().map(|q| p * (q - qi)));
-            let target_local = target.map(|q| p * (q - qi));
-            let vel_local = m.target_velocity.map(|v| p * v);
-            let k = self.rotation(&local, target_local);
-            let q_mean_local = local.iter().sum::<Vector3<f64>>() / local.len() as f64;
-            let frame = Measurement {
-                robots: &local,
-                target: target_local,
-                target_velocity: vel_local,
+            return Solve {
+                rotation: self.rotation(m.robots, target),
+                local: Vec::new(),
             };
-            let u_local = self.command_in_frame(i, &frame, q_mean_local, &k.rotation, p * self.skews[i]);
-            *u = p.transpose() * u_local;
+        }
+        let mut local = std::mem::take(&mut self.scratch);
+        let mut rotations = Vec::with_capacity(self.offsets.len());
+        let mut reported = None;
+        for (i, p) in self.frame_rotations.iter().enumerate() {
+            let target_local = self.observe_locally(i, m, &mut local);
+            let k = self.rotation(&local, target_local);
             if i == 0 {
                 reported = Some(Kabsch {
                     rotation: p.transpose() * k.rotation,
                     ..k
                 });
             }
+            rotations.push(k.rotation);
         }
         self.scratch = local;
-        reported.unwrap_or_else(|| self.rotation(m.robots, target))
+        Solve {
+            rotation: reported.unwrap_or_else(|| self.rotation(m.robots, target)),
+            local: rotations,
+        }
+    }
+
+    /// Robot i's view: every robot's position relative to it, in its own
+    /// frame, into `local`; returns the target's.
+    fn observe_locally(&self, i: usize, m: &Measurement, local: &mut Vec<Vector3<f64>>) -> Option<Vector3<f64>> {
+        let p = self.frame_rotations[i];
+        let qi = m.robots[i];
+        local.clear();
+        local.extend(m.robots.iter().map(|q| p * (q - qi)));
+        self.law_target(m.target).map(|q| p * (q - qi))
+    }
+
+    /// Velocity commands for every robot, in the measurement's frame, from
+    /// the update's [`Solve`] of the same measurement and the gains.
+    pub fn commands(&mut self, m: &Measurement, solve: &Solve, gains: &GainSchedule, out: &mut [Vector3<f64>]) {
+        assert_eq!(m.robots.len(), self.offsets.len(), "one position per robot");
+        assert_eq!(out.len(), self.offsets.len(), "one command per robot");
+        let target = self.law_target(m.target);
+        if self.frame_rotations.is_empty() {
+            let q_mean = m.robots.iter().sum::<Vector3<f64>>() / m.robots.len() as f64;
+            let frame = Measurement { target, ..*m };
+            for (i, u) in out.iter_mut().enumerate() {
+                *u = self.command_in_frame(
+                    i,
+                    &frame,
+                    q_mean,
+                    &solve.rotation.rotation,
+                    gains.gains[i],
+                    gains.skews[i],
+                );
+            }
+            return;
+        }
+        let mut local = std::mem::take(&mut self.scratch);
+        for (i, u) in out.iter_mut().enumerate() {
+            let p = self.frame_rotations[i];
+            let target_local = self.observe_locally(i, m, &mut local);
+            let q_mean_local = local.iter().sum::<Vector3<f64>>() / local.len() as f64;
+            let frame = Measurement {
+                robots: &local,
+                target: target_local,
+                target_velocity: m.target_velocity.map(|v| p * v),
+            };
+            let u_local = self.command_in_frame(
+                i,
+                &frame,
+                q_mean_local,
+                &solve.local[i],
+                gains.gains[i],
+                p * gains.skews[i],
+            );
+            *u = p.transpose() * u_local;
+        }
+        self.scratch = local;
+    }
+
+    /// Solve and commands in one call (RK4 stages, tests).
+    pub fn solve_and_command(&mut self, m: &Measurement, gains: &GainSchedule, out: &mut [Vector3<f64>]) -> Solve {
+        let solve = self.solve(m);
+        self.commands(m, &solve, gains, out);
+        solve
     }
 
     /// Robot i's command from a measurement in one frame (`q_mean` = mean of
@@ -263,6 +320,7 @@ impl Controller {
         frame: &Measurement,
         q_mean: Vector3<f64>,
         r: &Matrix3<f64>,
+        k: f64,
         skew: Vector3<f64>,
     ) -> Vector3<f64> {
         let Measurement {
@@ -270,7 +328,6 @@ impl Controller {
             target,
             target_velocity,
         } = *frame;
-        let k = self.gains[i];
         let qi = robots[i];
         let ci = self.offsets[i];
         debug_assert!(
@@ -373,14 +430,18 @@ mod tests {
         let robots = start();
         let target = Vector3::new(2.0, 1.0, 0.0);
         let mut u = vec![Vector3::zeros(); 6];
-        let k = c.commands(
-            &Measurement {
-                robots: &robots,
-                target: Some(target),
-                target_velocity: None,
-            },
-            &mut u,
-        );
+        let gains = c.nominal_gains();
+        let k = c
+            .solve_and_command(
+                &Measurement {
+                    robots: &robots,
+                    target: Some(target),
+                    target_velocity: None,
+                },
+                &gains,
+                &mut u,
+            )
+            .rotation;
         for i in 0..6 {
             let q_ni = target - robots[i];
             let c_ni = -octahedron()[i];
@@ -400,8 +461,9 @@ mod tests {
         let mut global = Controller::new(params(Frames::Global), Law::Enclosing, octahedron());
         let mut local = Controller::new(params(Frames::Local { seed: 7 }), Law::Enclosing, octahedron());
         let (mut ug, mut ul) = (vec![Vector3::zeros(); 6], vec![Vector3::zeros(); 6]);
-        let kg = global.commands(&m, &mut ug);
-        let kl = local.commands(&m, &mut ul);
+        let gains = global.nominal_gains();
+        let kg = global.solve_and_command(&m, &gains, &mut ug).rotation;
+        let kl = local.solve_and_command(&m, &gains, &mut ul).rotation;
         for i in 0..6 {
             assert_relative_eq!(ug[i], ul[i], epsilon = 1e-12);
         }
@@ -418,12 +480,14 @@ mod tests {
         let mut c = Controller::new(p, Law::Enclosing, octahedron());
         let robots = start();
         let mut u = vec![Vector3::zeros(); 6];
-        c.commands(
+        let gains = c.nominal_gains();
+        c.solve_and_command(
             &Measurement {
                 robots: &robots,
                 target: Some(Vector3::new(20.0, 1.0, 0.0)),
                 target_velocity: None,
             },
+            &gains,
             &mut u,
         );
         for v in &u {

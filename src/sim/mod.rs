@@ -1,5 +1,8 @@
 //! The simulation loop and the dynamics behind it.
 
+pub mod dynamics;
 pub mod integrator;
+pub mod models;
+pub mod outcome;
 pub mod rigid;
 pub mod run;

@@ -1,6 +1,6 @@
 //! The vehicle: validated parameters, the inner-loop controller and the
 //! rotor model that turn a velocity command into a wrench.
 
-pub mod control;
+pub mod inner_loop;
 pub mod mixer;
 pub mod params;

@@ -5,36 +5,11 @@
 
 use std::path::Path;
 
-use serde::Deserialize;
-
+use crate::config::vehicle::VehicleFile;
 use crate::error::{locate_field, parse_ron, InputError};
 
 /// Gravity used for the thrust-to-weight check and the controller (m/s²).
 pub const GRAVITY: f64 = 9.81;
-
-/// Serde mirror of a vehicle file. Units as in [`VehicleParams`], except
-/// `max_tilt_deg` (degrees).
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct VehicleFile {
-    pub name: String,
-    pub mass: f64,
-    pub inertia: (f64, f64, f64),
-    pub radius: f64,
-    pub arm_length: f64,
-    pub rotor_thrust_min: f64,
-    pub rotor_thrust_max: f64,
-    pub rotor_time_constant: f64,
-    pub rotor_torque_coefficient: f64,
-    pub drag_coefficient: f64,
-    pub max_tilt_deg: f64,
-    pub velocity_gain: f64,
-    pub attitude_gain: f64,
-    pub rate_gain: f64,
-    /// Default: `attitude_gain / 4` (see [`VehicleParams::yaw_gain`]).
-    #[serde(default)]
-    pub yaw_gain: Option<f64>,
-}
 
 /// A validated vehicle, SI units and radians throughout.
 #[derive(Debug, Clone, PartialEq)]

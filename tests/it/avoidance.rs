@@ -2,9 +2,9 @@
 //! strategies on the exactly head-on swap.
 
 use crate::common::*;
+use dronesim::agent::Agent;
 use dronesim::avoidance::predict::{predict_all, PredictInput};
 use dronesim::control::enclosing::Controller;
-use dronesim::metrics::Agent;
 use dronesim::scenario::Scenario;
 use nalgebra::{Matrix3, Vector3};
 
@@ -184,7 +184,7 @@ fn prediction_matches_the_simulated_path() {
                 target,
                 rotation: &rot,
                 offsets: &s.offsets,
-                gains: ctl.gains(),
+                gains: &ctl.nominal_gains().gains,
                 rate_factor: 1.0,
                 robot_radius: radius,
                 target_radius: s.target_radius,

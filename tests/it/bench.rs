@@ -47,15 +47,16 @@ fn shipped_suites_load_and_the_standard_one_is_big_enough() {
 fn a_trial_is_a_function_of_suite_seed_and_index() {
     let s = tiny();
     let specs = enumerate(&s, None);
-    let a = scenario(&s, &specs[5], 7);
-    assert_eq!(a, scenario(&s, &specs[5], 7));
-    assert_ne!(a.robots, scenario(&s, &specs[5], 8).robots);
+    let trial = |spec, seed| scenario(&s, spec, seed).unwrap_or_else(|e| panic!("{e}"));
+    let a = trial(&specs[5], 7);
+    assert_eq!(a, trial(&specs[5], 7));
+    assert_ne!(a.robots, trial(&specs[5], 8).robots);
     // Strategies of a family share its starts.
     let other = specs
         .iter()
         .find(|t| t.family == specs[5].family && t.k == specs[5].k && t.strategy != specs[5].strategy)
         .unwrap();
-    assert_eq!(a.robots, scenario(&s, other, 7).robots);
+    assert_eq!(a.robots, trial(other, 7).robots);
 }
 
 #[test]

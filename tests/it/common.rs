@@ -1,7 +1,7 @@
 //! Helpers shared by the integration tests.
 
+use dronesim::report::summary::RunReport;
 use dronesim::scenario::Scenario;
-use dronesim::sim::run::{run, RunResult};
 use nalgebra::Vector3;
 use std::path::{Path, PathBuf};
 
@@ -18,8 +18,8 @@ pub fn world(name: &str) -> Scenario {
     Scenario::from_file(&repo().join("worlds").join(name)).unwrap_or_else(|e| panic!("{e}"))
 }
 
-pub fn simulate(s: &Scenario) -> RunResult {
-    run(s)
+pub fn simulate(s: &Scenario) -> RunReport {
+    dronesim::simulate(s)
 }
 
 pub fn load_error(src: &str) -> String {

@@ -6,7 +6,7 @@ use crate::common::*;
 use crate::rigid::HEAD_ON;
 use std::process::Command;
 
-fn bits(r: &dronesim::sim::run::RunResult) -> Vec<u64> {
+fn bits(r: &dronesim::report::summary::RunReport) -> Vec<u64> {
     r.trajectory
         .rows
         .iter()

@@ -175,7 +175,7 @@ fn planar_and_collinear_starts_converge_without_nan() {
     );
     for s in [line, collinear] {
         let r = simulate(&s);
-        assert_eq!(r.outcome, dronesim::sim::run::Outcome::Completed);
+        assert_eq!(r.outcome, dronesim::sim::outcome::Outcome::Completed);
         for row in &r.trajectory.rows {
             assert!(row.gamma.is_finite());
             assert!(row.robots.iter().all(|p| p.iter().all(|x| x.is_finite())));

@@ -2,9 +2,9 @@
 //! drones → summary.
 
 use crate::common::*;
+use dronesim::agent::Agent;
 use dronesim::geometry::inside_convex_hull;
-use dronesim::metrics::Agent;
-use dronesim::sim::run::Outcome;
+use dronesim::sim::outcome::Outcome;
 use nalgebra::Vector3;
 
 #[test]

@@ -1,7 +1,7 @@
 //! Physics sanity of the rigid back-end.
 
 use crate::common::*;
-use dronesim::sim::rigid::{RigidConfig, RigidWorld};
+use dronesim::physics::rigid_world::{RigidConfig, RigidWorld};
 use dronesim::vehicle::params::{load_vehicle, GRAVITY};
 use nalgebra::Vector3;
 
@@ -101,7 +101,7 @@ fn a_64_drone_swarm_stays_finite_and_bounded_for_ten_minutes() {
         offsets.join(", ")
     ));
     let r = simulate(&s);
-    assert_eq!(r.outcome, dronesim::sim::run::Outcome::Completed);
+    assert_eq!(r.outcome, dronesim::sim::outcome::Outcome::Completed);
     assert_eq!(r.trajectory.rows.len(), 601);
     for row in &r.trajectory.rows {
         let target = row.target.unwrap();

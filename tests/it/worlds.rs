@@ -14,7 +14,12 @@ fn every_world_runs() {
     for path in names {
         let s = dronesim::scenario::Scenario::from_file(&path).unwrap_or_else(|e| panic!("{e}"));
         let r = simulate(&s);
-        assert_eq!(r.outcome, dronesim::sim::run::Outcome::Completed, "{}", path.display());
+        assert_eq!(
+            r.outcome,
+            dronesim::sim::outcome::Outcome::Completed,
+            "{}",
+            path.display()
+        );
         assert!(r.summary.gamma_final.is_finite());
         assert!(r.summary.gamma_final < r.summary.gamma_initial, "{}", path.display());
     }

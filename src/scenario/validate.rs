@@ -1,12 +1,16 @@
-//! World file → validated [`Scenario`]: SI units, every default resolved,
-//! random starts drawn. Every rejection points at the offending field.
+//! The checks every input goes through, shared by world files and suites:
+//! finite and positive numbers, periods as whole steps, formations and
+//! their offsets, vehicles, controller, targets, starts, avoidance and
+//! expectations. Each error is located by a [`Locate`], so the same bad
+//! value gets the same message wherever it was written.
 
+use super::{Expectations, MAX_STEPS};
 use crate::avoidance::cbf::CbfParams;
-use crate::avoidance::modulate::{GainModulation, Strategy, YieldPolicy};
+use crate::avoidance::gain_modulation::{GainModulation, YieldPolicy};
+use crate::avoidance::strategy::Strategy;
 use crate::config::world::*;
-use crate::control::enclosing::{ControllerParams, Frames, Law};
-use crate::error::{locate_field, parse_ron, InputError};
-use crate::expect::Expectations;
+use crate::control::enclosing::{ControllerParams, Frames};
+use crate::error::{locate_field, InputError, SourceLocation};
 use crate::formation::Shape;
 use crate::target::TargetMotion;
 use crate::vehicle::params::{load_vehicle, VehicleParams};
@@ -15,142 +19,46 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::path::{Path, PathBuf};
 
-/// Control rate used by Rigid dynamics when the world names none (Hz).
-pub const DEFAULT_RIGID_CONTROL_RATE: f64 = 100.0;
-
-/// Largest number of steps a world may ask for (guards against typos such
-/// as `dt: 1e-12` that would run for days).
-pub const MAX_STEPS: f64 = 1e9;
-
 /// Offsets must sum to zero within this tolerance times their largest norm.
 const OFFSET_SUM_TOL: f64 = 1e-9;
 
-#[derive(Debug, Clone, PartialEq)]
-pub enum DynamicsSpec {
-    Integrator,
-    /// rapier rigid bodies flying the vehicle loaded from `vehicle_path`.
-    Rigid {
-        vehicle_path: PathBuf,
-        vehicle: VehicleParams,
-    },
+/// Where a world-file field is in the file being read. A world file is
+/// read as itself ([`InFile`]); a benchmark cell maps each world field to
+/// the suite entry that sets it.
+pub trait Locate {
+    /// The file being read (relative paths inside it are relative to it).
+    fn file(&self) -> &Path;
+    /// The location of a world-file field, e.g. `["controller", "gain"]`.
+    fn locate(&self, field: &[&str]) -> SourceLocation;
 }
 
-/// A validated, ready-to-run world.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Scenario {
-    pub name: String,
-    /// s
-    pub duration: f64,
-    /// s
-    pub dt: f64,
-    /// Controller update period in physics steps; `None` = continuous (law
-    /// evaluated at every RK4 stage; Integrator only).
-    pub control_stride: Option<usize>,
-    pub dynamics: DynamicsSpec,
-    pub controller: ControllerParams,
-    pub law: Law,
-    /// c_i per robot (desired position relative to the target).
-    pub offsets: Vec<Vector3<f64>>,
-    pub target: TargetMotion,
-    /// m
-    pub target_radius: f64,
-    /// Robot sphere radius r (m), if known.
-    pub robot_radius: Option<f64>,
-    /// Initial robot positions.
-    pub robots: Vec<Vector3<f64>>,
-    /// Trajectory rows every this many steps.
-    pub record_stride: usize,
-    pub record_attitude: bool,
-    pub comm_radius: Option<f64>,
-    /// (std in m, seed) of sensing noise, when on.
-    pub sensing_noise: Option<(f64, u64)>,
-    pub stop_on_collision: bool,
-    pub expect: Expectations,
-    /// Collision avoidance; anything but `None` implies `robot_radius` is set.
-    pub avoidance: Strategy,
-    /// Predict and count collisions even with `avoidance: None`.
-    pub count_predictions: bool,
+/// A world file, located as itself.
+pub struct InFile<'a> {
+    pub path: &'a Path,
+    pub source: &'a str,
 }
 
-impl Scenario {
-    /// Reads, parses and validates a world file.
-    pub fn from_file(path: &Path) -> Result<Self, InputError> {
-        let source = std::fs::read_to_string(path).map_err(|e| InputError::unreadable(path, &e))?;
-        Self::from_source(path, &source)
+impl Locate for InFile<'_> {
+    fn file(&self) -> &Path {
+        self.path
     }
 
-    /// Parses and validates world text; `path` is used for locations and to
-    /// resolve relative paths.
-    pub fn from_source(path: &Path, source: &str) -> Result<Self, InputError> {
-        let file: WorldFile = parse_ron(path, source)?;
-        Validator { path, source }.world(&file)
-    }
-
-    pub fn robot_count(&self) -> usize {
-        self.robots.len()
-    }
-
-    /// Number of physics steps in the run.
-    pub fn step_count(&self) -> usize {
-        (self.duration / self.dt - 1e-9).ceil().max(0.0) as usize
-    }
-
-    /// Replaces the duration (e.g. from `--duration`), keeping it valid.
-    pub fn with_duration(mut self, duration: f64) -> Result<Self, InputError> {
-        if !(duration.is_finite() && duration > 0.0) {
-            return Err(InputError::new(format!(
-                "--duration must be a finite number > 0 s, got {duration}"
-            )));
-        }
-        if duration < self.dt || duration / self.dt > MAX_STEPS {
-            return Err(InputError::new(format!(
-                "--duration {duration} s must be between one step (dt = {} s) and {MAX_STEPS:e} steps",
-                self.dt
-            )));
-        }
-        self.duration = duration;
-        Ok(self)
-    }
-
-    /// Turns on attitude columns (e.g. from `--record attitude`).
-    pub fn with_attitude_recording(mut self) -> Result<Self, InputError> {
-        if matches!(self.dynamics, DynamicsSpec::Integrator) {
-            return Err(
-                InputError::new("--record attitude needs rigid dynamics: a point integrator has no attitude")
-                    .hint("run a *_rigid.ron world"),
-            );
-        }
-        self.record_attitude = true;
-        Ok(self)
+    fn locate(&self, field: &[&str]) -> SourceLocation {
+        locate_field(self.path, self.source, field)
     }
 }
 
-/// Validates an `avoidance:` value found under `prefix` in some RON file
-/// (the bench suite reuses the world syntax).
-pub fn validate_avoidance(
-    path: &Path,
-    source: &str,
-    prefix: &[&str],
-    a: &AvoidanceFile,
-    has_radius: bool,
-    sampled: bool,
-) -> Result<Strategy, InputError> {
-    Validator { path, source }.avoidance(prefix, a, has_radius, sampled)
+/// The checks, reporting through a locator.
+pub struct Checker<'a> {
+    pub loc: &'a dyn Locate,
 }
 
-struct Validator<'a> {
-    path: &'a Path,
-    source: &'a str,
-}
-
-impl Validator<'_> {
-    fn err(&self, field: &[&str], message: String, hint: &str) -> InputError {
-        InputError::new(message)
-            .at(locate_field(self.path, self.source, field))
-            .hint(hint)
+impl Checker<'_> {
+    pub fn err(&self, field: &[&str], message: String, hint: &str) -> InputError {
+        InputError::new(message).at(self.loc.locate(field)).hint(hint)
     }
 
-    fn positive(&self, field: &[&str], name: &str, unit: &str, v: f64) -> Result<f64, InputError> {
+    pub fn positive(&self, field: &[&str], name: &str, unit: &str, v: f64) -> Result<f64, InputError> {
         if v.is_finite() && v > 0.0 {
             Ok(v)
         } else {
@@ -162,7 +70,7 @@ impl Validator<'_> {
         }
     }
 
-    fn finite3(&self, field: &[&str], name: &str, v: &Vec3File) -> Result<Vector3<f64>, InputError> {
+    pub fn finite3(&self, field: &[&str], name: &str, v: &Vec3File) -> Result<Vector3<f64>, InputError> {
         if v.iter().all(|x| x.is_finite()) {
             Ok(Vector3::from(*v))
         } else {
@@ -174,143 +82,7 @@ impl Validator<'_> {
         }
     }
 
-    fn world(&self, f: &WorldFile) -> Result<Scenario, InputError> {
-        if f.name.is_empty() || f.name.contains(['/', '\\']) || f.name == "." || f.name == ".." {
-            return Err(self.err(
-                &["name"],
-                format!(
-                    "`name` must be a non-empty plain file name (it names out/<name>/), got {:?}",
-                    f.name
-                ),
-                "use letters, digits, '-' or '_'",
-            ));
-        }
-        let duration = self.positive(&["duration"], "duration", "s", f.duration)?;
-        let dt = self.positive(&["dt"], "dt", "s", f.dt)?;
-        if duration / dt > MAX_STEPS {
-            return Err(self.err(
-                &["duration"],
-                format!(
-                    "`duration` / `dt` = {:.3e} steps is more than dronesim runs in one world ({MAX_STEPS:e})",
-                    duration / dt
-                ),
-                "shorten the run or use a larger dt",
-            ));
-        }
-        if dt > duration {
-            return Err(self.err(
-                &["dt"],
-                format!("`dt` = {dt} s is longer than `duration` = {duration} s"),
-                "shorten dt",
-            ));
-        }
-        let dynamics = match &f.dynamics {
-            DynamicsFile::Integrator => DynamicsSpec::Integrator,
-            DynamicsFile::Rigid { vehicle } => {
-                let vehicle_path = self.path.parent().unwrap_or(Path::new("")).join(vehicle);
-                let params = load_vehicle(&vehicle_path).map_err(|e| match e.missing_file {
-                    // Point at the world file's reference to the missing file.
-                    Some(_) => InputError {
-                        location: Some(locate_field(self.path, self.source, &["dynamics", "vehicle"])),
-                        ..e
-                    },
-                    None => e,
-                })?;
-                DynamicsSpec::Rigid {
-                    vehicle_path,
-                    vehicle: params,
-                }
-            }
-        };
-        let control_stride = match (f.control_rate, &dynamics) {
-            (None, DynamicsSpec::Integrator) => None,
-            (rate, _) => {
-                let hz = rate.unwrap_or(DEFAULT_RIGID_CONTROL_RATE);
-                self.positive(&["control_rate"], "control_rate", "Hz", hz)?;
-                Some(self.stride(&["control_rate"], "control period 1/control_rate", 1.0 / hz, dt)?)
-            }
-        };
-        let controller = self.controller(&f.controller, matches!(f.target, TargetFile::None))?;
-        let robots = self.robots(&f.robots)?;
-        let target = self.target(&f.target)?;
-        let law = if target.exists() {
-            Law::Enclosing
-        } else {
-            Law::FormationOnly
-        };
-        let offsets = self.formation(&f.formation, robots.len(), target.exists())?;
-        let record_stride = self.stride(
-            &["record", "every"],
-            "`record.every`",
-            self.positive(&["record", "every"], "record.every", "s", f.record.every)?,
-            dt,
-        )?;
-        let comm_radius = match f.comm_radius {
-            Some(r) => Some(self.positive(&["comm_radius"], "comm_radius", "m", r)?),
-            None => None,
-        };
-        let robot_radius = match (&dynamics, f.robot_radius) {
-            (DynamicsSpec::Rigid { .. }, Some(_)) => {
-                return Err(self.err(
-                    &["robot_radius"],
-                    "`robot_radius` is for the Integrator; rigid robots take `radius` from their vehicle file".into(),
-                    "remove robot_radius or edit the vehicle file",
-                ))
-            }
-            (DynamicsSpec::Rigid { vehicle, .. }, None) => Some(vehicle.radius),
-            (DynamicsSpec::Integrator, Some(r)) => Some(self.positive(&["robot_radius"], "robot_radius", "m", r)?),
-            (DynamicsSpec::Integrator, None) => None,
-        };
-        let target_radius = self.positive(&["target_radius"], "target_radius", "m", f.target_radius)?;
-        let noise = f.sensing.noise_std;
-        if !(noise.is_finite() && noise >= 0.0) {
-            return Err(self.err(
-                &["sensing", "noise_std"],
-                format!("`sensing.noise_std` must be a finite number ≥ 0 m, got {noise}"),
-                "use 0 for exact sensing",
-            ));
-        }
-        if noise > 0.0 && control_stride.is_none() {
-            return Err(self.err(
-                &["sensing", "noise_std"],
-                "sensing noise needs a sampled controller, but `control_rate` is unset (continuous RK4 control)".into(),
-                "set e.g. `control_rate: 100.0`",
-            ));
-        }
-        if f.record.attitude && matches!(dynamics, DynamicsSpec::Integrator) {
-            return Err(self.err(
-                &["record", "attitude"],
-                "`record.attitude` needs `dynamics: Rigid(...)`: a point integrator has no attitude".into(),
-                "remove it or switch to rigid dynamics",
-            ));
-        }
-        let expect = self.expectations(&f.expect, robot_radius.is_some(), target.exists())?;
-        let avoidance = self.avoidance(&[], &f.avoidance, robot_radius.is_some(), control_stride.is_some())?;
-        Ok(Scenario {
-            name: f.name.clone(),
-            duration,
-            dt,
-            control_stride,
-            dynamics,
-            controller,
-            law,
-            offsets,
-            target,
-            target_radius,
-            robot_radius,
-            robots,
-            record_stride,
-            record_attitude: f.record.attitude,
-            comm_radius,
-            sensing_noise: (noise > 0.0).then_some((noise, f.sensing.seed)),
-            stop_on_collision: f.stop_on_collision,
-            expect,
-            avoidance,
-            count_predictions: f.count_predictions,
-        })
-    }
-
-    fn expectations(&self, e: &ExpectFile, has_radius: bool, has_target: bool) -> Result<Expectations, InputError> {
+    pub fn expectations(&self, e: &ExpectFile, has_radius: bool, has_target: bool) -> Result<Expectations, InputError> {
         let check = |name: &str, v: Option<f64>, allow_zero: bool| -> Result<Option<f64>, InputError> {
             match v {
                 Some(x) if !(x.is_finite() && (x > 0.0 || (allow_zero && x == 0.0))) => Err(self.err(
@@ -354,17 +126,9 @@ impl Validator<'_> {
         })
     }
 
-    /// `prefix` is the field path leading to `avoidance` (empty in a world file).
-    fn avoidance(
-        &self,
-        prefix: &[&str],
-        a: &AvoidanceFile,
-        has_radius: bool,
-        sampled: bool,
-    ) -> Result<Strategy, InputError> {
+    pub fn avoidance(&self, a: &AvoidanceFile, has_radius: bool, sampled: bool) -> Result<Strategy, InputError> {
         let field = |name: &'static str| -> Vec<&str> {
-            let mut v = prefix.to_vec();
-            v.push("avoidance");
+            let mut v = vec!["avoidance"];
             if !name.is_empty() {
                 v.push(name);
             }
@@ -416,7 +180,7 @@ impl Validator<'_> {
         Ok(strategy)
     }
 
-    fn non_negative(&self, field: &[&str], name: &str, unit: &str, v: f64) -> Result<f64, InputError> {
+    pub fn non_negative(&self, field: &[&str], name: &str, unit: &str, v: f64) -> Result<f64, InputError> {
         if v.is_finite() && v >= 0.0 {
             Ok(v)
         } else {
@@ -429,7 +193,7 @@ impl Validator<'_> {
     }
 
     /// A period as a whole number of steps.
-    fn stride(&self, field: &[&str], what: &str, period: f64, dt: f64) -> Result<usize, InputError> {
+    pub fn stride(&self, field: &[&str], what: &str, period: f64, dt: f64) -> Result<usize, InputError> {
         let k = (period / dt).round();
         if k < 1.0 || (k * dt - period).abs() > 1e-9 * period.max(dt) {
             return Err(self.err(
@@ -441,7 +205,7 @@ impl Validator<'_> {
         Ok(k as usize)
     }
 
-    fn controller(&self, c: &ControllerFile, no_target: bool) -> Result<ControllerParams, InputError> {
+    pub fn controller(&self, c: &ControllerFile, no_target: bool) -> Result<ControllerParams, InputError> {
         let gain = self.positive(&["controller", "gain"], "controller.gain", "1/s", c.gain)?;
         if !c.cyclic_pursuit.is_finite() {
             return Err(self.err(
@@ -474,7 +238,7 @@ impl Validator<'_> {
         })
     }
 
-    fn robots(&self, r: &RobotsFile) -> Result<Vec<Vector3<f64>>, InputError> {
+    pub fn robots(&self, r: &RobotsFile) -> Result<Vec<Vector3<f64>>, InputError> {
         let field = &["robots"];
         match r {
             RobotsFile::Positions(ps) => {
@@ -517,7 +281,7 @@ impl Validator<'_> {
         }
     }
 
-    fn target(&self, t: &TargetFile) -> Result<TargetMotion, InputError> {
+    pub fn target(&self, t: &TargetFile) -> Result<TargetMotion, InputError> {
         Ok(match t {
             TargetFile::None => TargetMotion::None,
             TargetFile::Static(p) => TargetMotion::Static(self.finite3(&["target"], "target", p)?),
@@ -553,7 +317,14 @@ impl Validator<'_> {
         })
     }
 
-    fn formation(&self, f: &FormationFile, robots: usize, has_target: bool) -> Result<Vec<Vector3<f64>>, InputError> {
+    /// The formation's offsets; `robots` is the robot count (a `Line` has
+    /// that many), checked against the shape's.
+    pub fn formation(
+        &self,
+        f: &FormationFile,
+        robots: usize,
+        has_target: bool,
+    ) -> Result<Vec<Vector3<f64>>, InputError> {
         let p = |name: &str, v: f64| self.positive(&["formation", name], &format!("formation.{name}"), "m", v);
         let shape = match f {
             FormationFile::Octahedron { radius } => Shape::Octahedron {
@@ -614,5 +385,44 @@ impl Validator<'_> {
             }
         }
         Ok(offsets)
+    }
+
+    /// Loads the vehicle file `vehicle` (relative to the file being read);
+    /// a missing file is reported at `field`, errors inside it in it.
+    pub fn vehicle(&self, field: &[&str], vehicle: &str) -> Result<(PathBuf, VehicleParams), InputError> {
+        let vehicle_path = self.loc.file().parent().unwrap_or(Path::new("")).join(vehicle);
+        let params = load_vehicle(&vehicle_path).map_err(|e| match e.missing_file {
+            // Point at the reference to the missing file.
+            Some(_) => InputError {
+                location: Some(self.loc.locate(field)),
+                ..e
+            },
+            None => e,
+        })?;
+        Ok((vehicle_path, params))
+    }
+
+    /// duration and dt: both > 0, dt ≤ duration, at most [`MAX_STEPS`] steps.
+    pub fn duration_and_dt(&self, duration: f64, dt: f64) -> Result<(f64, f64), InputError> {
+        let duration = self.positive(&["duration"], "duration", "s", duration)?;
+        let dt = self.positive(&["dt"], "dt", "s", dt)?;
+        if duration / dt > MAX_STEPS {
+            return Err(self.err(
+                &["duration"],
+                format!(
+                    "`duration` / `dt` = {:.3e} steps is more than dronesim runs in one world ({MAX_STEPS:e})",
+                    duration / dt
+                ),
+                "shorten the run or use a larger dt",
+            ));
+        }
+        if dt > duration {
+            return Err(self.err(
+                &["dt"],
+                format!("`dt` = {dt} s is longer than `duration` = {duration} s"),
+                "shorten dt",
+            ));
+        }
+        Ok((duration, dt))
     }
 }

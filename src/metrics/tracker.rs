@@ -1,40 +1,16 @@
-//! Run metrics, gathered while the run goes and turned into the
-//! [`Summary`] that is printed and written as `summary.json`.
+//! Run metrics, observed instant by instant and finished into
+//! [`Metrics`] (the report layer turns them into `summary.json`).
 
-use crate::avoidance::modulate::AvoidanceSummary;
+use super::convergence::{Convergence, CONVERGED_RATIO};
 use crate::control::kabsch::Kabsch;
-use crate::geometry::{min_pair_distance, pairs_within};
+use crate::geometry::min_pair_distance;
 use nalgebra::{Rotation3, UnitQuaternion, Vector3};
 use serde::Serialize;
 use std::collections::{BTreeMap, BTreeSet};
 
-/// "Converged" means γ < CONVERGED_RATIO · γ₀.
-pub const CONVERGED_RATIO: f64 = 1e-6;
 /// The exponential fit of γ uses samples down to this fraction of γ₀
 /// (below it floating-point round-off, not the dynamics, sets γ).
 pub const FIT_FLOOR_RATIO: f64 = 1e-12;
-
-/// One of the agents: a robot (0-based) or the target.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
-pub enum Agent {
-    Robot(usize),
-    Target,
-}
-
-impl std::fmt::Display for Agent {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            Agent::Robot(i) => write!(f, "r{i}"),
-            Agent::Target => write!(f, "target"),
-        }
-    }
-}
-
-impl Serialize for Agent {
-    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
-        s.collect_str(self)
-    }
-}
 
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct RotationSummary {
@@ -77,44 +53,15 @@ pub struct Connectivity {
     pub initially_missing_desired_edges: Vec<(usize, usize)>,
 }
 
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct ContactPair {
-    pub a: Agent,
-    pub b: Agent,
-    /// Encounters (a pair that stays in contact counts once).
-    pub count: usize,
-    pub first_time: f64,
-}
-
-#[derive(Debug, Clone, PartialEq, Serialize, Default)]
-pub struct Contacts {
-    /// Rigid: engine contacts with real touch; Integrator: ‖q_ij‖ < r_i + r_j.
-    pub source: &'static str,
-    pub robot_robot: usize,
-    pub robot_target: usize,
-    pub first_contact_time: Option<f64>,
-    pub pairs: Vec<ContactPair>,
-}
-
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct Summary {
-    pub name: String,
-    pub dynamics: &'static str,
-    pub robots: usize,
-    /// "completed", "non_finite" or "collided".
-    pub outcome: String,
-    /// Simulated time reached (s).
-    pub simulated_time: f64,
-    pub steps: usize,
+/// What a run measured (see the fields of `summary.json` of the same names).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Metrics {
     pub gamma_initial: f64,
     pub gamma_final: f64,
-    /// First time γ < 1e-6 γ₀ (s); `None`: not converged.
+    /// First observed time with γ < 1e-6 γ₀ (s); `None`: not converged.
     pub time_to_converge: Option<f64>,
     /// −slope of a least-squares fit of ln γ over the recorded rows (1/s).
     pub fitted_gamma_rate: Option<f64>,
-    /// What Prop. 1 predicts for equal gains and a static target: 2K for
-    /// law (6), 2K(N−1) for law (23).
-    pub theoretical_gamma_rate: f64,
     pub min_inter_robot_distance: Option<f64>,
     pub min_inter_robot_pair: Option<(usize, usize)>,
     pub min_robot_target_distance: Option<f64>,
@@ -122,17 +69,6 @@ pub struct Summary {
     pub peak_speed: f64,
     pub rotation_initial: RotationSummary,
     pub connectivity: Option<Connectivity>,
-    pub contacts: Option<Contacts>,
-    /// FNV-1a (64-bit, hex) over the bits of every recorded row (t, target,
-    /// robots, γ, and attitude columns when recorded): equal hashes mean
-    /// bit-identical trajectories.
-    pub trajectory_hash: String,
-    /// Scenario assertions and their verdicts (empty when none are set).
-    pub expectations: Vec<crate::expect::Verdict>,
-    /// Encounters predicted by (20) at control updates (see `avoidance`);
-    /// `None` when no robot radius is known.
-    pub predicted_collisions: Option<usize>,
-    pub avoidance: Option<AvoidanceSummary>,
 }
 
 /// What the tracker sees at one instant.
@@ -146,16 +82,13 @@ pub struct Instant<'a> {
     pub rotation: &'a Kabsch,
     /// Largest robot speed now (m/s).
     pub speed_max: f64,
-    /// Whether to evaluate the O(N log N) pair metrics (min separation,
-    /// connectivity, overlaps) at this instant.
-    pub pairwise: bool,
 }
 
 /// Accumulates metrics step by step.
 pub struct Tracker {
     gamma0: Option<f64>,
     gamma_last: f64,
-    time_to_converge: Option<f64>,
+    convergence: Convergence,
     fit: Vec<(f64, f64)>,
     fit_open: bool,
     min_inter: Option<(f64, usize, usize)>,
@@ -163,7 +96,6 @@ pub struct Tracker {
     peak_speed: f64,
     rotation0: Option<RotationSummary>,
     comm: Option<CommTracker>,
-    overlap: Option<OverlapTracker>,
     order: Vec<usize>,
 }
 
@@ -177,20 +109,9 @@ struct CommTracker {
     lost: BTreeSet<(usize, usize)>,
 }
 
-/// Integrator "collisions": sphere overlaps from positions, counted once per
-/// encounter (a pair counts again only after separating).
-struct OverlapTracker {
-    robot_radius: f64,
-    target_radius: f64,
-    active: BTreeSet<(Agent, Agent)>,
-    now: BTreeSet<(Agent, Agent)>,
-    log: Contacts,
-}
-
 impl Tracker {
-    /// `offsets` are the desired c_i (for the connectivity graph);
-    /// `overlap_radii` = (robot r, target r) to count Integrator overlaps.
-    pub fn new(offsets: &[Vector3<f64>], comm_radius: Option<f64>, overlap_radii: Option<(f64, f64)>) -> Self {
+    /// `offsets` are the desired c_i (for the connectivity graph).
+    pub fn new(offsets: &[Vector3<f64>], comm_radius: Option<f64>) -> Self {
         let comm = comm_radius.map(|radius| {
             let n = offsets.len();
             let mut desired = Vec::new();
@@ -213,7 +134,7 @@ impl Tracker {
         Self {
             gamma0: None,
             gamma_last: 0.0,
-            time_to_converge: None,
+            convergence: Convergence::new(CONVERGED_RATIO),
             fit: Vec::new(),
             fit_open: true,
             min_inter: None,
@@ -221,23 +142,12 @@ impl Tracker {
             peak_speed: 0.0,
             rotation0: None,
             comm,
-            overlap: overlap_radii.map(|(robot_radius, target_radius)| OverlapTracker {
-                robot_radius,
-                target_radius,
-                active: BTreeSet::new(),
-                now: BTreeSet::new(),
-                log: Contacts {
-                    source: "overlap",
-                    ..Default::default()
-                },
-            }),
             order: Vec::new(),
         }
     }
 
-    /// Observes one instant. Returns the number of overlaps that began at
-    /// this instant (Integrator).
-    pub fn observe(&mut self, s: &Instant) -> usize {
+    /// Observes one instant.
+    pub fn observe(&mut self, s: &Instant) {
         let Instant {
             t,
             robots,
@@ -245,24 +155,18 @@ impl Tracker {
             gamma,
             rotation,
             speed_max,
-            pairwise,
         } = *s;
-        let gamma0 = *self.gamma0.get_or_insert(gamma);
+        self.gamma0.get_or_insert(gamma);
         if self.rotation0.is_none() {
             self.rotation0 = Some(RotationSummary::from_kabsch(rotation));
         }
         self.gamma_last = gamma;
-        if self.time_to_converge.is_none() && gamma < CONVERGED_RATIO * gamma0 {
-            self.time_to_converge = Some(t);
-        }
+        self.convergence.observe(t, gamma);
         if let Some(p) = target {
             let d = robots.iter().map(|q| (q - p).norm()).fold(f64::INFINITY, f64::min);
             self.min_target = Some(self.min_target.map_or(d, |b| b.min(d)));
         }
         self.peak_speed = self.peak_speed.max(speed_max);
-        if !pairwise {
-            return 0;
-        }
         if let Some((d, i, j)) = min_pair_distance(robots, &mut self.order) {
             if self.min_inter.is_none_or(|(b, _, _)| d < b) {
                 self.min_inter = Some((d, i, j));
@@ -280,30 +184,6 @@ impl Tracker {
                 }
             }
         }
-        let mut started = 0;
-        if let Some(o) = &mut self.overlap {
-            o.now.clear();
-            let now = &mut o.now;
-            pairs_within(robots, 2.0 * o.robot_radius, &mut self.order, |i, j, _| {
-                now.insert((Agent::Robot(i), Agent::Robot(j)));
-            });
-            if let Some(p) = target {
-                let limit = o.robot_radius + o.target_radius;
-                for (i, q) in robots.iter().enumerate() {
-                    if (q - p).norm() < limit {
-                        now.insert((Agent::Robot(i), Agent::Target));
-                    }
-                }
-            }
-            for &(a, b) in o.now.iter() {
-                if !o.active.contains(&(a, b)) {
-                    record_contact(&mut o.log, t, a, b);
-                    started += 1;
-                }
-            }
-            std::mem::swap(&mut o.active, &mut o.now);
-        }
-        started
     }
 
     /// Feeds a recorded row into the exponential fit of γ.
@@ -316,36 +196,13 @@ impl Tracker {
         }
     }
 
-    pub fn peak_speed(&self) -> f64 {
-        self.peak_speed
-    }
-
-    /// Builds the summary. `contacts` overrides the Integrator overlap log
-    /// (Rigid dynamics pass the engine's).
-    #[allow(clippy::too_many_arguments)]
-    pub fn finish(
-        self,
-        name: &str,
-        dynamics: &'static str,
-        robots: usize,
-        outcome: &str,
-        simulated_time: f64,
-        steps: usize,
-        theoretical_gamma_rate: f64,
-        contacts: Option<Contacts>,
-    ) -> Summary {
-        Summary {
-            name: name.to_string(),
-            dynamics,
-            robots,
-            outcome: outcome.to_string(),
-            simulated_time,
-            steps,
+    /// The run's metrics.
+    pub fn finish(self) -> Metrics {
+        Metrics {
             gamma_initial: self.gamma0.unwrap_or(0.0),
             gamma_final: self.gamma_last,
-            time_to_converge: self.time_to_converge,
+            time_to_converge: self.convergence.time(),
             fitted_gamma_rate: fit_rate(&self.fit),
-            theoretical_gamma_rate,
             min_inter_robot_distance: self.min_inter.map(|m| m.0),
             min_inter_robot_pair: self.min_inter.map(|m| (m.1, m.2)),
             min_robot_target_distance: self.min_target,
@@ -363,32 +220,7 @@ impl Tracker {
                 lost_desired_edges: c.lost.into_iter().collect(),
                 initially_missing_desired_edges: c.missing.into_iter().collect(),
             }),
-            contacts: contacts.or(self.overlap.map(|o| o.log)),
-            trajectory_hash: String::new(),
-            expectations: Vec::new(),
-            predicted_collisions: None,
-            avoidance: None,
         }
-    }
-}
-
-/// Adds one encounter of (a, b) at time t to a contact log.
-pub fn record_contact(log: &mut Contacts, t: f64, a: Agent, b: Agent) {
-    let (a, b) = if a <= b { (a, b) } else { (b, a) };
-    if b == Agent::Target {
-        log.robot_target += 1;
-    } else {
-        log.robot_robot += 1;
-    }
-    log.first_contact_time.get_or_insert(t);
-    match log.pairs.iter_mut().find(|p| p.a == a && p.b == b) {
-        Some(p) => p.count += 1,
-        None => log.pairs.push(ContactPair {
-            a,
-            b,
-            count: 1,
-            first_time: t,
-        }),
     }
 }
 

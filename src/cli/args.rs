@@ -1,4 +1,4 @@
-//! Command-line interface (clap).
+//! Command-line arguments (clap only).
 
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;

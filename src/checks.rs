@@ -2,27 +2,12 @@
 //! finished run: this is how a user's CI gates on a world
 //! (`dronesim worlds/my_case.ron` exits 1 when one fails).
 
+use crate::contacts::Contacts;
 use crate::geometry::inside_convex_hull;
-use crate::sim::run::RunResult;
+use crate::metrics::tracker::Metrics;
+use crate::record::Trajectory;
+use crate::scenario::Expectations;
 use serde::Serialize;
-
-/// Validated expectations; `None`/`false` fields are not checked.
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct Expectations {
-    pub converged_by: Option<f64>,
-    pub final_gamma_ratio_below: Option<f64>,
-    pub min_separation_above: Option<f64>,
-    pub min_target_distance_above: Option<f64>,
-    pub no_contacts: bool,
-    pub target_inside_hull_after: Option<f64>,
-    pub max_peak_speed: Option<f64>,
-}
-
-impl Expectations {
-    pub fn is_empty(&self) -> bool {
-        *self == Self::default()
-    }
-}
 
 /// One checked expectation.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -34,9 +19,19 @@ pub struct Verdict {
     pub detail: String,
 }
 
+/// What a run produced that expectations look at.
+#[derive(Debug, Clone, Copy)]
+pub struct Observed<'a> {
+    pub metrics: &'a Metrics,
+    pub contacts: Option<&'a Contacts>,
+    /// s
+    pub simulated_time: f64,
+    pub trajectory: &'a Trajectory,
+}
+
 /// Checks every set expectation against the run.
-pub fn evaluate(e: &Expectations, r: &RunResult) -> Vec<Verdict> {
-    let s = &r.summary;
+pub fn evaluate(e: &Expectations, r: &Observed) -> Vec<Verdict> {
+    let s = r.metrics;
     let mut out = Vec::new();
     let mut push = |name, passed, detail: String| out.push(Verdict { name, passed, detail });
     if let Some(t) = e.converged_by {
@@ -44,7 +39,7 @@ pub fn evaluate(e: &Expectations, r: &RunResult) -> Vec<Verdict> {
             Some(tc) => format!("converge (γ < 1e-6 γ₀) by {t} s: converged at {tc} s"),
             None => format!(
                 "converge (γ < 1e-6 γ₀) by {t} s: did not converge in {} s",
-                s.simulated_time
+                r.simulated_time
             ),
         };
         push("converged_by", s.time_to_converge.is_some_and(|tc| tc <= t), detail);
@@ -78,7 +73,7 @@ pub fn evaluate(e: &Expectations, r: &RunResult) -> Vec<Verdict> {
         );
     }
     if e.no_contacts {
-        let (rr, rt) = s.contacts.as_ref().map_or((0, 0), |c| (c.robot_robot, c.robot_target));
+        let (rr, rt) = r.contacts.map_or((0, 0), |c| (c.robot_robot, c.robot_target));
         push(
             "no_contacts",
             rr + rt == 0,

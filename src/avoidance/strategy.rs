@@ -1,0 +1,221 @@
+//! The strategy dispatcher: which collision-avoidance strategy a world
+//! chose (`avoidance:`), and the per-update runtime the loop calls:
+//! predict → schedule gains → (the controller computes commands) → safety
+//! filter.
+//!
+//! * [`Strategy::None`]: nothing acts; with `count_predictions: true` in
+//!   the world (every bench trial sets it) predictions are still made and
+//!   counted.
+//! * [`Strategy::GainModulation`]: the paper's suggestion (§V-A), with an
+//!   improved `sidestep` variant; see [`super::gain_modulation`].
+//! * [`Strategy::Cbf`]: the safety-barrier baseline of [`super::cbf`].
+//!
+//! All strategies act only on velocity commands, so they work unchanged
+//! with Integrator and Rigid dynamics; the radius is `robot_radius`
+//! (Integrator) or the vehicle's `radius` (Rigid).
+
+use super::cbf::{self, CbfParams};
+use super::gain_modulation::{GainModulation, Modulator};
+use super::predict::{predict_all, PredictInput, Prediction};
+use crate::agent::Agent;
+use crate::control::enclosing::{Controller, GainSchedule, Law};
+use crate::control::kabsch::Kabsch;
+use nalgebra::Vector3;
+use serde::Serialize;
+use std::collections::BTreeSet;
+
+/// A world's collision-avoidance strategy.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub enum Strategy {
+    #[default]
+    None,
+    GainModulation(GainModulation),
+    Cbf(CbfParams),
+}
+
+impl Strategy {
+    pub fn label(&self) -> &'static str {
+        match self {
+            Strategy::None => "none",
+            Strategy::GainModulation(_) => "gain_modulation",
+            Strategy::Cbf(_) => "cbf",
+        }
+    }
+
+    /// Prediction margin (m): the strategy's own, 0 for `None`.
+    pub fn margin(&self) -> f64 {
+        match self {
+            Strategy::None => 0.0,
+            Strategy::GainModulation(g) => g.margin,
+            Strategy::Cbf(c) => c.margin,
+        }
+    }
+}
+
+/// The first collision predicted in a run.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct PredictedContact {
+    /// Update time t₀ (s).
+    pub t: f64,
+    pub a: Agent,
+    pub b: Agent,
+    /// Predicted first contact t* (s); `None` if only asymptotic.
+    pub time_of_contact: Option<f64>,
+    /// Minimum predicted distance (m).
+    pub min_distance: f64,
+}
+
+/// Avoidance counters for `summary.json`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct AvoidanceSummary {
+    pub strategy: &'static str,
+    /// m added to contact distances when predicting.
+    pub margin: f64,
+    /// Predicted encounters: a pair counts when it becomes predicted at an
+    /// update after not being predicted at the previous one.
+    pub predicted_collisions: usize,
+    /// Control updates at which at least one collision was predicted.
+    pub updates_with_prediction: usize,
+    pub first_prediction: Option<PredictedContact>,
+    /// Σ over updates of robots running a modulated gain.
+    pub modulated_robot_updates: usize,
+    /// Σ over updates of robots whose command the CBF changed.
+    pub filtered_robot_updates: usize,
+    /// Σ over updates of robots whose CBF QP was infeasible.
+    pub infeasible_robot_updates: usize,
+}
+
+/// Per-run avoidance state.
+pub struct Avoidance {
+    strategy: Strategy,
+    robot_radius: f64,
+    target_radius: f64,
+    preds: Vec<Prediction>,
+    /// Pairs predicted at the previous update.
+    active: BTreeSet<(Agent, Agent)>,
+    now: BTreeSet<(Agent, Agent)>,
+    modulator: Option<Modulator>,
+    cbf_scratch: Vec<(Vector3<f64>, f64)>,
+    summary: AvoidanceSummary,
+}
+
+impl Avoidance {
+    /// `nominal_gain` is the controller's K, the gain a yielding robot returns to.
+    pub fn new(strategy: Strategy, robots: usize, nominal_gain: f64, robot_radius: f64, target_radius: f64) -> Self {
+        Self {
+            strategy,
+            robot_radius,
+            target_radius,
+            preds: Vec::new(),
+            active: BTreeSet::new(),
+            now: BTreeSet::new(),
+            modulator: match strategy {
+                Strategy::GainModulation(g) => Some(Modulator::new(g, robots, nominal_gain)),
+                _ => None,
+            },
+            cbf_scratch: Vec::new(),
+            summary: AvoidanceSummary {
+                strategy: strategy.label(),
+                margin: strategy.margin(),
+                predicted_collisions: 0,
+                updates_with_prediction: 0,
+                first_prediction: None,
+                modulated_robot_updates: 0,
+                filtered_robot_updates: 0,
+                infeasible_robot_updates: 0,
+            },
+        }
+    }
+
+    pub fn summary(&self) -> &AvoidanceSummary {
+        &self.summary
+    }
+
+    pub fn into_summary(self) -> AvoidanceSummary {
+        self.summary
+    }
+
+    /// At a control update, before the commands: predict every pair from
+    /// the measured positions and the update's rotation R₀ (the
+    /// controller's own solve), count, and schedule the gains (predictions
+    /// use the gains in force until now).
+    pub fn before_commands(
+        &mut self,
+        t: f64,
+        ctl: &Controller,
+        rotation: &Kabsch,
+        robots: &[Vector3<f64>],
+        target: Option<Vector3<f64>>,
+        gains: &mut GainSchedule,
+    ) {
+        let target = match ctl.law() {
+            Law::Enclosing => target,
+            Law::FormationOnly => None,
+        };
+        let rotation = rotation.rotation;
+        let rate_factor = match ctl.law() {
+            Law::Enclosing => 1.0,
+            Law::FormationOnly => robots.len() as f64,
+        };
+        predict_all(
+            &PredictInput {
+                t0: t,
+                robots,
+                target,
+                rotation: &rotation,
+                offsets: ctl.offsets(),
+                gains: &gains.gains,
+                rate_factor,
+                robot_radius: self.robot_radius,
+                target_radius: self.target_radius,
+                margin: self.strategy.margin(),
+            },
+            &mut self.preds,
+        );
+        self.now.clear();
+        for p in self.preds.iter().filter(|p| p.collision()) {
+            self.now.insert((p.a, p.b));
+            if !self.active.contains(&(p.a, p.b)) {
+                self.summary.predicted_collisions += 1;
+            }
+            self.summary.first_prediction.get_or_insert(PredictedContact {
+                t,
+                a: p.a,
+                b: p.b,
+                time_of_contact: p.time_of_contact,
+                min_distance: p.path.min_distance,
+            });
+        }
+        if !self.now.is_empty() {
+            self.summary.updates_with_prediction += 1;
+        }
+        std::mem::swap(&mut self.active, &mut self.now);
+        if let Some(m) = &mut self.modulator {
+            self.summary.modulated_robot_updates += m.schedule(t, &self.preds, gains);
+        }
+    }
+
+    /// After the commands: the CBF filter (other strategies leave them).
+    pub fn after_commands(
+        &mut self,
+        robots: &[Vector3<f64>],
+        target: Option<Vector3<f64>>,
+        target_velocity: Option<Vector3<f64>>,
+        cmds: &mut [Vector3<f64>],
+    ) {
+        if let Strategy::Cbf(p) = self.strategy {
+            let s = cbf::filter(
+                &p,
+                robots,
+                target,
+                target_velocity,
+                self.robot_radius,
+                self.target_radius,
+                cmds,
+                &mut self.cbf_scratch,
+            );
+            self.summary.filtered_robot_updates += s.modified;
+            self.summary.infeasible_robot_updates += s.infeasible;
+        }
+    }
+}

@@ -1,0 +1,115 @@
+//! What each command does: load, run, write, print. Returns an [`Error`]
+//! whose code is the exit status; `main` prints it.
+
+use super::args::{BenchArgs, BenchCommand, Cli, Command, RecordExtra, RunArgs};
+use crate::bench::report::Meta;
+use crate::bench::runner::{format_report, merge, run_suite, write_outputs, BenchOptions};
+use crate::bench::suite::Suite;
+use crate::bench::trial::TrialRow;
+use crate::error::{Error, InputError};
+use crate::report::{files, text};
+use crate::scenario::Scenario;
+use std::path::{Path, PathBuf};
+
+/// Runs the parsed command line.
+pub fn run(cli: Cli) -> Result<(), Error> {
+    match cli.command {
+        Some(Command::Check { world }) => check(&world),
+        Some(Command::Bench(args)) => bench(args),
+        None => run_world(cli.run),
+    }
+}
+
+fn check(world: &Path) -> Result<(), Error> {
+    let s = Scenario::from_file(world)?;
+    println!(
+        "{}: ok ({}, {} robots, {} steps)",
+        world.display(),
+        s.name,
+        s.robot_count(),
+        s.step_count()
+    );
+    Ok(())
+}
+
+fn run_world(args: RunArgs) -> Result<(), Error> {
+    let Some(world) = args.world else {
+        return Err(InputError::new("no world file given; usage: dronesim WORLD.ron").into());
+    };
+    let mut scenario = Scenario::from_file(&world)?;
+    if let Some(d) = args.duration {
+        scenario = scenario.with_duration(d)?;
+    }
+    if let Some(RecordExtra::Attitude) = args.record {
+        scenario = scenario.with_attitude_recording()?;
+    }
+    let report = crate::simulate(&scenario);
+    let dir = args.out.unwrap_or_else(|| PathBuf::from("out").join(&scenario.name));
+    let written = files::write_all(&dir, &report).map_err(|source| Error::Output { dir, source })?;
+    if !args.quiet {
+        print!("{}", text::format_summary(&report.summary));
+        for p in &written {
+            println!("  wrote {}", p.display());
+        }
+    }
+    let mut failures = Vec::new();
+    if let Some(msg) = report.outcome.message() {
+        failures.push(format!("run failed: {msg}"));
+    }
+    for v in report.summary.expectations.iter().filter(|v| !v.passed) {
+        failures.push(format!("expectation `{}` failed: {}", v.name, v.detail));
+    }
+    if failures.is_empty() {
+        Ok(())
+    } else {
+        Err(Error::RunFailed(failures))
+    }
+}
+
+fn bench(args: BenchArgs) -> Result<(), Error> {
+    if let Some(BenchCommand::Merge { dirs, out, quiet }) = args.command {
+        let (meta, rows) = merge(&dirs).map_err(InputError::new)?;
+        let dir = out.unwrap_or_else(|| PathBuf::from("out/bench").join(&meta.suite));
+        return finish(&dir, meta, &rows, quiet);
+    }
+    let Some(path) = args.suite else {
+        return Err(InputError::new("no suite file given; usage: dronesim bench SUITE.ron").into());
+    };
+    let suite = Suite::from_file(&path)?;
+    if args.trials == Some(0) || args.jobs == Some(0) {
+        return Err(InputError::new("--trials and --jobs must be ≥ 1").into());
+    }
+    let jobs = args
+        .jobs
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let opts = BenchOptions {
+        trials: args.trials,
+        seed: args.seed,
+        jobs,
+        shard: args.shard,
+        progress: !args.quiet,
+    };
+    let (meta, rows) = run_suite(&suite, &opts)?;
+    let dir = args.out.unwrap_or_else(|| {
+        let base = PathBuf::from("out/bench").join(&suite.name);
+        match args.shard {
+            Some(s) => base.join(format!("shard-{}-of-{}", s.k, s.m)),
+            None => base,
+        }
+    });
+    finish(&dir, meta, &rows, args.quiet)
+}
+
+fn finish(dir: &Path, meta: Meta, rows: &[TrialRow], quiet: bool) -> Result<(), Error> {
+    let (rep, written) = write_outputs(dir, meta, rows).map_err(|source| Error::Output {
+        dir: dir.to_path_buf(),
+        source,
+    })?;
+    if !quiet {
+        print!("{}", format_report(&rep));
+        for p in &written {
+            println!("  wrote {}", p.display());
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,652 @@
+//! The rapier back-end: drones are dynamic rigid bodies driven by the vehicle
+//! model's wrench, the target is a kinematic body on a scripted path.
+//! rapier runs in f64 so a scene 1 km from the origin behaves as one at the
+//! origin.
+//!
+//! Contacts: after each step the narrow phase's candidate pairs are offered
+//! with their exact centre gap and whether the solver pushed them
+//! ([`RigidWorld::for_each_contact_candidate`]); what counts as a touch and
+//! an encounter is decided in `contacts`. rapier's `CollisionEvent::Started`
+//! is predictive (it fires within the prediction distance, on near-misses
+//! too), so events are not used.
+
+use nalgebra::{UnitQuaternion, Vector3};
+use rapier3d_f64::prelude::*;
+
+use super::convert::{quat_to_na, to_glam, to_na};
+use crate::agent::Agent;
+use crate::contacts::{surface_gap, ContactSource};
+use crate::vehicle::inner_loop::{self, BodyState, VehicleState};
+use crate::vehicle::params::{VehicleParams, GRAVITY};
+
+/// rapier's default prediction distance (m): `normalized_prediction_distance`
+/// 0.02 × `length_unit` 1 m. It only affects how early speculative contacts
+/// are built; counting filters on real touch regardless.
+pub const DEFAULT_PREDICTION_DISTANCE: f64 = 0.02;
+
+/// `user_data` of the target's collider; robots use their index.
+const TARGET_TAG: u128 = u128::MAX;
+
+/// Attitude and actuator snapshot of one robot, for recording.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AttitudeSample {
+    /// Body → world rotation as (w, x, y, z).
+    pub quat_wxyz: [f64; 4],
+    /// Angular velocity (rad/s, body).
+    pub omega_b: Vector3<f64>,
+    /// Actual (lagged) rotor thrusts (N), quad-X order of `vehicle::mixer`.
+    pub rotor_thrusts: [f64; 4],
+    /// Commanded rotor thrusts after clamping (N).
+    pub rotor_commanded: [f64; 4],
+}
+
+/// Fixed numbers of a rigid world.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RigidConfig {
+    /// Physics and control step (s).
+    pub dt: f64,
+    /// Radius of the target's ball collider (m).
+    pub target_radius: f64,
+    /// rapier prediction distance (m); `None` = [`DEFAULT_PREDICTION_DISTANCE`].
+    pub prediction_distance: Option<f64>,
+}
+
+impl Default for RigidConfig {
+    /// dt = 1 ms, target radius 0.15 m, rapier's prediction distance.
+    fn default() -> Self {
+        Self {
+            dt: 1.0e-3,
+            target_radius: 0.15,
+            prediction_distance: None,
+        }
+    }
+}
+
+/// Drones and target in one rapier world.
+pub struct RigidWorld {
+    world: PhysicsWorld,
+    robots: Vec<RigidBodyHandle>,
+    target: Option<RigidBodyHandle>,
+    params: VehicleParams,
+    states: Vec<VehicleState>,
+    loop_constants: inner_loop::LoopConstants,
+    target_radius: f64,
+}
+
+/// The controller's view of a rapier body.
+fn state_of(rb: &RigidBody) -> BodyState {
+    let rot_wb = quat_to_na(rb.rotation());
+    BodyState {
+        pos_w: to_na(rb.translation()),
+        vel_w: to_na(rb.linvel()),
+        rot_wb,
+        omega_b: rot_wb.inverse() * to_na(rb.angvel()),
+    }
+}
+
+impl RigidWorld {
+    /// Robots start level and at rest at `robots`, rotors at hover thrust.
+    /// `cfg.dt` must be finite and > 0 (validated by the scenario layer).
+    pub fn new(
+        params: &VehicleParams,
+        robots: &[Vector3<f64>],
+        target: Option<Vector3<f64>>,
+        cfg: &RigidConfig,
+    ) -> Self {
+        assert!(
+            cfg.dt.is_finite() && cfg.dt > 0.0,
+            "RigidConfig::dt must be > 0, got {}",
+            cfg.dt
+        );
+        let mut world = PhysicsWorld::new();
+        world.gravity = Vector::new(0.0, 0.0, -GRAVITY);
+        world.integration_parameters.dt = cfg.dt;
+        let p = cfg.prediction_distance.unwrap_or(DEFAULT_PREDICTION_DISTANCE);
+        world.integration_parameters.normalized_prediction_distance = p / world.integration_parameters.length_unit;
+
+        let (ix, iy, iz) = params.inertia;
+        let mprops = MassProperties::new(Vector::ZERO, params.mass, Vector::new(ix, iy, iz));
+        let handles = robots
+            .iter()
+            .enumerate()
+            .map(|(i, p)| {
+                let (h, _) = world.insert(
+                    RigidBodyBuilder::dynamic()
+                        .translation(to_glam(p))
+                        .can_sleep(false)
+                        .user_data(i as u128),
+                    // Explicit mass properties replace the density-derived ones.
+                    ColliderBuilder::ball(params.radius)
+                        .mass_properties(mprops)
+                        .user_data(i as u128),
+                );
+                h
+            })
+            .collect();
+        let target = target.map(|p| {
+            let (h, _) = world.insert(
+                RigidBodyBuilder::kinematic_position_based()
+                    .translation(to_glam(&p))
+                    .user_data(TARGET_TAG),
+                ColliderBuilder::ball(cfg.target_radius).user_data(TARGET_TAG),
+            );
+            h
+        });
+        let level = UnitQuaternion::identity();
+        Self {
+            world,
+            robots: handles,
+            target,
+            params: params.clone(),
+            states: vec![VehicleState::hover(params, &level); robots.len()],
+            loop_constants: inner_loop::LoopConstants::new(params, cfg.dt),
+            target_radius: cfg.target_radius,
+        }
+    }
+
+    /// The same scene for benchmarking the bare engine: identical bodies and
+    /// colliders, each carrying a constant upward force m·g (forces persist
+    /// in rapier), stepped by [`Self::step_physics_only`] without the vehicle
+    /// model or contact bookkeeping.
+    pub fn bare(
+        params: &VehicleParams,
+        robots: &[Vector3<f64>],
+        target: Option<Vector3<f64>>,
+        cfg: &RigidConfig,
+    ) -> Self {
+        let mut w = Self::new(params, robots, target, cfg);
+        for h in &w.robots {
+            w.world.bodies[*h].add_force(Vector::new(0.0, 0.0, params.mass * GRAVITY), true);
+        }
+        w
+    }
+
+    /// Sets every robot's linear velocity (m/s, world), e.g. to give a bare
+    /// benchmark scene the motion of the controlled one.
+    pub fn set_robot_velocities(&mut self, v: &[Vector3<f64>]) {
+        for (h, v) in self.robots.iter().zip(v) {
+            self.world.bodies[*h].set_linvel(to_glam(v), true);
+        }
+    }
+
+    /// Sets every robot's angular velocity (rad/s, world), e.g. so a bare
+    /// benchmark scene rotates like the controlled one.
+    pub fn set_robot_angular_velocities(&mut self, w: &[Vector3<f64>]) {
+        for (h, w) in self.robots.iter().zip(w) {
+            self.world.bodies[*h].set_angvel(to_glam(w), true);
+        }
+    }
+
+    /// One rapier step and nothing else (pairs with [`Self::bare`]).
+    pub fn step_physics_only(&mut self) {
+        self.world.step();
+    }
+
+    /// Writes robot positions (m, world) into `out[..min(len)]`.
+    pub fn robot_positions(&self, out: &mut [Vector3<f64>]) {
+        for (o, h) in out.iter_mut().zip(&self.robots) {
+            *o = to_na(self.world.bodies[*h].translation());
+        }
+    }
+
+    /// Writes robot velocities (m/s, world) into `out[..min(len)]`.
+    pub fn robot_velocities(&self, out: &mut [Vector3<f64>]) {
+        for (o, h) in out.iter_mut().zip(&self.robots) {
+            *o = to_na(self.world.bodies[*h].linvel());
+        }
+    }
+
+    /// Target position (m, world), if there is a target.
+    pub fn target_position(&self) -> Option<Vector3<f64>> {
+        self.target.map(|h| to_na(self.world.bodies[h].translation()))
+    }
+
+    fn body_state(&self, i: usize) -> BodyState {
+        state_of(&self.world.bodies[self.robots[i]])
+    }
+
+    /// Attitude, body rates and rotor thrusts of robot `i` (panics if `i` is
+    /// out of range, like slice indexing).
+    pub fn attitude(&self, i: usize) -> AttitudeSample {
+        let b = self.body_state(i);
+        let q = b.rot_wb.into_inner();
+        AttitudeSample {
+            quat_wxyz: [q.w, q.i, q.j, q.k],
+            omega_b: b.omega_b,
+            rotor_thrusts: self.states[i].rotors.actual,
+            rotor_commanded: self.states[i].rotors.commanded,
+        }
+    }
+
+    /// One physics step: inner loops for every robot from its velocity
+    /// command (missing commands mean hover), apply the wrench, move the
+    /// kinematic target to `target_next`, step rapier.
+    pub fn step(&mut self, vel_cmds: &[Vector3<f64>], target_next: Option<Vector3<f64>>) {
+        for (i, (h, state)) in self.robots.iter().zip(&mut self.states).enumerate() {
+            // One body lookup per drone: read its state, then set its wrench.
+            let rb = &mut self.world.bodies[*h];
+            let body = state_of(rb);
+            let cmd = vel_cmds.get(i).copied().unwrap_or_else(Vector3::zeros);
+            let w = inner_loop::wrench_with(&self.params, &self.loop_constants, state, &body, cmd);
+            // User forces persist across rapier steps: clear, then set.
+            rb.reset_forces(false);
+            rb.reset_torques(false);
+            // No wake-up: drones are created with can_sleep(false).
+            rb.add_force(to_glam(&w.force_w), false);
+            rb.add_torque(to_glam(&w.torque_w), false);
+        }
+        if let (Some(h), Some(p)) = (self.target, target_next) {
+            self.world.bodies[h].set_next_kinematic_translation(to_glam(&p));
+        }
+        self.world.step();
+    }
+
+    fn agent_of(&self, c: ColliderHandle) -> Option<Agent> {
+        let tag = self.world.colliders.get(c)?.user_data;
+        if tag == TARGET_TAG {
+            Some(Agent::Target)
+        } else {
+            usize::try_from(tag).ok().map(Agent::Robot)
+        }
+    }
+
+    fn centre_and_radius(&self, a: Agent) -> (Vector3<f64>, f64) {
+        match a {
+            Agent::Robot(i) => (
+                to_na(self.world.bodies[self.robots[i]].translation()),
+                self.params.radius,
+            ),
+            Agent::Target => (
+                self.target_position().unwrap_or_else(Vector3::zeros),
+                self.target_radius,
+            ),
+        }
+    }
+
+    /// Surface gap of two agents from their current centres (m). Every
+    /// collider is a ball, so this is exact and current.
+    pub fn gap(&self, a: Agent, b: Agent) -> f64 {
+        let (pa, ra) = self.centre_and_radius(a);
+        let (pb, rb) = self.centre_and_radius(b);
+        surface_gap((pa - pb).norm(), ra, rb)
+    }
+
+    /// Calls `f(a, b, gap, pushed)` for every pair the narrow phase holds
+    /// after the last step: its exact surface gap and whether the solver
+    /// applied a contact impulse to it.
+    pub fn for_each_contact_candidate(&self, f: &mut dyn FnMut(Agent, Agent, f64, bool)) {
+        for pair in self.world.narrow_phase.contact_pairs() {
+            let (Some(x), Some(y)) = (self.agent_of(pair.collider1), self.agent_of(pair.collider2)) else {
+                continue;
+            };
+            f(x, y, self.gap(x, y), pair.total_impulse_magnitude() > 0.0);
+        }
+    }
+}
+
+impl ContactSource for RigidWorld {
+    fn contact_label(&self) -> &'static str {
+        "engine"
+    }
+
+    fn for_each_candidate(&self, f: &mut dyn FnMut(Agent, Agent, f64, bool)) {
+        self.for_each_contact_candidate(f);
+    }
+
+    fn gap(&self, a: Agent, b: Agent) -> f64 {
+        RigidWorld::gap(self, a, b)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::contacts::{ContactEvent, EncounterCounter, TOUCH_GAP};
+    use crate::vehicle::params::load_vehicle;
+    use std::path::PathBuf;
+
+    /// A rigid world with the run's encounter counting, stepped by hand.
+    struct Counted {
+        w: RigidWorld,
+        counter: EncounterCounter,
+        steps: usize,
+    }
+
+    impl Counted {
+        fn new(w: RigidWorld) -> Self {
+            Self {
+                w,
+                counter: EncounterCounter::new("engine"),
+                steps: 0,
+            }
+        }
+
+        fn step(&mut self, cmds: &[Vector3<f64>], target: Option<Vector3<f64>>) -> Vec<ContactEvent> {
+            self.w.step(cmds, target);
+            self.steps += 1;
+            self.counter.update(self.steps as f64 * cfg().dt, &self.w).to_vec()
+        }
+    }
+
+    fn vehicle(name: &str) -> VehicleParams {
+        let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("vehicles").join(name);
+        load_vehicle(&p).expect("shipped vehicle loads")
+    }
+
+    fn cfg() -> RigidConfig {
+        RigidConfig::default()
+    }
+
+    fn steps(s: f64) -> usize {
+        (s / cfg().dt).round() as usize
+    }
+
+    #[test]
+    fn body_mass_and_inertia_are_the_params() {
+        for name in ["crazyflie.ron", "x500.ron"] {
+            let p = vehicle(name);
+            let w = RigidWorld::new(&p, &[Vector3::zeros()], None, &cfg());
+            let rb = &w.world.bodies[w.robots[0]];
+            assert!((rb.mass() - p.mass).abs() <= 1e-12 * p.mass, "{}", rb.mass());
+            let i = rb.mass_properties().local_mprops.principal_inertia();
+            let (ix, iy, iz) = p.inertia;
+            for (got, want) in [(i.x, ix), (i.y, iy), (i.z, iz)] {
+                assert!((got - want).abs() <= 1e-9 * want, "{got} vs {want}");
+            }
+        }
+    }
+
+    /// Hover from rest with v_cmd = 0 for 3 s.
+    fn hover(p: &VehicleParams, start: Vector3<f64>) -> (f64, f64) {
+        let mut w = RigidWorld::new(p, &[start], None, &cfg());
+        for _ in 0..steps(3.0) {
+            w.step(&[Vector3::zeros()], None);
+        }
+        let mut pos = [Vector3::zeros()];
+        w.robot_positions(&mut pos);
+        let thrust: f64 = w.attitude(0).rotor_thrusts.iter().sum();
+        ((pos[0] - start).norm(), thrust / (p.mass * GRAVITY))
+    }
+
+    #[test]
+    fn crazyflie_hovers_in_place_at_weight() {
+        let p = vehicle("crazyflie.ron");
+        let (err, ratio) = hover(&p, Vector3::new(0.0, 0.0, 1.0));
+        eprintln!("crazyflie hover: drift {err:.3e} m, thrust/weight {ratio:.9}");
+        assert!(err < 0.01, "drift {err}");
+        assert!((ratio - 1.0).abs() < 0.01, "ratio {ratio}");
+        let p = vehicle("x500.ron");
+        let (err, ratio) = hover(&p, Vector3::new(0.0, 0.0, 1.0));
+        eprintln!("x500 hover: drift {err:.3e} m, thrust/weight {ratio:.9}");
+        assert!(err < 0.01 && (ratio - 1.0).abs() < 0.01);
+    }
+
+    struct StepResponse {
+        settling: f64,
+        overshoot: f64,
+        max_tilt: f64,
+        displacement: Vector3<f64>,
+        rotors_in_limits: bool,
+    }
+
+    /// Velocity step `v_step` at t = 0 from hover at `start`, flown for `secs`.
+    /// Settling and overshoot are measured along the step direction.
+    fn velocity_step(p: &VehicleParams, start: Vector3<f64>, v_step: Vector3<f64>, secs: f64) -> StepResponse {
+        let mut w = RigidWorld::new(p, &[start], None, &cfg());
+        let dir = v_step.normalize();
+        let (mut settling, mut peak, mut max_tilt, mut ok) = (0.0, 0.0f64, 0.0f64, true);
+        let mut vel = [Vector3::zeros()];
+        for k in 1..=steps(secs) {
+            w.step(&[v_step], None);
+            w.robot_velocities(&mut vel);
+            let along = vel[0].dot(&dir);
+            peak = peak.max(along);
+            if (vel[0] - v_step).norm() > 0.05 * v_step.norm() {
+                settling = k as f64 * cfg().dt;
+            }
+            let a = w.attitude(0);
+            let q = UnitQuaternion::new_normalize(nalgebra::Quaternion::new(
+                a.quat_wxyz[0],
+                a.quat_wxyz[1],
+                a.quat_wxyz[2],
+                a.quat_wxyz[3],
+            ));
+            max_tilt = max_tilt.max((q * Vector3::z()).z.clamp(-1.0, 1.0).acos());
+            for f in a.rotor_thrusts.iter().chain(&a.rotor_commanded) {
+                ok &= (p.rotor_thrust_min..=p.rotor_thrust_max).contains(f);
+            }
+        }
+        let mut pos = [Vector3::zeros()];
+        w.robot_positions(&mut pos);
+        StepResponse {
+            settling,
+            overshoot: (peak - v_step.norm()) / v_step.norm(),
+            max_tilt,
+            displacement: pos[0] - start,
+            rotors_in_limits: ok,
+        }
+    }
+
+    /// Velocity-step bounds: 5 % settling time < 1.5 s (a first-order loop
+    /// with Kv = 4 settles in 3/Kv = 0.75 s; the rest is attitude and rotor
+    /// lag) and overshoot < 10 %; rotor thrusts stay within their limits.
+    #[test]
+    fn crazyflie_tracks_a_velocity_step() {
+        let p = vehicle("crazyflie.ron");
+        let r = velocity_step(&p, Vector3::new(0.0, 0.0, 1.0), Vector3::new(1.0, 0.0, 0.0), 3.0);
+        eprintln!(
+            "crazyflie 1 m/s x step: settling {:.3} s, overshoot {:.2} %, max tilt {:.2}°",
+            r.settling,
+            100.0 * r.overshoot,
+            r.max_tilt.to_degrees()
+        );
+        assert!(r.settling < 1.5, "settling {}", r.settling);
+        assert!(r.overshoot < 0.10, "overshoot {}", r.overshoot);
+        assert!(r.max_tilt <= p.max_tilt + 0.02, "tilt {}", r.max_tilt);
+        assert!(r.rotors_in_limits);
+
+        let p = vehicle("x500.ron");
+        let r = velocity_step(&p, Vector3::new(0.0, 0.0, 1.0), Vector3::new(1.0, 0.0, 0.0), 3.0);
+        eprintln!(
+            "x500 1 m/s x step: settling {:.3} s, overshoot {:.2} %, max tilt {:.2}°",
+            r.settling,
+            100.0 * r.overshoot,
+            r.max_tilt.to_degrees()
+        );
+        assert!(r.settling < 1.5 && r.overshoot < 0.10 && r.rotors_in_limits);
+    }
+
+    #[test]
+    fn one_kilometre_out_flies_like_the_origin() {
+        let p = vehicle("crazyflie.ron");
+        let v = Vector3::new(1.0, -0.5, 0.3);
+        let here = velocity_step(&p, Vector3::zeros(), v, 2.0);
+        let far = velocity_step(&p, Vector3::new(1000.0, 1000.0, 1000.0), v, 2.0);
+        let d = (here.displacement - far.displacement).norm();
+        eprintln!("1 km precision: displacement difference {d:.3e} m");
+        assert!(d < 1e-6, "{d}");
+        let (h0, _) = hover(&p, Vector3::zeros());
+        let (h1, _) = hover(&p, Vector3::new(1000.0, 1000.0, 1000.0));
+        assert!((h0 - h1).abs() < 1e-6);
+    }
+
+    /// Two drones flown at ±`speed` along x, centres offset by `dy`, for `secs`.
+    fn fly_pair(p: &VehicleParams, dy: f64, speed: f64, secs: f64, cfg: &RigidConfig) -> Vec<ContactEvent> {
+        let robots = [Vector3::new(-0.5, 0.0, 1.0), Vector3::new(0.5, dy, 1.0)];
+        let mut w = Counted::new(RigidWorld::new(p, &robots, None, cfg));
+        let cmds = [Vector3::new(speed, 0.0, 0.0), Vector3::new(-speed, 0.0, 0.0)];
+        let mut all = Vec::new();
+        for _ in 0..steps(secs) {
+            let ev = w.step(&cmds, None);
+            for e in &ev {
+                // Counted at real touch: at most one step of closing since detection.
+                let gap = w.w.gap(e.a, e.b);
+                assert!(gap <= 2.0 * speed * cfg.dt + 1e-4, "gap {gap} at {e:?}");
+            }
+            all.extend(ev);
+        }
+        all
+    }
+
+    #[test]
+    fn head_on_pair_counts_one_contact() {
+        let p = vehicle("crazyflie.ron");
+        let ev = fly_pair(&p, 0.0, 1.0, 2.0, &cfg());
+        eprintln!("head-on events: {ev:?}");
+        assert_eq!(ev.len(), 1, "{ev:?}");
+        assert_eq!((ev[0].a, ev[0].b), (Agent::Robot(0), Agent::Robot(1)));
+        // A short prediction distance changes the solver, not the count.
+        let short = RigidConfig {
+            prediction_distance: Some(0.002),
+            ..cfg()
+        };
+        assert_eq!(fly_pair(&p, 0.0, 1.0, 2.0, &short).len(), 1);
+    }
+
+    #[test]
+    fn attitude_recovers_from_a_spin() {
+        let p = vehicle("crazyflie.ron");
+        let mut w = RigidWorld::new(&p, &[Vector3::new(0.0, 0.0, 1.0)], None, &cfg());
+        let h = w.robots[0];
+        w.world.bodies[h].set_angvel(Vector::new(3.0, -2.0, 5.0), true);
+        for _ in 0..steps(1.5) {
+            w.step(&[Vector3::zeros()], None);
+        }
+        let b = w.body_state(0);
+        let tilt = (b.rot_wb * Vector3::z()).z.clamp(-1.0, 1.0).acos();
+        let yaw = inner_loop::yaw_of(&b.rot_wb);
+        eprintln!(
+            "spin recovery after 1.5 s: tilt {tilt:.2e} rad, yaw {yaw:.2e} rad, |ω| {:.2e}",
+            b.omega_b.norm()
+        );
+        assert!(tilt < 1e-2 && yaw.abs() < 2e-2 && b.omega_b.norm() < 0.05);
+    }
+
+    /// A slow approach: rapier's speculative contact stops the pair with the
+    /// surfaces a hair apart (dist > 0), yet they are in contact and pushing.
+    /// That counts, once.
+    #[test]
+    fn a_slow_touch_that_rapier_stops_short_counts_once() {
+        let p = vehicle("crazyflie.ron");
+        let mut closest = f64::INFINITY;
+        let mut min_dist = f64::INFINITY;
+        let robots = [Vector3::new(-0.1, 0.0, 1.0), Vector3::new(0.1, 0.0, 1.0)];
+        let mut w = Counted::new(RigidWorld::new(&p, &robots, None, &cfg()));
+        let toward = [Vector3::new(0.05, 0.0, 0.0), Vector3::new(-0.05, 0.0, 0.0)];
+        let mut n = 0;
+        for _ in 0..steps(3.0) {
+            n += w.step(&toward, None).len();
+            closest = closest.min(w.w.gap(Agent::Robot(0), Agent::Robot(1)));
+            for pair in w.w.world.narrow_phase.contact_pairs() {
+                if let Some((_, c)) = pair.find_deepest_contact() {
+                    min_dist = min_dist.min(c.dist);
+                }
+            }
+        }
+        // The manifold's own distance never reflects the touch (stale), which
+        // is why counting uses the centre gap.
+        eprintln!("slow touch: closest surface gap {closest:e} m, deepest manifold dist {min_dist:e} m, {n} events");
+        assert!(closest < TOUCH_GAP, "the pair never reached contact: gap {closest}");
+        assert_eq!(n, 1);
+    }
+
+    #[test]
+    fn near_misses_count_nothing() {
+        let p = vehicle("crazyflie.ron");
+        // Surfaces 5 cm apart, and 5 mm apart (inside rapier's prediction distance).
+        for gap in [0.05, 0.005] {
+            let ev = fly_pair(&p, 2.0 * p.radius + gap, 1.0, 2.0, &cfg());
+            assert!(ev.is_empty(), "gap {gap}: {ev:?}");
+        }
+    }
+
+    #[test]
+    fn separated_pair_counts_again() {
+        let p = vehicle("crazyflie.ron");
+        let robots = [Vector3::new(-0.3, 0.0, 1.0), Vector3::new(0.3, 0.0, 1.0)];
+        let mut w = Counted::new(RigidWorld::new(&p, &robots, None, &cfg()));
+        let toward = [Vector3::new(1.0, 0.0, 0.0), Vector3::new(-1.0, 0.0, 0.0)];
+        let apart = [toward[1], toward[0]];
+        let mut n = 0;
+        for (phase, secs) in [(toward, 1.0), (apart, 0.5), (toward, 2.0)] {
+            for _ in 0..steps(secs) {
+                n += w.step(&phase, None).len();
+            }
+        }
+        assert_eq!(n, 2);
+    }
+
+    #[test]
+    fn kinematic_target_hits_a_hovering_drone_once() {
+        let p = vehicle("crazyflie.ron");
+        let mut w = Counted::new(RigidWorld::new(
+            &p,
+            &[Vector3::new(0.0, 0.0, 1.0)],
+            Some(Vector3::new(-1.0, 0.0, 1.0)),
+            &cfg(),
+        ));
+        let mut ev = Vec::new();
+        for k in 1..=steps(1.5) {
+            let x = -1.0 + 1.0 * k as f64 * cfg().dt;
+            ev.extend(w.step(&[Vector3::zeros()], Some(Vector3::new(x, 0.0, 1.0))));
+        }
+        assert_eq!(ev.len(), 1, "{ev:?}");
+        assert_eq!((ev[0].a, ev[0].b), (Agent::Robot(0), Agent::Target));
+        let tp = w.w.target_position().expect("target");
+        assert!((tp.x - 0.5).abs() < 1e-9, "{tp}");
+    }
+
+    #[test]
+    fn bare_scene_matches_and_steps() {
+        let p = vehicle("crazyflie.ron");
+        let robots: Vec<_> = (0..8).map(|i| Vector3::new(i as f64, 0.0, 1.0)).collect();
+        let mut w = RigidWorld::bare(&p, &robots, Some(Vector3::new(0.0, 5.0, 1.0)), &cfg());
+        for _ in 0..100 {
+            w.step_physics_only();
+        }
+        let mut pos = vec![Vector3::zeros(); 8];
+        w.robot_positions(&mut pos);
+        for (a, b) in pos.iter().zip(&robots) {
+            assert!((a - b).norm() < 1e-3, "{a} vs {b}");
+        }
+    }
+
+    /// On a tilted body (body and world frames differ) the angular velocity
+    /// set in the world frame reads back as body rates Rᵀω and, through the
+    /// recorded attitude, as ω again (the benchmark's conversion).
+    #[test]
+    fn angular_velocity_is_set_and_read_back_in_the_world_frame() {
+        let p = vehicle("crazyflie.ron");
+        let mut w = RigidWorld::bare(&p, &[Vector3::new(0.0, 0.0, 1.0)], None, &cfg());
+        let tilt = UnitQuaternion::from_euler_angles(0.4, -0.3, 1.1);
+        let q = tilt.into_inner();
+        w.world.bodies[w.robots[0]].set_rotation(Rotation::from_xyzw(q.i, q.j, q.k, q.w), true);
+        let omega = Vector3::new(0.3, -1.2, 0.7);
+        w.set_robot_angular_velocities(&[omega]);
+        let a = w.attitude(0);
+        assert!((a.omega_b - tilt.inverse() * omega).norm() < 1e-12, "{}", a.omega_b);
+        let recorded = crate::record::RobotAttitude {
+            quaternion: a.quat_wxyz,
+            omega_b: a.omega_b,
+            rotor_thrusts: a.rotor_thrusts,
+            vel_cmd: Vector3::zeros(),
+        };
+        assert!((recorded.omega_world() - omega).norm() < 1e-12);
+    }
+
+    #[test]
+    fn bare_bodies_spin_at_the_set_angular_velocity() {
+        let p = vehicle("crazyflie.ron");
+        let robots = [Vector3::new(0.0, 0.0, 1.0), Vector3::new(2.0, 0.0, 1.0)];
+        let mut w = RigidWorld::bare(&p, &robots, None, &cfg());
+        // A spin about the principal z axis is torque-free and steady.
+        w.set_robot_angular_velocities(&[Vector3::new(0.0, 0.0, 2.0), Vector3::new(0.0, 0.0, -1.0)]);
+        for _ in 0..100 {
+            w.step_physics_only();
+        }
+        for (i, rate) in [2.0, -1.0].into_iter().enumerate() {
+            let yaw = inner_loop::yaw_of(&w.body_state(i).rot_wb);
+            assert!((yaw - rate * 0.1).abs() < 1e-6, "robot {i}: yaw {yaw}");
+        }
+    }
+}

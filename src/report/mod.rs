@@ -1,0 +1,8 @@
+//! A run's report, assembled once at the top from what the run measured,
+//! the avoidance counters and the expectation verdicts; and its forms: the
+//! printed text, `summary.json`, `trajectory.csv` and the SVG figures.
+
+pub mod figures;
+pub mod files;
+pub mod summary;
+pub mod text;

@@ -1,0 +1,157 @@
+//! World file → validated [`Scenario`]: SI units, every default resolved,
+//! random starts drawn. There is one way to build a scenario — a
+//! `WorldFile` value through [`world::validate`] — used by world files and
+//! by every benchmark trial, so a suite can never accept what a world
+//! rejects. Every rejection points at the offending field of the file it
+//! came from ([`validate::Locate`]).
+
+pub mod validate;
+pub mod world;
+
+use crate::avoidance::strategy::Strategy;
+use crate::control::enclosing::{ControllerParams, Law};
+use crate::error::{parse_ron, InputError};
+use crate::target::TargetMotion;
+use crate::vehicle::params::VehicleParams;
+use nalgebra::Vector3;
+use std::path::{Path, PathBuf};
+use validate::InFile;
+
+/// Largest number of steps a world may ask for (guards against typos such
+/// as `dt: 1e-12` that would run for days).
+pub const MAX_STEPS: f64 = 1e9;
+
+/// How the robots move.
+#[derive(Debug, Clone, PartialEq)]
+pub enum DynamicsModel {
+    /// Single integrator (1): the robots move exactly as commanded.
+    Integrator,
+    /// rapier rigid bodies flying the vehicle loaded from `vehicle_path`.
+    Rigid {
+        vehicle_path: PathBuf,
+        vehicle: VehicleParams,
+    },
+}
+
+/// Validated expectations; `None`/`false` fields are not checked.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Expectations {
+    pub converged_by: Option<f64>,
+    pub final_gamma_ratio_below: Option<f64>,
+    pub min_separation_above: Option<f64>,
+    pub min_target_distance_above: Option<f64>,
+    pub no_contacts: bool,
+    pub target_inside_hull_after: Option<f64>,
+    pub max_peak_speed: Option<f64>,
+}
+
+impl Expectations {
+    pub fn is_empty(&self) -> bool {
+        *self == Self::default()
+    }
+}
+
+/// A validated, ready-to-run world.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scenario {
+    pub name: String,
+    /// s
+    pub duration: f64,
+    /// s
+    pub dt: f64,
+    /// Controller update period in physics steps; `None` = continuous (law
+    /// evaluated at every RK4 stage; Integrator only).
+    pub control_stride: Option<usize>,
+    pub dynamics: DynamicsModel,
+    pub controller: ControllerParams,
+    pub law: Law,
+    /// c_i per robot (desired position relative to the target).
+    pub offsets: Vec<Vector3<f64>>,
+    pub target: TargetMotion,
+    /// m
+    pub target_radius: f64,
+    /// Robot sphere radius r (m), if known.
+    pub robot_radius: Option<f64>,
+    /// Initial robot positions.
+    pub robots: Vec<Vector3<f64>>,
+    /// Trajectory rows every this many steps.
+    pub record_stride: usize,
+    pub record_attitude: bool,
+    pub comm_radius: Option<f64>,
+    /// (std in m, seed) of sensing noise, when on.
+    pub sensing_noise: Option<(f64, u64)>,
+    pub stop_on_collision: bool,
+    pub expect: Expectations,
+    /// Collision avoidance; anything but `None` implies `robot_radius` is set.
+    pub avoidance: Strategy,
+    /// Predict and count collisions even with `avoidance: None`.
+    pub count_predictions: bool,
+}
+
+impl Scenario {
+    /// Reads, parses and validates a world file.
+    pub fn from_file(path: &Path) -> Result<Self, InputError> {
+        let source = std::fs::read_to_string(path).map_err(|e| InputError::unreadable(path, &e))?;
+        Self::from_source(path, &source)
+    }
+
+    /// Parses and validates world text; `path` is used for locations and to
+    /// resolve relative paths.
+    pub fn from_source(path: &Path, source: &str) -> Result<Self, InputError> {
+        let file = parse_ron(path, source)?;
+        world::validate(&file, &InFile { path, source })
+    }
+
+    pub fn robot_count(&self) -> usize {
+        self.robots.len()
+    }
+
+    /// Number of physics steps in the run.
+    pub fn step_count(&self) -> usize {
+        (self.duration / self.dt - 1e-9).ceil().max(0.0) as usize
+    }
+
+    /// The same scenario from other starts (a benchmark trial): `robots`
+    /// must hold one finite position per robot.
+    pub fn with_starts(mut self, name: String, robots: Vec<Vector3<f64>>) -> Result<Self, InputError> {
+        if robots.len() != self.robots.len() || !robots.iter().all(|p| p.iter().all(|x| x.is_finite())) {
+            return Err(InputError::new(format!(
+                "{name}: {} starts for {} robots, or a non-finite start",
+                robots.len(),
+                self.robots.len()
+            )));
+        }
+        self.name = name;
+        self.robots = robots;
+        Ok(self)
+    }
+
+    /// Replaces the duration (e.g. from `--duration`), keeping it valid.
+    pub fn with_duration(mut self, duration: f64) -> Result<Self, InputError> {
+        if !(duration.is_finite() && duration > 0.0) {
+            return Err(InputError::new(format!(
+                "--duration must be a finite number > 0 s, got {duration}"
+            )));
+        }
+        if duration < self.dt || duration / self.dt > MAX_STEPS {
+            return Err(InputError::new(format!(
+                "--duration {duration} s must be between one step (dt = {} s) and {MAX_STEPS:e} steps",
+                self.dt
+            )));
+        }
+        self.duration = duration;
+        Ok(self)
+    }
+
+    /// Turns on attitude columns (e.g. from `--record attitude`).
+    pub fn with_attitude_recording(mut self) -> Result<Self, InputError> {
+        if matches!(self.dynamics, DynamicsModel::Integrator) {
+            return Err(
+                InputError::new("--record attitude needs rigid dynamics: a point integrator has no attitude")
+                    .hint("run a *_rigid.ron world"),
+            );
+        }
+        self.record_attitude = true;
+        Ok(self)
+    }
+}

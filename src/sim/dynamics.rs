@@ -1,0 +1,52 @@
+//! The dynamics seam: what the run loop needs from a model of how robots
+//! move. A model is one file implementing [`Dynamics`], one variant of
+//! `config::world::DynamicsFile`, one arm of `scenario::DynamicsModel` and
+//! its validation, and one arm of `sim::models::build`.
+
+use crate::contacts::ContactSource;
+use crate::record::RobotAttitude;
+use nalgebra::Vector3;
+
+/// When the loop observes metrics (γ, separations, speeds).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Observation {
+    /// At every step: cheap models, where the metrics see every state.
+    EveryStep,
+    /// At control updates, recorded rows and the end only, so the per-step
+    /// path of an expensive model stays the model itself; contacts are
+    /// still counted every step.
+    ControlTicks,
+}
+
+/// The continuous-time law u(t, q), for models that evaluate it inside a
+/// step (RK4 stages).
+pub type VelocityField<'a> = dyn FnMut(f64, &[Vector3<f64>], &mut [Vector3<f64>]) + 'a;
+
+/// One step from t to t + dt.
+pub struct Step<'a, 'f> {
+    pub t: f64,
+    pub dt: f64,
+    /// The velocity commands in force (for continuous control: the law at
+    /// (t, q(t)), the first RK4 stage).
+    pub commands: &'a [Vector3<f64>],
+    /// Where the target is at t + dt.
+    pub target_next: Option<Vector3<f64>>,
+    /// Continuous control: the law, re-evaluated within the step. `None`:
+    /// the commands are held over the step (zero-order hold).
+    pub law: Option<&'a mut VelocityField<'f>>,
+}
+
+pub trait Dynamics {
+    /// "integrator" or "rigid" (`summary.json`'s `dynamics`).
+    fn label(&self) -> &'static str;
+    fn observation(&self) -> Observation;
+    /// Robot positions (m, world) into `out`.
+    fn positions(&self, out: &mut [Vector3<f64>]);
+    /// Robot velocities (m/s, world) under the commands in force, into `out`.
+    fn velocities(&self, commands: &[Vector3<f64>], out: &mut [Vector3<f64>]);
+    fn advance(&mut self, step: Step);
+    /// Where contacts come from; `None`: the model has no robot size.
+    fn contact_source(&self) -> Option<&dyn ContactSource>;
+    /// Robot i's attitude, for models that have one.
+    fn attitude(&self, i: usize, command: Vector3<f64>) -> Option<RobotAttitude>;
+}

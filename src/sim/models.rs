@@ -1,0 +1,27 @@
+//! Which [`Dynamics`] a scenario runs on: the one match over the models.
+
+use super::dynamics::Dynamics;
+use super::integrator::Integrator;
+use crate::physics::rigid_world::{RigidConfig, RigidWorld};
+use crate::scenario::{DynamicsModel, Scenario};
+
+/// The scenario's dynamics, robots at their starts.
+pub fn build(scenario: &Scenario) -> Box<dyn Dynamics> {
+    match &scenario.dynamics {
+        DynamicsModel::Integrator => Box::new(Integrator::new(
+            &scenario.robots,
+            scenario.robot_radius,
+            scenario.target_radius,
+            scenario.target.position(0.0),
+        )),
+        DynamicsModel::Rigid { vehicle, .. } => {
+            let cfg = RigidConfig {
+                dt: scenario.dt,
+                target_radius: scenario.target_radius,
+                prediction_distance: None,
+            };
+            let target = scenario.target.position(0.0);
+            Box::new(RigidWorld::new(vehicle, &scenario.robots, target, &cfg))
+        }
+    }
+}
