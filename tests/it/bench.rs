@@ -80,6 +80,17 @@ fn issue_4_jobs_1_and_jobs_2_give_identical_results() {
             .sum::<usize>()
     };
     assert!(coll("none") > 0 && coll("gm_sidestep") == 0);
+    // The `touched` column (sampled centres within r_i + r_j + 1 mm) is a
+    // cross-check of the one contact criterion, not a second definition:
+    // it never flags a trial that counted no contact.
+    assert!(r1.iter().any(|r| r.touched), "the check must see touches");
+    for r in &r1 {
+        assert!(
+            !r.touched || r.collisions() > 0,
+            "trial {} touched without a contact",
+            r.index
+        );
+    }
 }
 
 #[test]
@@ -152,4 +163,56 @@ fn bad_suites_are_rejected_with_a_location() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("avoidance.factor"), "{e}");
+}
+
+/// A suite cell is validated as a world: the same bad value gets the same
+/// message (and help), located where each file sets it — also in the second
+/// entry of a list. These three used to pass suite validation.
+#[test]
+fn a_suite_rejects_what_a_world_rejects_with_the_same_message() {
+    let suite_path = repo().join("benches/suites/tiny.ron");
+    let src = std::fs::read_to_string(&suite_path).unwrap();
+    let robots = "robots: Random(count: 6, seed: 1, center: (0.0, 0.0, 0.0), half_extent: (1.0, 1.0, 1.0))";
+    let cases = [
+        (
+            // Second dynamics entry: dt longer than duration.
+            ("dt: 0.002, control_rate: 50.0, duration: 1.0", "dt: 2.0, control_rate: 0.5, duration: 1.0"),
+            format!("(name: \"w\", duration: 1.0, dt: 2.0, formation: Octahedron(radius: 1.0), target: Static((0.0, 0.0, 0.0)), {robots})"),
+            "longer than `duration`",
+            ("Rigid(vehicle", "dt:"),
+        ),
+        (
+            // Second family: offsets that do not sum to zero.
+            ("(0.0, 0.0, -3.5)", "(0.0, 0.0, -3.0)"),
+            format!(
+                "(name: \"w\", duration: 1.0, formation: Offsets([(1.0, 0.0, 0.5), (-1.0, 0.0, 0.5), (0.0, 3.0, 0.0), (0.0, -3.0, 0.0), (0.0, 0.0, 2.5), (0.0, 0.0, -3.0)]), target: Static((0.0, 0.0, 0.0)), {robots})"
+            ),
+            "must sum to zero",
+            ("(name: \"swap\"", "formation:"),
+        ),
+        (
+            // First dynamics entry: more steps than any world may take.
+            ("dt: 0.02, control_rate: 50.0, duration: 4.0", "dt: 0.000000001, control_rate: 50.0, duration: 4.0"),
+            format!("(name: \"w\", duration: 4.0, dt: 0.000000001, formation: Octahedron(radius: 1.0), target: Static((0.0, 0.0, 0.0)), {robots})"),
+            "more than dronesim runs in one world",
+            ("Integrator(robot_radius", "duration:"),
+        ),
+    ];
+    for ((old, new), world, fragment, (line_of, key)) in cases {
+        assert!(src.contains(old), "{old}");
+        let bad = src.replacen(old, new, 1);
+        let in_suite = Suite::from_source(&suite_path, &bad).expect_err(new);
+        let in_world = dronesim::scenario::Scenario::from_source(&repo().join("w.ron"), &world).expect_err(fragment);
+        assert!(in_world.message.contains(fragment), "{in_world}");
+        assert_eq!((&in_suite.message, &in_suite.hint), (&in_world.message, &in_world.hint));
+        // Located at the field of the entry that sets it.
+        let (line_no, line) = bad.lines().enumerate().find(|(_, l)| l.contains(line_of)).unwrap();
+        let loc = in_suite.location.clone().expect("located");
+        assert_eq!(loc.file, suite_path);
+        assert_eq!(
+            (loc.line, loc.col),
+            (line_no + 1, line.find(key).unwrap() + 1),
+            "{in_suite}"
+        );
+    }
 }
