@@ -92,10 +92,6 @@ pub struct Contacts {
 }
 
 impl Contacts {
-    pub fn total(&self) -> usize {
-        self.robot_robot + self.robot_target
-    }
-
     /// Adds one encounter of (a, b) at time t.
     fn record(&mut self, t: f64, a: Agent, b: Agent) {
         let (a, b) = Agent::ordered(a, b);

@@ -16,8 +16,3 @@ pub fn to_glam(v: &Vector3<f64>) -> Vector {
 pub fn quat_to_na(q: &Rotation) -> UnitQuaternion<f64> {
     UnitQuaternion::new_unchecked(Quaternion::new(q.w, q.x, q.y, q.z))
 }
-
-pub fn quat_to_glam(q: &UnitQuaternion<f64>) -> Rotation {
-    let q = q.into_inner();
-    Rotation::from_xyzw(q.i, q.j, q.k, q.w)
-}

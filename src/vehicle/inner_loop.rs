@@ -271,4 +271,38 @@ mod tests {
         let e2 = attitude_error(&start, &(start * q));
         assert_relative_eq!(e2, e, epsilon = 1e-12);
     }
+
+    fn crazyflie() -> VehicleParams {
+        let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("vehicles/crazyflie.ron");
+        crate::vehicle::params::load_vehicle(&p).expect("shipped vehicle")
+    }
+
+    /// A 5 m/s step from rest asks for Kv·5 sideways, far past the tilt
+    /// limit: the horizontal part is shrunk to a_z·tan(max_tilt), the
+    /// vertical part (altitude first) stays g.
+    #[test]
+    fn a_large_step_is_held_at_the_tilt_limit() {
+        let p = crazyflie();
+        let a = desired_accel(&p, &Vector3::zeros(), &Vector3::new(5.0, 0.0, 0.0));
+        assert!(
+            p.velocity_gain * 5.0 > GRAVITY * p.max_tilt.tan(),
+            "the step must reach the limit"
+        );
+        assert_relative_eq!(a.z, GRAVITY, epsilon = 1e-12);
+        assert_relative_eq!(a.x.hypot(a.y), GRAVITY * p.max_tilt.tan(), max_relative = 1e-12);
+        assert_relative_eq!(a.y, 0.0);
+        // The thrust axis is then tilted by exactly max_tilt.
+        assert_relative_eq!(a.normalize().z.acos(), p.max_tilt, epsilon = 1e-12);
+    }
+
+    /// A dive command cannot ask for less than 0.3 g upwards (thrust keeps
+    /// pointing up); a small one is passed through.
+    #[test]
+    fn a_dive_is_floored_at_three_tenths_of_g() {
+        let p = crazyflie();
+        let dive = desired_accel(&p, &Vector3::zeros(), &Vector3::new(0.0, 0.0, -10.0));
+        assert_relative_eq!(dive.z, MIN_VERTICAL_ACCEL_FRACTION * GRAVITY, epsilon = 1e-12);
+        let gentle = desired_accel(&p, &Vector3::zeros(), &Vector3::new(0.0, 0.0, -0.5));
+        assert_relative_eq!(gentle.z, GRAVITY - p.velocity_gain * 0.5, epsilon = 1e-12);
+    }
 }
