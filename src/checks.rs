@@ -36,10 +36,15 @@ pub fn evaluate(e: &Expectations, r: &Observed) -> Vec<Verdict> {
     let mut push = |name, passed, detail: String| out.push(Verdict { name, passed, detail });
     if let Some(t) = e.converged_by {
         let detail = match s.time_to_converge {
-            Some(tc) => format!("converge (γ < 1e-6 γ₀) by {t} s: converged at {tc} s"),
+            Some(tc) => format!("settle (γ < 1e-6 γ₀ from then to the end) by {t} s: settled at {tc} s"),
             None => format!(
-                "converge (γ < 1e-6 γ₀) by {t} s: did not converge in {} s",
-                r.simulated_time
+                "settle (γ < 1e-6 γ₀ from then to the end) by {t} s: did not settle in {} s (final γ/γ₀ = {:e})",
+                r.simulated_time,
+                if s.gamma_initial > 0.0 {
+                    s.gamma_final / s.gamma_initial
+                } else {
+                    0.0
+                }
             ),
         };
         push("converged_by", s.time_to_converge.is_some_and(|tc| tc <= t), detail);

@@ -158,7 +158,11 @@ pub fn locate(file: &Path, source: &str, path: &[Seg]) -> SourceLocation {
 
 /// Byte offset → 1-based line and column (columns count characters).
 pub fn offset_to_location(file: &Path, source: &str, offset: usize) -> SourceLocation {
-    let before = &source[..offset.min(source.len())];
+    let mut offset = offset.min(source.len());
+    while !source.is_char_boundary(offset) {
+        offset -= 1;
+    }
+    let before = &source[..offset];
     let line = before.matches('\n').count() + 1;
     let line_start = before.rfind('\n').map_or(0, |i| i + 1);
     let col = before[line_start..].chars().count() + 1;

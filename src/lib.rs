@@ -26,6 +26,7 @@ pub mod report;
 pub mod scenario;
 pub mod sim;
 pub mod target;
+pub mod theory;
 pub mod vehicle;
 
 /// Runs a scenario, checks its expectations and assembles the report: what
@@ -41,5 +42,5 @@ pub fn simulate(scenario: &scenario::Scenario) -> report::summary::RunReport {
             trajectory: &run.trajectory,
         },
     );
-    report::summary::assemble(&scenario.name, scenario.robot_count(), run, verdicts)
+    report::summary::assemble(scenario, run, verdicts)
 }

@@ -208,6 +208,17 @@ impl Suite {
         &self.cells[(family * self.dynamics.len() + dynamics) * self.strategies.len() + strategy]
     }
 
+    /// Every distinct validation warning of the cells, in cell order.
+    pub fn warnings(&self) -> Vec<String> {
+        let mut out: Vec<String> = Vec::new();
+        for w in self.cells.iter().flat_map(|c| &c.warnings) {
+            if !out.contains(w) {
+                out.push(w.clone());
+            }
+        }
+        out
+    }
+
     pub fn from_source(path: &Path, source: &str) -> Result<Self, InputError> {
         let f: SuiteFile = crate::error::parse_ron(path, source)?;
         let at = |segs: &[Seg]| locate(path, source, segs);

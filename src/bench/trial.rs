@@ -53,7 +53,8 @@ pub struct TrialRow {
     /// Diagnostic, kept in `trials.csv` for scripts that read it: the
     /// sampled minimum centre distance came within r_i + r_j +
     /// [`TOUCH_GAP`]. It does not decide `collided` (the counted contacts
-    /// do); the tests check that it never flags a trial without one.
+    /// do): an Integrator pair passing 0–1 mm apart is touched but is a
+    /// near miss, not a contact (there is no solver to push it).
     pub touched: bool,
     /// Minimum robot–robot centre distance (m).
     pub min_separation: f64,

@@ -22,6 +22,9 @@ pub fn run(cli: Cli) -> Result<(), Error> {
 
 fn check(world: &Path) -> Result<(), Error> {
     let s = Scenario::from_file(world)?;
+    for w in &s.warnings {
+        eprintln!("warning: {w}");
+    }
     println!(
         "{}: ok ({}, {} robots, {} steps)",
         world.display(),
@@ -42,6 +45,11 @@ fn run_world(args: RunArgs) -> Result<(), Error> {
     }
     if let Some(RecordExtra::Attitude) = args.record {
         scenario = scenario.with_attitude_recording()?;
+    }
+    if !args.quiet {
+        for w in &scenario.warnings {
+            eprintln!("warning: {w}");
+        }
     }
     let report = crate::simulate(&scenario);
     let dir = args.out.unwrap_or_else(|| PathBuf::from("out").join(&scenario.name));
@@ -76,6 +84,11 @@ fn bench(args: BenchArgs) -> Result<(), Error> {
         return Err(InputError::new("no suite file given; usage: dronesim bench SUITE.ron").into());
     };
     let suite = Suite::from_file(&path)?;
+    if !args.quiet {
+        for w in suite.warnings() {
+            eprintln!("warning: {w}");
+        }
+    }
     if args.trials == Some(0) || args.jobs == Some(0) {
         return Err(InputError::new("--trials and --jobs must be ≥ 1").into());
     }

@@ -31,7 +31,8 @@ pub enum Law {
     /// Law (6): enclose the target (agent N).
     Enclosing,
     /// Law (23): reach the formation with no target. Its relative vectors
-    /// decay at rate K·(N−1) (see [`Controller::relative_rate`]).
+    /// decay at rate K·(N−1): q̇_i = K(N−1)[(q̄ − q_i) − R(c̄ − c_i)] over the
+    /// N−1 robots gives q̇_ij = −K(N−1)(q_ij − R c_ij) (see `theory`).
     FormationOnly,
 }
 
@@ -89,8 +90,9 @@ impl GainSchedule {
 /// truth) the metrics.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Solve {
-    /// R in the measurement's frame: in `Global` mode the one R; in `Local`
-    /// mode robot 0's own R expressed in the common frame (P_0ᵀ R_0).
+    /// R of the measurement in its common frame: the one R of `Global`
+    /// mode; in `Local` mode what every robot's own R_i is in that frame
+    /// (P_iᵀ R_i = R up to round-off, §III).
     pub rotation: Kabsch,
     /// `Local` mode: each robot's own R_i, in its own frame (empty in
     /// `Global` mode).
@@ -158,18 +160,6 @@ impl Controller {
         &self.frame_rotations
     }
 
-    /// Rate at which every relative vector q_ij − R c_ij decays with equal
-    /// gains K: law (6) gives q̇_ij = −K (q_ij − R c_ij) (eq. 10), so rate K;
-    /// law (23) gives q̇_i = K (N−1)(q̄ − q_i − R(c̄ − c_i)) over the N−1
-    /// robots, hence q̇_ij = −K (N−1)(q_ij − R c_ij), rate K (N−1). The cost
-    /// γ, quadratic in those vectors, decays at twice this rate.
-    pub fn relative_rate(&self) -> f64 {
-        match self.law {
-            Law::Enclosing => self.params.gain,
-            Law::FormationOnly => self.params.gain * self.offsets.len() as f64,
-        }
-    }
-
     /// The Kabsch rotation for the given positions in their own frame (one
     /// SVD, O(N)).
     pub fn rotation(&self, robots: &[Vector3<f64>], target: Option<Vector3<f64>>) -> Kabsch {
@@ -220,33 +210,26 @@ impl Controller {
         (self.cost(robots, target, &k.rotation), k)
     }
 
-    /// The update's rotations from a measurement (one SVD in `Global`
-    /// mode; one per robot, each in its own frame, in `Local` mode).
+    /// The update's rotations from a measurement: the common-frame R (one
+    /// SVD), and in `Local` mode also each robot's own R_i in its own frame.
     pub fn solve(&mut self, m: &Measurement) -> Solve {
         let target = self.law_target(m.target);
+        let rotation = self.rotation(m.robots, target);
         if self.frame_rotations.is_empty() {
             return Solve {
-                rotation: self.rotation(m.robots, target),
+                rotation,
                 local: Vec::new(),
             };
         }
         let mut local = std::mem::take(&mut self.scratch);
         let mut rotations = Vec::with_capacity(self.offsets.len());
-        let mut reported = None;
-        for (i, p) in self.frame_rotations.iter().enumerate() {
+        for i in 0..self.frame_rotations.len() {
             let target_local = self.observe_locally(i, m, &mut local);
-            let k = self.rotation(&local, target_local);
-            if i == 0 {
-                reported = Some(Kabsch {
-                    rotation: p.transpose() * k.rotation,
-                    ..k
-                });
-            }
-            rotations.push(k.rotation);
+            rotations.push(self.rotation(&local, target_local).rotation);
         }
         self.scratch = local;
         Solve {
-            rotation: reported.unwrap_or_else(|| self.rotation(m.robots, target)),
+            rotation,
             local: rotations,
         }
     }
@@ -463,14 +446,18 @@ mod tests {
         let (mut ug, mut ul) = (vec![Vector3::zeros(); 6], vec![Vector3::zeros(); 6]);
         let gains = global.nominal_gains();
         let kg = global.solve_and_command(&m, &gains, &mut ug).rotation;
-        let kl = local.solve_and_command(&m, &gains, &mut ul).rotation;
+        let sl = local.solve_and_command(&m, &gains, &mut ul);
         for i in 0..6 {
             assert_relative_eq!(ug[i], ul[i], epsilon = 1e-12);
+            // Each robot's own R_i, taken back to the common frame, is the global R.
+            let p = local.frame_rotations()[i];
+            assert_relative_eq!(p.transpose() * sl.local[i], kg.rotation, epsilon = 1e-12);
         }
-        assert_relative_eq!(kg.rotation, kl.rotation, epsilon = 1e-12);
+        assert_eq!(kg.rotation, sl.rotation.rotation);
         // The frames really are rotated: robot 0's own R differs from the global one.
         let p0 = local.frame_rotations()[0];
         assert!((p0 - Matrix3::identity()).norm() > 0.1);
+        assert!((sl.local[0] - kg.rotation).norm() > 0.1);
     }
 
     #[test]

@@ -58,18 +58,52 @@ pub struct Connectivity {
 pub struct Metrics {
     pub gamma_initial: f64,
     pub gamma_final: f64,
-    /// First observed time with γ < 1e-6 γ₀ (s); `None`: not converged.
+    /// Time from which γ stayed below 1e-6 γ₀ to the end of a finite run
+    /// (s); `None`: not converged.
     pub time_to_converge: Option<f64>,
+    /// Largest γ from `time_to_converge` to the end.
+    pub gamma_max_after_converge: Option<f64>,
     /// −slope of a least-squares fit of ln γ over the recorded rows (1/s).
     pub fitted_gamma_rate: Option<f64>,
+    /// The fit's samples: first and last time and the number of rows.
+    pub fit_window: Option<FitWindow>,
     pub min_inter_robot_distance: Option<f64>,
     pub min_inter_robot_pair: Option<(usize, usize)>,
     pub min_robot_target_distance: Option<f64>,
     /// Largest robot speed seen (m/s).
     pub peak_speed: f64,
     pub rotation_initial: RotationSummary,
+    /// Largest angle between R(t) and R(0) over the observed instants
+    /// (degrees). Prop. 1: 0 for the single integrator with equal gains and
+    /// a static target.
+    pub rotation_drift_deg: f64,
+    pub inequality_21: Inequality21,
     pub connectivity: Option<Connectivity>,
 }
+
+/// The samples the γ fit used.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct FitWindow {
+    pub t_first: f64,
+    pub t_last: f64,
+    pub samples: usize,
+}
+
+/// Inequality (21), ‖q_ij(t)‖ ≤ max(‖q_ij(0)‖, ‖c_ij‖) for every robot pair,
+/// checked at the recorded rows.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Inequality21 {
+    /// Largest ‖q_ij(t)‖ − max(‖q_ij(0)‖, ‖c_ij‖) over pairs and rows, or 0
+    /// when it holds (m); `None` when not evaluated (see `note`).
+    pub max_violation: Option<f64>,
+    /// The pair and time of the largest violation (none when it holds).
+    pub worst_pair: Option<(usize, usize)>,
+    pub worst_time: Option<f64>,
+    pub note: String,
+}
+
+/// Robots above which (21) is not evaluated: it is O(N²) per recorded row.
+pub const MAX_ROBOTS_FOR_21: usize = 512;
 
 /// What the tracker sees at one instant.
 #[derive(Debug, Clone, Copy)]
@@ -95,8 +129,18 @@ pub struct Tracker {
     min_target: Option<f64>,
     peak_speed: f64,
     rotation0: Option<RotationSummary>,
+    r0: Option<nalgebra::Matrix3<f64>>,
+    drift_rad: f64,
+    bound21: Option<Bound21>,
     comm: Option<CommTracker>,
     order: Vec<usize>,
+}
+
+/// (21) state: the per-pair bound max(‖q_ij(0)‖, ‖c_ij‖), set at the first row.
+struct Bound21 {
+    offsets: Vec<Vector3<f64>>,
+    bound: Vec<f64>,
+    worst: (f64, Option<(usize, usize)>, Option<f64>),
 }
 
 struct CommTracker {
@@ -141,6 +185,13 @@ impl Tracker {
             min_target: None,
             peak_speed: 0.0,
             rotation0: None,
+            r0: None,
+            drift_rad: 0.0,
+            bound21: (offsets.len() <= MAX_ROBOTS_FOR_21).then(|| Bound21 {
+                offsets: offsets.to_vec(),
+                bound: Vec::new(),
+                worst: (0.0, None, None),
+            }),
             comm,
             order: Vec::new(),
         }
@@ -160,6 +211,10 @@ impl Tracker {
         if self.rotation0.is_none() {
             self.rotation0 = Some(RotationSummary::from_kabsch(rotation));
         }
+        // ‖R − R₀‖_F = 2√2 sin(θ/2): accurate for small angles, unlike acos.
+        let r0 = *self.r0.get_or_insert(rotation.rotation);
+        let chord = (rotation.rotation - r0).norm() / (2.0 * std::f64::consts::SQRT_2);
+        self.drift_rad = self.drift_rad.max(2.0 * chord.min(1.0).asin());
         self.gamma_last = gamma;
         self.convergence.observe(t, gamma);
         if let Some(p) = target {
@@ -186,6 +241,25 @@ impl Tracker {
         }
     }
 
+    /// At a recorded row: checks inequality (21) for every robot pair.
+    pub fn observe_row(&mut self, t: f64, robots: &[Vector3<f64>]) {
+        let Some(b) = &mut self.bound21 else { return };
+        let n = robots.len();
+        let first = b.bound.is_empty();
+        let mut k = 0;
+        for i in 0..n {
+            for j in i + 1..n {
+                let d = (robots[i] - robots[j]).norm();
+                if first {
+                    b.bound.push(d.max((b.offsets[i] - b.offsets[j]).norm()));
+                } else if d - b.bound[k] > b.worst.0 {
+                    b.worst = (d - b.bound[k], Some((i, j)), Some(t));
+                }
+                k += 1;
+            }
+        }
+    }
+
     /// Feeds a recorded row into the exponential fit of γ.
     pub fn sample_for_fit(&mut self, t: f64, gamma: f64) {
         let gamma0 = self.gamma0.unwrap_or(gamma);
@@ -196,13 +270,33 @@ impl Tracker {
         }
     }
 
-    /// The run's metrics.
-    pub fn finish(self) -> Metrics {
+    /// The run's metrics; `ended_finite`: the run did not end non-finite.
+    pub fn finish(self, ended_finite: bool) -> Metrics {
+        let inequality_21 = match &self.bound21 {
+            Some(b) => Inequality21 {
+                max_violation: Some(b.worst.0),
+                worst_pair: b.worst.1,
+                worst_time: b.worst.2,
+                note: "checked at every recorded row against t = 0".into(),
+            },
+            None => Inequality21 {
+                max_violation: None,
+                worst_pair: None,
+                worst_time: None,
+                note: format!("not evaluated for more than {MAX_ROBOTS_FOR_21} robots (O(N²) per row)"),
+            },
+        };
         Metrics {
             gamma_initial: self.gamma0.unwrap_or(0.0),
             gamma_final: self.gamma_last,
-            time_to_converge: self.convergence.time(),
+            time_to_converge: self.convergence.settled(ended_finite),
+            gamma_max_after_converge: self.convergence.gamma_max_after(ended_finite),
             fitted_gamma_rate: fit_rate(&self.fit),
+            fit_window: (self.fit.len() >= 2).then(|| FitWindow {
+                t_first: self.fit[0].0,
+                t_last: self.fit[self.fit.len() - 1].0,
+                samples: self.fit.len(),
+            }),
             min_inter_robot_distance: self.min_inter.map(|m| m.0),
             min_inter_robot_pair: self.min_inter.map(|m| (m.1, m.2)),
             min_robot_target_distance: self.min_target,
@@ -212,6 +306,8 @@ impl Tracker {
                 axis: None,
                 matrix: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
             }),
+            rotation_drift_deg: self.drift_rad.to_degrees(),
+            inequality_21,
             connectivity: self.comm.map(|c| Connectivity {
                 comm_radius: c.radius,
                 desired_edges: c.desired.len(),

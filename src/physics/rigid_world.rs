@@ -71,6 +71,11 @@ pub struct RigidWorld {
     states: Vec<VehicleState>,
     loop_constants: inner_loop::LoopConstants,
     target_radius: f64,
+    /// Steps taken, and steps in which any drone clamped a rotor or capped
+    /// its tilt (where the linearised model stops holding).
+    steps: u64,
+    rotor_saturated_steps: u64,
+    tilt_limited_steps: u64,
 }
 
 /// The controller's view of a rapier body.
@@ -141,6 +146,9 @@ impl RigidWorld {
             states: vec![VehicleState::hover(params, &level); robots.len()],
             loop_constants: inner_loop::LoopConstants::new(params, cfg.dt),
             target_radius: cfg.target_radius,
+            steps: 0,
+            rotor_saturated_steps: 0,
+            tilt_limited_steps: 0,
         }
     }
 
@@ -222,6 +230,7 @@ impl RigidWorld {
     /// command (missing commands mean hover), apply the wrench, move the
     /// kinematic target to `target_next`, step rapier.
     pub fn step(&mut self, vel_cmds: &[Vector3<f64>], target_next: Option<Vector3<f64>>) {
+        let (mut rotor, mut tilt) = (false, false);
         for (i, (h, state)) in self.robots.iter().zip(&mut self.states).enumerate() {
             // One body lookup per drone: read its state, then set its wrench.
             let rb = &mut self.world.bodies[*h];
@@ -234,11 +243,26 @@ impl RigidWorld {
             // No wake-up: drones are created with can_sleep(false).
             rb.add_force(to_glam(&w.force_w), false);
             rb.add_torque(to_glam(&w.torque_w), false);
+            rotor |= state.rotor_saturated;
+            tilt |= state.tilt_limited;
         }
+        self.steps += 1;
+        self.rotor_saturated_steps += u64::from(rotor);
+        self.tilt_limited_steps += u64::from(tilt);
         if let (Some(h), Some(p)) = (self.target, target_next) {
             self.world.bodies[h].set_next_kinematic_translation(to_glam(&p));
         }
         self.world.step();
+    }
+
+    /// Fractions of the steps so far in which any drone clamped a rotor
+    /// command, and in which any capped its tilt: (rotor, tilt).
+    pub fn saturation_fractions(&self) -> (f64, f64) {
+        let n = self.steps.max(1) as f64;
+        (
+            self.rotor_saturated_steps as f64 / n,
+            self.tilt_limited_steps as f64 / n,
+        )
     }
 
     fn agent_of(&self, c: ColliderHandle) -> Option<Agent> {

@@ -5,10 +5,12 @@
 use crate::avoidance::strategy::AvoidanceSummary;
 use crate::checks::Verdict;
 use crate::contacts::Contacts;
-use crate::metrics::tracker::{Connectivity, RotationSummary};
+use crate::metrics::tracker::{Connectivity, FitWindow, Inequality21, RotationSummary};
 use crate::record::Trajectory;
+use crate::scenario::Scenario;
 use crate::sim::outcome::Outcome;
 use crate::sim::run::RunResult;
+use crate::theory::{self, Theory};
 use serde::Serialize;
 
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -23,13 +25,15 @@ pub struct Summary {
     pub steps: usize,
     pub gamma_initial: f64,
     pub gamma_final: f64,
-    /// First time γ < 1e-6 γ₀ (s); `None`: not converged.
+    /// Time from which γ stayed below 1e-6 γ₀ until the end of the run
+    /// (s); `None`: not converged (never settled, or the run ended
+    /// non-finite).
     pub time_to_converge: Option<f64>,
     /// −slope of a least-squares fit of ln γ over the recorded rows (1/s).
     pub fitted_gamma_rate: Option<f64>,
-    /// What Prop. 1 predicts for equal gains and a static target: 2K for
-    /// law (6), 2K(N−1) for law (23).
-    pub theoretical_gamma_rate: f64,
+    /// `theory.gamma_rate`: the decay rate of γ the model of this run
+    /// predicts (1/s); `None` when no model gives one (see `theory`).
+    pub theoretical_gamma_rate: Option<f64>,
     pub min_inter_robot_distance: Option<f64>,
     pub min_inter_robot_pair: Option<(usize, usize)>,
     pub min_robot_target_distance: Option<f64>,
@@ -49,6 +53,23 @@ pub struct Summary {
     /// `count_predictions`, or no robot radius).
     pub predicted_collisions: Option<usize>,
     pub avoidance: Option<AvoidanceSummary>,
+    /// Largest γ from `time_to_converge` to the end (how close to the
+    /// threshold it stayed); `None` when not converged.
+    pub gamma_max_after_converge: Option<f64>,
+    /// The rows `fitted_gamma_rate` was fitted over.
+    pub fit_window: Option<FitWindow>,
+    /// Largest angle between R(t) and R(0) (degrees); Prop. 1: 0 for the
+    /// single integrator with equal gains and a static target.
+    pub rotation_drift_deg: f64,
+    /// The worst violation of inequality (21) over all robot pairs.
+    pub inequality_21: Inequality21,
+    /// The model the run is compared with, its predictions, or why none.
+    pub theory: Theory,
+    /// Accepted-with-a-caveat findings of validation (also printed at load).
+    pub warnings: Vec<String>,
+    /// Mean γ over the recorded rows of the last third of the run: what
+    /// `theory.gamma_floor_mean` is compared with.
+    pub gamma_mean_last_third: Option<f64>,
 }
 
 /// A finished run as the user sees it.
@@ -59,13 +80,14 @@ pub struct RunReport {
     pub trajectory: Trajectory,
 }
 
-/// The report of a run of the world `name` with `robots` robots.
-pub fn assemble(name: &str, robots: usize, run: RunResult, expectations: Vec<Verdict>) -> RunReport {
+/// The report of a run of `scenario`.
+pub fn assemble(scenario: &Scenario, run: RunResult, expectations: Vec<Verdict>) -> RunReport {
+    let theory = theory::predict(scenario, &run.metrics, run.saturation, run.simulated_time);
     let m = run.metrics;
     let summary = Summary {
-        name: name.to_string(),
+        name: scenario.name.clone(),
         dynamics: run.dynamics,
-        robots,
+        robots: scenario.robot_count(),
         outcome: run.outcome.label().to_string(),
         simulated_time: run.simulated_time,
         steps: run.steps,
@@ -73,7 +95,7 @@ pub fn assemble(name: &str, robots: usize, run: RunResult, expectations: Vec<Ver
         gamma_final: m.gamma_final,
         time_to_converge: m.time_to_converge,
         fitted_gamma_rate: m.fitted_gamma_rate,
-        theoretical_gamma_rate: 2.0 * run.relative_rate,
+        theoretical_gamma_rate: theory.gamma_rate,
         min_inter_robot_distance: m.min_inter_robot_distance,
         min_inter_robot_pair: m.min_inter_robot_pair,
         min_robot_target_distance: m.min_robot_target_distance,
@@ -85,10 +107,28 @@ pub fn assemble(name: &str, robots: usize, run: RunResult, expectations: Vec<Ver
         expectations,
         predicted_collisions: run.avoidance.as_ref().map(|a| a.predicted_collisions),
         avoidance: run.avoidance,
+        gamma_max_after_converge: m.gamma_max_after_converge,
+        fit_window: m.fit_window,
+        rotation_drift_deg: m.rotation_drift_deg,
+        inequality_21: m.inequality_21,
+        theory,
+        warnings: scenario.warnings.clone(),
+        gamma_mean_last_third: mean_last_third(&run.trajectory),
     };
     RunReport {
         outcome: run.outcome,
         summary,
         trajectory: run.trajectory,
     }
+}
+
+fn mean_last_third(tr: &Trajectory) -> Option<f64> {
+    let end = tr.rows.last()?.t;
+    let tail: Vec<f64> = tr
+        .rows
+        .iter()
+        .filter(|r| r.t >= end * 2.0 / 3.0)
+        .map(|r| r.gamma)
+        .collect();
+    (!tail.is_empty()).then(|| tail.iter().sum::<f64>() / tail.len() as f64)
 }

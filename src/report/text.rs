@@ -28,15 +28,75 @@ pub fn format_summary(s: &Summary) -> String {
     let _ = writeln!(
         o,
         "  converged        {}",
-        s.time_to_converge.map_or("not converged".into(), |t| format!(
-            "at t = {t:.3} s (gamma < 1e-6 gamma0)"
-        ))
+        s.time_to_converge.map_or(
+            "not converged (gamma did not stay below 1e-6 gamma0 to the end)".into(),
+            |t| format!(
+                "at t = {t:.3} s (gamma < 1e-6 gamma0 from then to the end; max after {})",
+                s.gamma_max_after_converge.map_or("-".into(), |g| format!("{g:.3e}"))
+            )
+        )
     );
+    let th = &s.theory;
+    let theory = match (&th.model, th.gamma_rate) {
+        (Some(model), Some(rate)) => {
+            let window = th
+                .gamma_rate_over_fit_window
+                .filter(|w| (w - rate).abs() > 1e-9 * rate)
+                .map_or(String::new(), |w| format!(", {w:.6} 1/s over the fit window"));
+            format!("theory {rate:.6} 1/s{window} [{model}]")
+        }
+        (Some(model), None) => format!("theory: no rate [{model}]"),
+        (None, _) => "theory: none".into(),
+    };
     let _ = writeln!(
         o,
-        "  gamma rate       fitted {} (theory for equal gains, static target: {:.6} 1/s)",
-        opt(s.fitted_gamma_rate, "1/s"),
-        s.theoretical_gamma_rate
+        "  gamma rate       fitted {}; {theory}",
+        opt(s.fitted_gamma_rate, "1/s")
+    );
+    if let Some(floor) = th.gamma_floor_mean {
+        let _ = writeln!(
+            o,
+            "  gamma floor      predicted mean {floor:.6e}; over the last third: predicted {}, measured {}",
+            th.gamma_floor_mean_last_third
+                .map_or("-".into(), |g| format!("{g:.6e}")),
+            s.gamma_mean_last_third.map_or("-".into(), |g| format!("{g:.6e}"))
+        );
+    }
+    if let (Some(z), Some(wn)) = (th.damping_ratio, th.natural_frequency) {
+        let _ = writeln!(
+            o,
+            "  error loop       damping ratio {z:.3}, natural frequency {wn:.3} rad/s, predicted overshoot {:.1} %",
+            100.0 * th.overshoot.unwrap_or(0.0)
+        );
+    }
+    if let Some(sat) = &th.saturation {
+        let _ = writeln!(
+            o,
+            "  actuator limits  rotor clamped {:.2} % of steps, tilt capped {:.2} % of steps",
+            100.0 * sat.rotor_fraction,
+            100.0 * sat.tilt_fraction
+        );
+    }
+    if let Some(reason) = &th.reason {
+        let _ = writeln!(o, "  theory note      {reason}");
+    }
+    let _ = writeln!(
+        o,
+        "  R drift          {:.4} deg (largest angle between R(t) and R(0))",
+        s.rotation_drift_deg
+    );
+    let b = &s.inequality_21;
+    let _ = writeln!(
+        o,
+        "  inequality (21)  {}",
+        match (b.max_violation, b.worst_pair, b.worst_time) {
+            (None, ..) => format!("not checked: {}", b.note),
+            (Some(_), None, _) => "holds for every pair at every recorded row".into(),
+            (Some(v), Some((i, j)), t) => format!(
+                "violated by up to {v:.6} m (r{i}-r{j} at t = {:.3} s)",
+                t.unwrap_or(f64::NAN)
+            ),
+        }
     );
     let pair = s
         .min_inter_robot_pair

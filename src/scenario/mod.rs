@@ -86,6 +86,10 @@ pub struct Scenario {
     pub avoidance: Strategy,
     /// Predict and count collisions even with `avoidance: None`.
     pub count_predictions: bool,
+    /// Accepted but worth knowing (e.g. a sampled gain whose errors
+    /// alternate in sign), each located; printed at load and kept in
+    /// `summary.json`.
+    pub warnings: Vec<String>,
 }
 
 impl Scenario {

@@ -3,9 +3,10 @@
 
 use super::validate::{Checker, Locate};
 use super::{DynamicsModel, Scenario};
+use crate::avoidance::strategy::Strategy;
 use crate::config::defaults;
 use crate::config::world::*;
-use crate::control::enclosing::Law;
+use crate::control::enclosing::{ControllerParams, Law};
 use crate::error::InputError;
 
 /// Validates a world; errors are located by `loc`.
@@ -93,6 +94,18 @@ pub fn validate(f: &WorldFile, loc: &dyn Locate) -> Result<Scenario, InputError>
     }
     let expect = c.expectations(&f.expect, robot_radius.is_some(), target.exists())?;
     let avoidance = c.avoidance(&f.avoidance, robot_radius.is_some(), control_stride.is_some())?;
+    let warnings = match control_stride {
+        Some(stride) => sampled_stability(
+            &c,
+            f.control_rate.is_some(),
+            &controller,
+            law,
+            offsets.len(),
+            stride as f64 * dt,
+            &avoidance,
+        )?,
+        None => Vec::new(),
+    };
     Ok(Scenario {
         name: f.name.clone(),
         duration,
@@ -114,5 +127,134 @@ pub fn validate(f: &WorldFile, loc: &dyn Locate) -> Result<Scenario, InputError>
         expect,
         avoidance,
         count_predictions: f.count_predictions,
+        warnings,
     })
+}
+
+/// Stability of the sampled law (docs/theory.md §2). Between control
+/// updates the command is held, so with a period h each error of law (6)
+/// is multiplied by 1 − K h per period (law (23): 1 − K(N−1) h): that is
+/// exact for the single integrator, and a rigid vehicle only adds lag. A
+/// factor K h ≥ 2 diverges and is rejected; 1 ≤ K h < 2 converges with
+/// every error changing sign each period (R then flips), and is a warning.
+/// The largest gain counts: gain modulation with `factor` > 1 raises it;
+/// sidestep turns the multiplier complex, 1 − K_i h (1 ± iλ); cyclic
+/// pursuit adds K_p h (e^{iθ_k} − 1) on the pursuit modes θ_k = 2πk/M.
+fn sampled_stability(
+    c: &Checker,
+    rate_set: bool,
+    controller: &ControllerParams,
+    law: Law,
+    robots: usize,
+    h: f64,
+    avoidance: &Strategy,
+) -> Result<Vec<String>, InputError> {
+    let (m, what) = match law {
+        Law::Enclosing => (1.0, "K"),
+        Law::FormationOnly => (robots as f64, "K(N−1)"),
+    };
+    let k = controller.gain;
+    let raise = match avoidance {
+        Strategy::GainModulation(g) if g.factor > 1.0 => g.factor,
+        _ => 1.0,
+    };
+    let f = k * raise * m * h;
+    let field: &[&str] = if rate_set {
+        &["control_rate"]
+    } else {
+        &["controller", "gain"]
+    };
+    let raised = if raise > 1.0 {
+        format!(" (with gain modulation raising K by {raise})")
+    } else {
+        String::new()
+    };
+    if f >= 2.0 {
+        return Err(c.err(
+            field,
+            format!(
+                "the sampled controller diverges: {what}·h = {} ≥ 2{raised}, so every error is multiplied by 1 − {what}·h = {} each control period (h = {h} s)",
+                compact(f),
+                compact(1.0 - f)
+            ),
+            &format!(
+                "use control_rate > {} Hz (≥ {} Hz for errors that do not alternate in sign), or controller.gain < {} 1/s",
+                compact(k * raise * m / 2.0),
+                compact(k * raise * m),
+                compact(2.0 / (raise * m * h))
+            ),
+        ));
+    }
+    if let Strategy::GainModulation(g) = avoidance {
+        let fy = k * g.factor * m * h;
+        let modulus = ((1.0 - fy).powi(2) + (fy * g.sidestep).powi(2)).sqrt();
+        if g.sidestep > 0.0 && modulus >= 1.0 {
+            return Err(c.err(
+                &["avoidance", "sidestep"],
+                format!(
+                    "the sampled sidestep diverges: a yielding robot's error is multiplied by 1 − K_i·h·(1 ± iλ), of modulus {} ≥ 1 (K_i·h = {}, λ = {})",
+                    compact(modulus),
+                    compact(fy),
+                    g.sidestep
+                ),
+                &format!(
+                    "stable needs K_i·h·(1 + λ²) < 2: lower sidestep below {} or raise control_rate",
+                    compact((2.0 / fy - 1.0).max(0.0).sqrt())
+                ),
+            ));
+        }
+    }
+    let kp = controller.cyclic_pursuit;
+    if kp != 0.0 && robots > 1 {
+        let f0 = k * m * h;
+        let first = if law == Law::FormationOnly { 1 } else { 0 };
+        let rho = (first..robots)
+            .map(|j| {
+                let theta = std::f64::consts::TAU * j as f64 / robots as f64;
+                let re = 1.0 - f0 + h * kp * (theta.cos() - 1.0);
+                let im = h * kp * theta.sin();
+                re.hypot(im)
+            })
+            .fold(0.0, f64::max);
+        if rho >= 1.0 {
+            return Err(c.err(
+                &["controller", "cyclic_pursuit"],
+                format!(
+                    "the sampled controller with cyclic pursuit diverges: its slowest error mode is multiplied by {} ≥ 1 each control period (h = {h} s)",
+                    compact(rho)
+                ),
+                "raise control_rate or lower |cyclic_pursuit| or controller.gain",
+            ));
+        }
+    }
+    let mut warnings = Vec::new();
+    if f >= 1.0 {
+        warnings.push(format!(
+            "{}: {what}·h = {}{raised}: every error changes sign each control period (1 − {what}·h = {} ≤ 0), so R is not constant and γ decays in a zig-zag; use control_rate ≥ {} Hz for a monotone decay",
+            c.loc.locate(field),
+            compact(f),
+            compact(1.0 - f),
+            compact(k * raise * m)
+        ));
+    }
+    Ok(warnings)
+}
+
+/// A number in the shortest form that reads well: 6 significant digits,
+/// exponent notation outside [1e-4, 1e6).
+pub fn compact(x: f64) -> String {
+    if x != 0.0 && (x.abs() < 1e-4 || x.abs() >= 1e6) {
+        let s = format!("{x:.5e}");
+        let (mantissa, exponent) = s.split_once('e').unwrap_or((&s, "0"));
+        let mantissa = mantissa.trim_end_matches('0').trim_end_matches('.');
+        format!("{mantissa}e{exponent}")
+    } else {
+        let s = format!("{x:.6}");
+        let s = s.trim_end_matches('0').trim_end_matches('.');
+        if s == "-0" {
+            "0".into()
+        } else {
+            s.to_string()
+        }
+    }
 }

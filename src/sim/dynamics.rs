@@ -5,6 +5,7 @@
 
 use crate::contacts::ContactSource;
 use crate::record::RobotAttitude;
+use crate::theory::Saturation;
 use nalgebra::Vector3;
 
 /// When the loop observes metrics (γ, separations, speeds).
@@ -49,4 +50,6 @@ pub trait Dynamics {
     fn contact_source(&self) -> Option<&dyn ContactSource>;
     /// Robot i's attitude, for models that have one.
     fn attitude(&self, i: usize, command: Vector3<f64>) -> Option<RobotAttitude>;
+    /// How long actuators were at a limit, for models that have actuators.
+    fn saturation(&self) -> Option<Saturation>;
 }

@@ -13,6 +13,7 @@ use crate::agent::Agent;
 use crate::contacts::{surface_gap, ContactSource};
 use crate::geometry::pairs_within;
 use crate::record::RobotAttitude;
+use crate::theory::Saturation;
 use nalgebra::Vector3;
 use std::cell::RefCell;
 
@@ -84,6 +85,10 @@ impl Dynamics for Integrator {
     }
 
     fn attitude(&self, _: usize, _: Vector3<f64>) -> Option<RobotAttitude> {
+        None
+    }
+
+    fn saturation(&self) -> Option<Saturation> {
         None
     }
 }

@@ -6,6 +6,7 @@ use super::dynamics::{Dynamics, Observation, Step};
 use crate::contacts::ContactSource;
 use crate::physics::rigid_world::RigidWorld;
 use crate::record::RobotAttitude;
+use crate::theory::Saturation;
 use nalgebra::Vector3;
 
 impl Dynamics for RigidWorld {
@@ -44,6 +45,14 @@ impl Dynamics for RigidWorld {
             omega_b: a.omega_b,
             rotor_thrusts: a.rotor_thrusts,
             vel_cmd: command,
+        })
+    }
+
+    fn saturation(&self) -> Option<Saturation> {
+        let (rotor_fraction, tilt_fraction) = self.saturation_fractions();
+        Some(Saturation {
+            rotor_fraction,
+            tilt_fraction,
         })
     }
 }

@@ -10,10 +10,11 @@ use super::models;
 use super::outcome::Outcome;
 use crate::avoidance::strategy::{Avoidance, AvoidanceSummary, Strategy};
 use crate::contacts::{Contacts, EncounterCounter};
-use crate::control::enclosing::{Controller, Frames, Measurement};
+use crate::control::enclosing::{Controller, Measurement};
 use crate::metrics::tracker::{Instant, Metrics, Tracker};
 use crate::record::{Row, Trajectory};
 use crate::scenario::Scenario;
+use crate::theory::Saturation;
 use nalgebra::Vector3;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -34,9 +35,8 @@ pub struct RunResult {
     pub contacts: Option<Contacts>,
     /// Prediction and avoidance counters; `None` when nothing was predicted.
     pub avoidance: Option<AvoidanceSummary>,
-    /// Rate at which every relative error decays with equal gains (1/s):
-    /// K (law 6), K(N−1) (law 23).
-    pub relative_rate: f64,
+    /// How long actuators were at a limit (Rigid).
+    pub saturation: Option<Saturation>,
     pub trajectory: Trajectory,
 }
 
@@ -83,8 +83,8 @@ pub fn run(scenario: &Scenario) -> RunResult {
         rng: ChaCha8Rng::seed_from_u64(seed),
     });
     // The controller's R at a tick is the metrics' R too when it was solved
-    // from the true positions in the common frame.
-    let tick_rotation_is_truth = noise.is_none() && scenario.controller.frames == Frames::Global;
+    // from the true positions (no sensing noise).
+    let tick_rotation_is_truth = noise.is_none();
 
     let mut trajectory = Trajectory::default();
     let mut pos = vec![Vector3::zeros(); n];
@@ -161,6 +161,7 @@ pub fn run(scenario: &Scenario) -> RunResult {
             });
             if k % scenario.record_stride == 0 || last {
                 tracker.sample_for_fit(t, gamma);
+                tracker.observe_row(t, &pos);
                 let attitude = scenario
                     .record_attitude
                     .then(|| (0..n).filter_map(|i| dynamics.attitude(i, cmds[i])).collect());
@@ -204,15 +205,16 @@ pub fn run(scenario: &Scenario) -> RunResult {
         }
     }
 
+    let ended_finite = !matches!(outcome, Outcome::NonFinite { .. });
     RunResult {
         outcome,
         dynamics: dynamics.label(),
         steps: k,
         simulated_time: trajectory.rows.last().map_or(0.0, |r| r.t),
-        metrics: tracker.finish(),
+        metrics: tracker.finish(ended_finite),
         contacts: encounters.map(EncounterCounter::into_log),
         avoidance: avoidance.map(Avoidance::into_summary),
-        relative_rate: ctl.relative_rate(),
+        saturation: dynamics.saturation(),
         trajectory,
     }
 }

@@ -65,6 +65,10 @@ pub struct VehicleState {
     pub heading_w: Vector3<f64>,
     /// Last desired body z (unit, world), for diagnostics.
     pub thrust_axis_cmd: Vector3<f64>,
+    /// The last step capped the requested tilt at max_tilt.
+    pub tilt_limited: bool,
+    /// The last step clamped a rotor command to its thrust range.
+    pub rotor_saturated: bool,
 }
 
 impl VehicleState {
@@ -80,6 +84,8 @@ impl VehicleState {
             yaw_hold: yaw_of(rot_wb),
             heading_w: heading(yaw_of(rot_wb)),
             thrust_axis_cmd: Vector3::z(),
+            tilt_limited: false,
+            rotor_saturated: false,
         }
     }
 }
@@ -129,27 +135,29 @@ pub fn yaw_of(rot_wb: &UnitQuaternion<f64>) -> f64 {
 /// gravity and drag compensation, vertical floor, then tilt limit by
 /// shrinking the horizontal part (altitude first).
 pub fn desired_accel(params: &VehicleParams, vel_w: &Vector3<f64>, vel_cmd_w: &Vector3<f64>) -> Vector3<f64> {
-    accel_with(params, params.max_tilt.tan(), vel_w, vel_cmd_w)
+    accel_with(params, params.max_tilt.tan(), vel_w, vel_cmd_w).0
 }
 
+/// The desired acceleration, and whether the tilt limit capped it.
 fn accel_with(
     params: &VehicleParams,
     tan_max_tilt: f64,
     vel_w: &Vector3<f64>,
     vel_cmd_w: &Vector3<f64>,
-) -> Vector3<f64> {
+) -> (Vector3<f64>, bool) {
     let mut a = params.velocity_gain * (vel_cmd_w - vel_w)
         + Vector3::new(0.0, 0.0, GRAVITY)
         + (params.drag_coefficient / params.mass) * vel_w;
     a.z = a.z.max(MIN_VERTICAL_ACCEL_FRACTION * GRAVITY);
     let horiz = (a.x * a.x + a.y * a.y).sqrt();
     let horiz_max = a.z * tan_max_tilt;
-    if horiz > horiz_max {
+    let limited = horiz > horiz_max;
+    if limited {
         let s = horiz_max / horiz;
         a.x *= s;
         a.y *= s;
     }
-    a
+    (a, limited)
 }
 
 /// Attitude whose body z is `z_des` (unit) and whose heading is `yaw`
@@ -211,7 +219,8 @@ pub fn wrench_with(
     body: &BodyState,
     vel_cmd_w: Vector3<f64>,
 ) -> Wrench {
-    let a = accel_with(params, k.tan_max_tilt, &body.vel_w, &vel_cmd_w);
+    let (a, tilt_limited) = accel_with(params, k.tan_max_tilt, &body.vel_w, &vel_cmd_w);
+    state.tilt_limited = tilt_limited;
     let z_des = a.normalize();
     state.thrust_axis_cmd = z_des;
     // One rotation matrix serves every frame change below.
@@ -232,12 +241,15 @@ pub fn wrench_with(
     let raw = k.mixer.mix(thrust, torque_b);
     let decay = k.rotor_decay;
     let rotors = &mut state.rotors;
+    let mut saturated = false;
     for ((raw_i, cmd_i), act_i) in raw.iter().zip(&mut rotors.commanded).zip(&mut rotors.actual) {
         let cmd = raw_i.clamp(params.rotor_thrust_min, params.rotor_thrust_max);
+        saturated |= cmd != *raw_i;
         *cmd_i = cmd;
         // Exact zero-order-hold solution of ḟ = (cmd − f)/τ over dt.
         *act_i = cmd + (*act_i - cmd) * decay;
     }
+    state.rotor_saturated = saturated;
     let (t_act, tau_act_b) = k.mixer.wrench_of(&state.rotors.actual);
     Wrench {
         force_w: z_b * t_act - params.drag_coefficient * body.vel_w,

@@ -81,8 +81,9 @@ fn issue_4_jobs_1_and_jobs_2_give_identical_results() {
     };
     assert!(coll("none") > 0 && coll("gm_sidestep") == 0);
     // The `touched` column (sampled centres within r_i + r_j + 1 mm) is a
-    // cross-check of the one contact criterion, not a second definition:
-    // it never flags a trial that counted no contact.
+    // cross-check of the one contact criterion, not a second definition: in
+    // this suite every touch was a counted contact. (It may differ on a
+    // near miss 0–1 mm apart, which is not a contact.)
     assert!(r1.iter().any(|r| r.touched), "the check must see touches");
     for r in &r1 {
         assert!(

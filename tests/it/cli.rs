@@ -73,7 +73,7 @@ fn a_failed_expectation_exits_1_with_the_reason() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(
         err.contains(
-            "error: expectation `converged_by` failed: converge (γ < 1e-6 γ₀) by 7 s: did not converge in 2 s"
+            "error: expectation `converged_by` failed: settle (γ < 1e-6 γ₀ from then to the end) by 7 s: did not settle in 2 s"
         ),
         "{err}"
     );
@@ -112,26 +112,55 @@ fn bad_input_exits_2_with_file_line_col() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("--duration must be a finite number > 0 s"));
 }
 
-/// A gain far beyond the sampled controller's stability limit (K h > 2)
-/// blows up: the run stops with exit 1 and a clear message, and the files
-/// it writes hold only finite numbers.
+/// A gain far beyond the sampled controller's stability limit (K h ≥ 2)
+/// can only diverge: the world is rejected at load, at its `control_rate`,
+/// with the factor and the rates and gains that would work.
 #[test]
-fn a_diverging_run_exits_1_and_writes_no_nan() {
+fn a_sampled_gain_beyond_the_stability_limit_is_rejected_at_load() {
     let dir = tempfile::tempdir().unwrap();
     let world = dir.path().join("unstable.ron");
     std::fs::write(
         &world,
-        "(name: \"unstable\", duration: 30.0, dt: 0.01, control_rate: 10.0, controller: (gain: 1e6),
+        "(name: \"unstable\", duration: 30.0, dt: 0.01,\n  control_rate: 10.0, controller: (gain: 25.0),
           formation: Tetrahedron(radius: 1.0), target: Static((0.0, 0.0, 0.0)),
           robots: Positions([(1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0), (1.0, 1.0, 1.0)]))",
     )
     .unwrap();
     let out = dir.path().join("out");
+    for args in [
+        vec![world.to_str().unwrap(), "--out", out.to_str().unwrap()],
+        vec!["check", world.to_str().unwrap()],
+    ] {
+        let o = dronesim(&args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            err.contains("unstable.ron:2:3: the sampled controller diverges: K·h = 2.5 ≥ 2")
+                && err.contains("multiplied by 1 − K·h = -1.5 each control period")
+                && err.contains("help: use control_rate > 12.5 Hz (≥ 25 Hz for errors that do not alternate in sign), or controller.gain < 20 1/s"),
+            "{err}"
+        );
+    }
+    assert!(!out.exists(), "nothing is written for a rejected world");
+    // 1 ≤ K h < 2 loads, with a located warning in stderr and summary.json.
+    std::fs::write(
+        &world,
+        std::fs::read_to_string(&world)
+            .unwrap()
+            .replace("gain: 25.0", "gain: 15.0")
+            .replace("duration: 30.0", "duration: 1.0"),
+    )
+    .unwrap();
     let o = dronesim(&[world.to_str().unwrap(), "--out", out.to_str().unwrap()]);
-    assert_eq!(o.status.code(), Some(1));
-    assert!(String::from_utf8_lossy(&o.stderr).contains("became non-finite"));
-    let csv = std::fs::read_to_string(out.join("trajectory.csv")).unwrap();
-    assert!(!csv.contains("NaN") && !csv.contains("inf"));
-    let summary = std::fs::read_to_string(out.join("summary.json")).unwrap();
-    assert!(summary.contains("\"non_finite\""));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("warning: ") && err.contains("unstable.ron:2:3: K·h = 1.5: every error changes sign"),
+        "{err}"
+    );
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert!(
+        summary["warnings"][0].as_str().unwrap().contains("K·h = 1.5"),
+        "{summary}"
+    );
 }

@@ -10,4 +10,5 @@ mod inputs;
 mod paper;
 mod rigid;
 mod sanity;
+mod theory;
 mod worlds;

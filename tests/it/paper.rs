@@ -57,7 +57,7 @@ fn rotation_is_constant_and_gamma_decays_at_twice_the_gain() {
         }
         let fitted = r.summary.fitted_gamma_rate.unwrap();
         assert_relative_eq!(fitted, 2.0 * gain, max_relative = 1e-6);
-        assert_eq!(r.summary.theoretical_gamma_rate, 2.0 * gain);
+        assert_eq!(r.summary.theoretical_gamma_rate, Some(2.0 * gain));
         // γ < 1e-6 γ₀ first at ln(1e6)/(2K), to the step.
         let t_conv = r.summary.time_to_converge.unwrap();
         assert!((t_conv - 1e6f64.ln() / (2.0 * gain)).abs() <= s.dt + 1e-12);

@@ -1,0 +1,174 @@
+//! Issue 10: numbers that never lie. Convergence means settled, a diverging
+//! run is never converged, and every rate in the summary comes with the
+//! model it belongs to — checked against each model's prediction.
+
+use crate::common::*;
+
+fn gamma_ratio_rows(r: &dronesim::report::summary::RunReport) -> Vec<(f64, f64)> {
+    let g0 = r.trajectory.rows[0].gamma;
+    r.trajectory.rows.iter().map(|row| (row.t, row.gamma / g0)).collect()
+}
+
+/// K·h = 2.5 (validation rejects it; built here by hand to see the run):
+/// every error grows by 1.5 per period while R flips, and γ dips below the
+/// threshold on the way. A first crossing would call it converged; the
+/// settled definition does not, and `converged_by` fails.
+#[test]
+fn a_dip_below_the_threshold_of_a_diverging_run_is_not_convergence() {
+    let mut s = world("octahedron.ron");
+    s.control_stride = Some(100); // h = 0.1 s
+    s.controller.gain = 25.0;
+    s.duration = 3.0;
+    s.expect.converged_by = Some(3.0);
+    let r = simulate(&s);
+    let rows = gamma_ratio_rows(&r);
+    assert!(
+        rows.iter().any(|(_, g)| *g < 1e-6),
+        "the run must dip below 1e-6 γ₀ to test this"
+    );
+    assert!(rows.last().unwrap().1 > 1.0, "and then grow");
+    assert_eq!(r.summary.time_to_converge, None);
+    assert_eq!(r.summary.gamma_max_after_converge, None);
+    let v = r
+        .summary
+        .expectations
+        .iter()
+        .find(|v| v.name == "converged_by")
+        .unwrap();
+    assert!(!v.passed && v.detail.contains("did not settle"), "{v:?}");
+}
+
+/// A run that ends non-finite is never converged, whatever γ did before.
+#[test]
+fn a_non_finite_run_is_never_converged() {
+    let mut s = world("octahedron.ron");
+    s.control_stride = Some(100);
+    s.controller.gain = 1e6;
+    s.duration = 30.0;
+    let r = simulate(&s);
+    assert_eq!(r.summary.outcome, "non_finite");
+    assert_eq!(r.summary.time_to_converge, None);
+    let json = serde_json::to_string(&r.summary).unwrap();
+    assert!(!json.contains("NaN") && !json.contains("inf"), "{json}");
+}
+
+fn rel(a: f64, b: f64) -> f64 {
+    (a - b).abs() / b.abs()
+}
+
+/// Integrator: the fitted rate is the model's, to round-off, for
+/// continuous control (2K, 2K(N−1)) and for a zero-order hold
+/// (−2 ln|1 − Kh|/h, here with K h = 0.25 and = 1.5, alternating).
+#[test]
+fn integrator_rates_match_their_models_exactly() {
+    for (name, rate) in [("octahedron.ron", 2.0), ("line.ron", 2.0), ("formation_only.ron", 5.0)] {
+        let r = simulate(&world(name));
+        let th = &r.summary.theory;
+        assert!(th.model.as_deref().unwrap().contains("continuous"), "{name}");
+        assert_eq!(r.summary.theoretical_gamma_rate, Some(rate), "{name}");
+        assert!(rel(r.summary.fitted_gamma_rate.unwrap(), rate) < 1e-6, "{name}");
+        // Prop. 1 and (21): R constant, no pair ever farther than it started or should end.
+        assert!(
+            r.summary.rotation_drift_deg < 1e-6,
+            "{name}: {}",
+            r.summary.rotation_drift_deg
+        );
+        assert!(r.summary.inequality_21.max_violation.unwrap() < 1e-9, "{name}");
+    }
+    // Rows every 10 ms inside each 50 ms period: with K h = 0.25 the errors
+    // shrink linearly between updates and the row fit matches to 1e-6; with
+    // K h = 1.5 they pass through zero mid-period (γ dips between the
+    // updates) and the row fit reads 0.06 % high (measured), so 0.5 % there.
+    for (gain, rate_hz, tol) in [(5.0, 20.0, 1e-6), (30.0, 20.0, 5e-3)] {
+        let mut s = world("octahedron.ron");
+        s.control_stride = Some((1.0 / rate_hz / s.dt).round() as usize);
+        s.controller.gain = gain;
+        s.duration = 4.0;
+        let h = 1.0 / rate_hz;
+        let want = -2.0 * (1.0 - gain * h).abs().ln() / h;
+        let r = simulate(&s);
+        assert!(r.summary.theory.model.as_deref().unwrap().contains("zero-order hold"));
+        assert!(rel(r.summary.theoretical_gamma_rate.unwrap(), want) < 1e-12);
+        let fitted = r.summary.fitted_gamma_rate.unwrap();
+        assert!(
+            rel(fitted, want) < tol,
+            "K h = {}: fitted {fitted}, model {want}",
+            gain * h
+        );
+    }
+}
+
+/// Rigid: the fitted rate against the linearised loop (velocity loop plus
+/// the attitude loop as a lag), fitted over the same window. Measured:
+/// octahedron +4.4 %, line +4.2 %, formation_only (law 23, underdamped)
+/// −1.0 % (fitted vs model); the tolerance, 6 %, covers what the model neglects (rotor lag,
+/// the 10 ms control period, R turning by 12–15° in the transient, 0.4–4 %
+/// of steps at a rotor limit). The integrator's 2K would be off by 35–55 %.
+#[test]
+fn rigid_rates_match_the_linearised_loop() {
+    for name in ["octahedron_rigid.ron", "line_rigid.ron", "formation_only_rigid.ron"] {
+        let r = simulate(&world(name));
+        let th = &r.summary.theory;
+        assert!(th.model.as_deref().unwrap().starts_with("rigid, linearised"), "{name}");
+        let fitted = r.summary.fitted_gamma_rate.unwrap();
+        let model = th.gamma_rate_over_fit_window.unwrap();
+        eprintln!(
+            "{name}: fitted {fitted:.4}, model over the window {model:.4} ({:+.1} %)",
+            100.0 * (fitted / model - 1.0)
+        );
+        assert!(rel(fitted, model) < 0.06, "{name}: fitted {fitted}, model {model}");
+        let sat = th.saturation.unwrap();
+        assert!((0.0..=1.0).contains(&sat.rotor_fraction) && (0.0..=1.0).contains(&sat.tilt_fraction));
+        assert!(r.summary.rotation_drift_deg > 1.0, "{name}: rigid transients turn R");
+    }
+    // Law (23) on a Crazyflie is underdamped (ζ = 0.63) and its overshoot
+    // breaks (21) by tens of centimetres (measured 0.178 m).
+    let r = simulate(&world("formation_only_rigid.ron"));
+    assert!((r.summary.theory.damping_ratio.unwrap() - 0.5 * (4.0f64 / 2.5).sqrt()).abs() < 1e-12);
+    assert!(r.summary.inequality_21.max_violation.unwrap() > 0.1);
+}
+
+/// Moving target without feed-forward: the predicted floor γ_ss(t) =
+/// 2M‖e_ss(t)‖², averaged over the last third of the run, against the
+/// measured mean there. Measured: integrator +0.05 %, rigid +0.19 %; the
+/// tolerance, 1 %, covers the neglected transient and, for rigid, the
+/// model's lags. With feed-forward the static-target rate comes back.
+#[test]
+fn a_moving_target_leaves_the_predicted_floor() {
+    for name in ["cube_moving.ron", "cube_moving_rigid.ron"] {
+        let r = simulate(&world(name));
+        let th = &r.summary.theory;
+        assert_eq!(r.summary.theoretical_gamma_rate, None, "{name}: a floor, not a rate");
+        assert!(th.reason.as_deref().unwrap().contains("floor"));
+        let predicted = th.gamma_floor_mean_last_third.unwrap();
+        let measured = r.summary.gamma_mean_last_third.unwrap();
+        eprintln!("{name}: floor predicted {predicted:.6e}, measured {measured:.6e}");
+        assert!(
+            rel(measured, predicted) < 0.01,
+            "{name}: measured {measured}, predicted {predicted}"
+        );
+    }
+    let mut s = world("cube_moving.ron");
+    s.controller.target_feedforward = true;
+    s.duration = 5.0;
+    let r = simulate(&s);
+    assert_eq!(r.summary.theoretical_gamma_rate, Some(4.0));
+    assert!(rel(r.summary.fitted_gamma_rate.unwrap(), 4.0) < 1e-6);
+}
+
+/// No model, no number: null with the reason.
+#[test]
+fn without_a_model_the_rate_is_null_with_a_reason() {
+    let r = simulate(&world("cyclic_pursuit.ron"));
+    assert_eq!(r.summary.theoretical_gamma_rate, None);
+    assert!(r.summary.theory.model.is_none());
+    assert!(r.summary.theory.reason.as_deref().unwrap().contains("cyclic pursuit"));
+    let s = scenario(
+        "(name: \"gm\", duration: 2.0, control_rate: 100.0, robot_radius: 0.05, avoidance: GainModulation(),
+          formation: Octahedron(radius: 1.0), target: Static((0.0, 0.0, 0.0)),
+          robots: Random(count: 6, seed: 3, center: (0.0, 0.0, 0.0), half_extent: (2.0, 2.0, 2.0)))",
+    );
+    let r = simulate(&s);
+    assert_eq!(r.summary.theoretical_gamma_rate, None);
+    assert!(r.summary.theory.reason.as_deref().unwrap().contains("avoidance"));
+}
