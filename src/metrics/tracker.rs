@@ -102,8 +102,13 @@ pub struct Inequality21 {
     pub note: String,
 }
 
-/// Robots above which (21) is not evaluated: it is O(N²) per recorded row.
+/// Robots above which (21) is not evaluated (it keeps one bound per pair).
 pub const MAX_ROBOTS_FOR_21: usize = 512;
+
+/// Pair checks of (21) per recorded row, on average: up to 64 robots
+/// (2,016 pairs) every row is checked; larger swarms every k-th row, so the
+/// check never costs more than 64 robots' worth per row.
+pub const PAIRS_PER_ROW_FOR_21: usize = 2016;
 
 /// What the tracker sees at one instant.
 #[derive(Debug, Clone, Copy)]
@@ -131,6 +136,9 @@ pub struct Tracker {
     rotation0: Option<RotationSummary>,
     r0: Option<nalgebra::Matrix3<f64>>,
     drift_rad: f64,
+    /// The desired layout's direction when it is collinear: only R applied
+    /// to it is unique (Remark 1), so the drift is measured on it.
+    layout_axis: Option<Vector3<f64>>,
     bound21: Option<Bound21>,
     comm: Option<CommTracker>,
     order: Vec<usize>,
@@ -141,6 +149,9 @@ struct Bound21 {
     offsets: Vec<Vector3<f64>>,
     bound: Vec<f64>,
     worst: (f64, Option<(usize, usize)>, Option<f64>),
+    /// Check every this many recorded rows.
+    row_stride: usize,
+    rows: usize,
 }
 
 struct CommTracker {
@@ -154,8 +165,9 @@ struct CommTracker {
 }
 
 impl Tracker {
-    /// `offsets` are the desired c_i (for the connectivity graph).
-    pub fn new(offsets: &[Vector3<f64>], comm_radius: Option<f64>) -> Self {
+    /// `offsets` are the desired c_i (for the connectivity graph and (21));
+    /// `with_target`: the target is an agent of the layout (law (6)).
+    pub fn new(offsets: &[Vector3<f64>], with_target: bool, comm_radius: Option<f64>) -> Self {
         let comm = comm_radius.map(|radius| {
             let n = offsets.len();
             let mut desired = Vec::new();
@@ -187,10 +199,15 @@ impl Tracker {
             rotation0: None,
             r0: None,
             drift_rad: 0.0,
+            layout_axis: collinear_axis(offsets, with_target),
             bound21: (offsets.len() <= MAX_ROBOTS_FOR_21).then(|| Bound21 {
                 offsets: offsets.to_vec(),
                 bound: Vec::new(),
                 worst: (0.0, None, None),
+                row_stride: (offsets.len() * offsets.len().saturating_sub(1) / 2)
+                    .div_ceil(PAIRS_PER_ROW_FOR_21)
+                    .max(1),
+                rows: 0,
             }),
             comm,
             order: Vec::new(),
@@ -211,10 +228,18 @@ impl Tracker {
         if self.rotation0.is_none() {
             self.rotation0 = Some(RotationSummary::from_kabsch(rotation));
         }
-        // ‖R − R₀‖_F = 2√2 sin(θ/2): accurate for small angles, unlike acos.
         let r0 = *self.r0.get_or_insert(rotation.rotation);
-        let chord = (rotation.rotation - r0).norm() / (2.0 * std::f64::consts::SQRT_2);
-        self.drift_rad = self.drift_rad.max(2.0 * chord.min(1.0).asin());
+        let angle = match self.layout_axis {
+            // ‖R − R₀‖_F = 2√2 sin(θ/2): accurate for small angles, unlike acos.
+            None => {
+                2.0 * ((rotation.rotation - r0).norm() / (2.0 * std::f64::consts::SQRT_2))
+                    .min(1.0)
+                    .asin()
+            }
+            // Between the two images of a unit axis: ‖a − b‖ = 2 sin(θ/2).
+            Some(d) => 2.0 * ((rotation.rotation * d - r0 * d).norm() / 2.0).min(1.0).asin(),
+        };
+        self.drift_rad = self.drift_rad.max(angle);
         self.gamma_last = gamma;
         self.convergence.observe(t, gamma);
         if let Some(p) = target {
@@ -244,8 +269,12 @@ impl Tracker {
     /// At a recorded row: checks inequality (21) for every robot pair.
     pub fn observe_row(&mut self, t: f64, robots: &[Vector3<f64>]) {
         let Some(b) = &mut self.bound21 else { return };
-        let n = robots.len();
+        b.rows += 1;
         let first = b.bound.is_empty();
+        if !first && (b.rows - 1) % b.row_stride != 0 {
+            return;
+        }
+        let n = robots.len();
         let mut k = 0;
         for i in 0..n {
             for j in i + 1..n {
@@ -277,7 +306,14 @@ impl Tracker {
                 max_violation: Some(b.worst.0),
                 worst_pair: b.worst.1,
                 worst_time: b.worst.2,
-                note: "checked at every recorded row against t = 0".into(),
+                note: if b.row_stride == 1 {
+                    "checked at every recorded row against t = 0".into()
+                } else {
+                    format!(
+                        "checked at every {}th recorded row against t = 0 (O(N²) per check)",
+                        b.row_stride
+                    )
+                },
             },
             None => Inequality21 {
                 max_violation: None,
@@ -318,6 +354,24 @@ impl Tracker {
             }),
         }
     }
+}
+
+/// The unit direction of a collinear layout (offsets, plus the target at
+/// the origin when it is an agent); `None` when the layout spans a plane.
+fn collinear_axis(offsets: &[Vector3<f64>], with_target: bool) -> Option<Vector3<f64>> {
+    let mut pts = offsets.to_vec();
+    if with_target {
+        pts.push(Vector3::zeros());
+    }
+    let mean = pts.iter().sum::<Vector3<f64>>() / pts.len().max(1) as f64;
+    let cov = pts.iter().fold(nalgebra::Matrix3::zeros(), |c, p| {
+        c + (p - mean) * (p - mean).transpose()
+    });
+    let eig = nalgebra::SymmetricEigen::new(cov);
+    let mut order = [0, 1, 2];
+    order.sort_by(|&a, &b| eig.eigenvalues[b].total_cmp(&eig.eigenvalues[a]));
+    let (l1, l2) = (eig.eigenvalues[order[0]], eig.eigenvalues[order[1]]);
+    (l1 > 0.0 && l2 <= 1e-12 * l1).then(|| eig.eigenvectors.column(order[0]).normalize())
 }
 
 /// Least-squares slope of (t, ln γ), negated; `None` with < 2 samples.

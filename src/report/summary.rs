@@ -59,7 +59,9 @@ pub struct Summary {
     /// The rows `fitted_gamma_rate` was fitted over.
     pub fit_window: Option<FitWindow>,
     /// Largest angle between R(t) and R(0) (degrees); Prop. 1: 0 for the
-    /// single integrator with equal gains and a static target.
+    /// single integrator with equal gains and a static target. For a
+    /// collinear layout, of R applied to the line's direction (the rest of
+    /// R is not unique there, Remark 1).
     pub rotation_drift_deg: f64,
     /// The worst violation of inequality (21) over all robot pairs.
     pub inequality_21: Inequality21,

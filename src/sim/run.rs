@@ -77,7 +77,7 @@ pub fn run(scenario: &Scenario) -> RunResult {
         .robot_radius
         .filter(|_| predict)
         .map(|r| Avoidance::new(scenario.avoidance, n, ctl.params().gain, r, scenario.target_radius));
-    let mut tracker = Tracker::new(&scenario.offsets, scenario.comm_radius);
+    let mut tracker = Tracker::new(&scenario.offsets, scenario.target.exists(), scenario.comm_radius);
     let mut noise = scenario.sensing_noise.map(|(std, seed)| SensorNoise {
         dist: Normal::new(0.0, std).expect("validated: std is finite and ≥ 0"),
         rng: ChaCha8Rng::seed_from_u64(seed),

@@ -198,6 +198,13 @@ fn a_suite_rejects_what_a_world_rejects_with_the_same_message() {
             "more than dronesim runs in one world",
             ("Integrator(robot_radius", "duration:"),
         ),
+        (
+            // A family gain beyond the sampled controller's limit: K h = 3.
+            ("(name: \"box\", formation:", "(name: \"box\", gain: 150.0, formation:"),
+            "(name: \"w\", duration: 4.0, dt: 0.02, control_rate: 50.0, record: (every: 0.02), controller: (gain: 150.0), formation: Tetrahedron(radius: 1.0), target: Static((0.0, 0.0, 0.0)), robots: Random(count: 4, seed: 1, center: (0.0, 0.0, 0.0), half_extent: (1.0, 1.0, 1.0)))".to_string(),
+            "the sampled controller diverges",
+            ("Integrator(robot_radius", "control_rate:"),
+        ),
     ];
     for ((old, new), world, fragment, (line_of, key)) in cases {
         assert!(src.contains(old), "{old}");

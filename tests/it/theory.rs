@@ -103,7 +103,7 @@ fn integrator_rates_match_their_models_exactly() {
 /// octahedron +4.4 %, line +4.2 %, formation_only (law 23, underdamped)
 /// −1.0 % (fitted vs model); the tolerance, 6 %, covers what the model neglects (rotor lag,
 /// the 10 ms control period, R turning by 12–15° in the transient, 0.4–4 %
-/// of steps at a rotor limit). The integrator's 2K would be off by 35–55 %.
+/// of steps at a rotor limit). The integrator's 2K would be off by 15–56 %.
 #[test]
 fn rigid_rates_match_the_linearised_loop() {
     for name in ["octahedron_rigid.ron", "line_rigid.ron", "formation_only_rigid.ron"] {
@@ -119,7 +119,14 @@ fn rigid_rates_match_the_linearised_loop() {
         assert!(rel(fitted, model) < 0.06, "{name}: fitted {fitted}, model {model}");
         let sat = th.saturation.unwrap();
         assert!((0.0..=1.0).contains(&sat.rotor_fraction) && (0.0..=1.0).contains(&sat.tilt_fraction));
-        assert!(r.summary.rotation_drift_deg > 1.0, "{name}: rigid transients turn R");
+        // Rigid transients turn R (measured 12° and 15°); a collinear layout's
+        // direction R c, the only unique part of R there, barely (0.05°).
+        let drift = r.summary.rotation_drift_deg;
+        if name.starts_with("line") {
+            assert!(drift < 0.5, "{name}: {drift}");
+        } else {
+            assert!(drift > 5.0, "{name}: {drift}");
+        }
     }
     // Law (23) on a Crazyflie is underdamped (ζ = 0.63) and its overshoot
     // breaks (21) by tens of centimetres (measured 0.178 m).
