@@ -194,6 +194,7 @@ fn cell_world(fam: &FamilyFile, robots: usize, dynm: &DynamicsEntryFile, strat: 
         robot_radius,
         avoidance: strat.avoidance,
         count_predictions: true,
+        golden: GoldenFile::default(),
     }
 }
 
@@ -357,7 +358,7 @@ impl Suite {
             dynamics,
             strategies,
             cells,
-            source_hash: fnv1a(source.as_bytes()),
+            source_hash: crate::fingerprint::fnv1a(source.as_bytes()),
         })
     }
 
@@ -421,11 +422,4 @@ impl Suite {
             },
         }
     }
-}
-
-/// FNV-1a, 64 bit.
-pub fn fnv1a(bytes: &[u8]) -> u64 {
-    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, b| {
-        (h ^ u64::from(*b)).wrapping_mul(0x0000_0100_0000_01b3)
-    })
 }

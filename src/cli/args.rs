@@ -43,6 +43,53 @@ pub enum Command {
     Check { world: PathBuf },
     /// Run a collision-avoidance benchmark suite (or merge shard outputs).
     Bench(BenchArgs),
+    /// Physics regression: record references, or check runs against them.
+    #[command(subcommand)]
+    Golden(GoldenCommand),
+}
+
+#[derive(Debug, Subcommand)]
+pub enum GoldenCommand {
+    /// Run each world and write its reference (trajectory, summary,
+    /// manifest) into --dir.
+    Bless {
+        /// World files, or directories (every *.ron in them).
+        #[arg(required = true)]
+        worlds: Vec<PathBuf>,
+        /// Golden directory.
+        #[arg(long)]
+        dir: PathBuf,
+        /// Worlds run in parallel [default: available cores].
+        #[arg(long)]
+        jobs: Option<usize>,
+    },
+    /// Run each world and compare it with its reference in --dir: exit 0
+    /// when all match, 1 when any differ, 2 when one cannot be checked.
+    Check {
+        /// World files, or directories (every *.ron in them).
+        #[arg(required = true)]
+        worlds: Vec<PathBuf>,
+        /// Golden directory.
+        #[arg(long)]
+        dir: PathBuf,
+        /// Write a JUnit XML report here.
+        #[arg(long)]
+        junit: Option<PathBuf>,
+        /// Worlds run in parallel [default: available cores].
+        #[arg(long)]
+        jobs: Option<usize>,
+        /// Override every world's tolerance (positions in m, γ and summary
+        /// numbers relative) [default: the world's golden.tolerance, else
+        /// 1e-9 Integrator, 1e-6 Rigid].
+        #[arg(long)]
+        tolerance: Option<f64>,
+        /// Bit identity (same binary, same machine).
+        #[arg(long, conflicts_with = "tolerance")]
+        exact: bool,
+        /// Print only failures.
+        #[arg(long, short)]
+        quiet: bool,
+    },
 }
 
 #[derive(Debug, clap::Args)]

@@ -1,7 +1,7 @@
 //! What each command does: load, run, write, print. Returns an [`Error`]
 //! whose code is the exit status; `main` prints it.
 
-use super::args::{BenchArgs, BenchCommand, Cli, Command, RecordExtra, RunArgs};
+use super::args::{BenchArgs, BenchCommand, Cli, Command, GoldenCommand, RecordExtra, RunArgs};
 use crate::bench::report::Meta;
 use crate::bench::runner::{format_report, merge, run_suite, write_outputs, BenchOptions};
 use crate::bench::suite::Suite;
@@ -16,6 +16,7 @@ pub fn run(cli: Cli) -> Result<(), Error> {
     match cli.command {
         Some(Command::Check { world }) => check(&world),
         Some(Command::Bench(args)) => bench(args),
+        Some(Command::Golden(cmd)) => golden(cmd),
         None => run_world(cli.run),
     }
 }
@@ -125,4 +126,91 @@ fn finish(dir: &Path, meta: Meta, rows: &[TrialRow], quiet: bool) -> Result<(), 
         }
     }
     Ok(())
+}
+
+fn jobs_or_cores(jobs: Option<usize>) -> Result<usize, Error> {
+    match jobs {
+        Some(0) => Err(InputError::new("--jobs must be ≥ 1").into()),
+        Some(j) => Ok(j),
+        None => Ok(std::thread::available_parallelism().map_or(1, |n| n.get())),
+    }
+}
+
+fn golden(cmd: GoldenCommand) -> Result<(), Error> {
+    use crate::golden::{junit, store};
+    match cmd {
+        GoldenCommand::Bless { worlds, dir, jobs } => {
+            let worlds = store::expand(&worlds)?;
+            let opts = store::Options {
+                tolerance: None,
+                exact: false,
+                jobs: jobs_or_cores(jobs)?,
+            };
+            for p in store::bless(&worlds, &dir, &opts)? {
+                println!("  wrote {}", p.display());
+            }
+            Ok(())
+        }
+        GoldenCommand::Check {
+            worlds,
+            dir,
+            junit: junit_path,
+            jobs,
+            tolerance,
+            exact,
+            quiet,
+        } => {
+            if let Some(t) = tolerance {
+                if !(t.is_finite() && t >= 0.0) {
+                    return Err(InputError::new(format!("--tolerance must be a finite number ≥ 0, got {t}")).into());
+                }
+            }
+            let worlds = store::expand(&worlds)?;
+            let opts = store::Options {
+                tolerance,
+                exact,
+                jobs: jobs_or_cores(jobs)?,
+            };
+            let results = store::check(&worlds, &dir, &opts)?;
+            let (mut failed, mut errors) = (Vec::new(), Vec::new());
+            for r in &results {
+                match &r.verdict {
+                    store::Verdict::Pass if !quiet => println!("ok    {} ({:.2} s)", r.name, r.seconds),
+                    store::Verdict::Pass => {}
+                    store::Verdict::Fail(m) => {
+                        println!("FAIL  {}: {m}", r.name);
+                        failed.push(format!("golden `{}` differs: {m}", r.name));
+                    }
+                    store::Verdict::Error(m) => {
+                        println!("ERROR {}: {m}", r.name);
+                        errors.push(format!("golden `{}` cannot be checked: {m}", r.name));
+                    }
+                }
+            }
+            if let Some(p) = junit_path {
+                let xml = junit::report("dronesim golden", &results);
+                files::write_atomic(&p, xml.as_bytes()).map_err(|source| Error::Output { dir: p.clone(), source })?;
+                if !quiet {
+                    println!("  wrote {}", p.display());
+                }
+            }
+            if !quiet {
+                println!(
+                    "{} of {} worlds match their references",
+                    results.len() - failed.len() - errors.len(),
+                    results.len()
+                );
+            }
+            if !errors.is_empty() {
+                return Err(InputError::new(errors.join("\n"))
+                    .hint("bless the missing references, or fix the world files")
+                    .into());
+            }
+            if failed.is_empty() {
+                Ok(())
+            } else {
+                Err(Error::RunFailed(failed))
+            }
+        }
+    }
 }

@@ -56,6 +56,19 @@ pub struct WorldFile {
     /// a pair sweep per update; on whenever a strategy is set).
     #[serde(default)]
     pub count_predictions: bool,
+    /// How `dronesim golden check` compares this world with its reference.
+    #[serde(default)]
+    pub golden: GoldenFile,
+}
+
+/// `golden: (tolerance: 1e-6)`.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GoldenFile {
+    /// Positions absolute (m), γ and summary numbers relative; default by
+    /// dynamics (Integrator 1e-9, Rigid 1e-6).
+    #[serde(default)]
+    pub tolerance: Option<f64>,
 }
 
 /// `avoidance:` — see `avoidance::strategy` for what each strategy does.

@@ -90,6 +90,8 @@ pub struct Scenario {
     /// alternate in sign), each located; printed at load and kept in
     /// `summary.json`.
     pub warnings: Vec<String>,
+    /// `golden.tolerance`: how `dronesim golden check` compares this world.
+    pub golden_tolerance: Option<f64>,
 }
 
 impl Scenario {

@@ -128,6 +128,10 @@ pub fn validate(f: &WorldFile, loc: &dyn Locate) -> Result<Scenario, InputError>
         avoidance,
         count_predictions: f.count_predictions,
         warnings,
+        golden_tolerance: match f.golden.tolerance {
+            Some(t) => Some(c.non_negative(&["golden", "tolerance"], "golden.tolerance", "", t)?),
+            None => None,
+        },
     })
 }
 

@@ -1,211 +1,264 @@
 //! Golden trajectories: every world in `worlds/` is run and compared with
-//! its reference in `tests/golden/` (states every 0.1 s plus the final
-//! state, and the summary).
+//! its reference in `tests/golden/` by the same code as `dronesim golden
+//! check` (`src/golden/`). Tolerances and their reasons: `Tolerance::default_for`.
 //!
-//! Tolerances (absolute on positions in m, relative on γ and other
-//! summary numbers): Integrator 1e-9 — our own arithmetic only, any real
-//! change shows; Rigid 1e-6 — rapier's contact-free flight is bit-exact on
-//! one binary, the slack covers other compilers/CPUs without hiding a real
-//! change (a controller or vehicle change moves states by ≫ 1e-6).
-//!
-//! Regenerate on purpose with `DRONESIM_BLESS=1 cargo test --release golden`
+//! A test run never writes references. Regenerate them on purpose with
+//! `cargo run --release -- golden bless worlds --dir tests/golden`
 //! and say why in the commit.
 
 use crate::common::*;
-use dronesim::record::Trajectory;
-use serde_json::Value;
+use dronesim::golden::compare::{self, thin, Tolerance};
+use dronesim::golden::store::{self, Options, Verdict};
 use std::path::{Path, PathBuf};
-
-/// Reference rows are kept every this many seconds.
-const GOLDEN_EVERY: f64 = 0.1;
-
-struct Tolerance {
-    position: f64,
-    relative: f64,
-}
-
-fn tolerance(dynamics: &str) -> Tolerance {
-    match dynamics {
-        "integrator" => Tolerance {
-            position: 1e-9,
-            relative: 1e-9,
-        },
-        _ => Tolerance {
-            position: 1e-6,
-            relative: 1e-6,
-        },
-    }
-}
-
-fn golden_dir() -> PathBuf {
-    repo().join("tests/golden")
-}
-
-/// Rows at multiples of 0.1 s plus the last row, as the CSV contract.
-fn compact(t: &Trajectory) -> Trajectory {
-    let last = t.rows.len().saturating_sub(1);
-    let rows = t
-        .rows
-        .iter()
-        .enumerate()
-        .filter(|(i, r)| *i == last || ((r.t / GOLDEN_EVERY) - (r.t / GOLDEN_EVERY).round()).abs() < 1e-6)
-        .map(|(_, r)| r.clone())
-        .collect();
-    Trajectory { rows }
-}
-
-fn parse_csv(text: &str) -> (Vec<String>, Vec<Vec<Option<f64>>>) {
-    let mut lines = text.lines();
-    let header = lines.next().unwrap_or("").split(',').map(String::from).collect();
-    let rows = lines
-        .map(|l| {
-            l.split(',')
-                .map(|c| {
-                    if c.is_empty() {
-                        None
-                    } else {
-                        Some(c.parse().expect("number"))
-                    }
-                })
-                .collect()
-        })
-        .collect();
-    (header, rows)
-}
-
-/// First difference between two trajectories, as a readable message.
-fn first_divergence(name: &str, got: &str, want: &str, tol: &Tolerance) -> Option<String> {
-    let (hg, rg) = parse_csv(got);
-    let (hw, rw) = parse_csv(want);
-    if hg != hw {
-        return Some(format!(
-            "{name}: CSV columns differ:\n  got       {}\n  reference {}",
-            hg.join(","),
-            hw.join(",")
-        ));
-    }
-    if rg.len() != rw.len() {
-        return Some(format!("{name}: {} rows, reference has {}", rg.len(), rw.len()));
-    }
-    for (g, w) in rg.iter().zip(&rw) {
-        for (k, (a, b)) in g.iter().zip(w).enumerate() {
-            let col = &hg[k];
-            let ok = match (a, b) {
-                (Some(a), Some(b)) if col == "gamma" => (a - b).abs() <= tol.relative * b.abs().max(1e-12),
-                (Some(a), Some(b)) => (a - b).abs() <= tol.position,
-                (None, None) => true,
-                _ => false,
-            };
-            if !ok {
-                let (robot, field) = col.split_once('_').unwrap_or((col.as_str(), ""));
-                return Some(format!(
-                    "{name}: first divergence at t = {} s, {robot} field {field}: got {a:?}, reference {b:?} (tolerance {})",
-                    w[0].unwrap_or(f64::NAN),
-                    if col == "gamma" { tol.relative } else { tol.position }
-                ));
-            }
-        }
-    }
-    None
-}
-
-/// Every field of the reference summary must match (numbers within the
-/// relative tolerance); fields added since the reference are ignored.
-fn summary_divergence(path: &str, got: &Value, want: &Value, tol: &Tolerance) -> Option<String> {
-    match (got, want) {
-        (Value::Object(g), Value::Object(w)) => w.iter().find_map(|(k, wv)| match g.get(k) {
-            None => Some(format!("{path}.{k}: missing")),
-            Some(gv) => summary_divergence(&format!("{path}.{k}"), gv, wv, tol),
-        }),
-        (Value::Array(g), Value::Array(w)) if g.len() == w.len() => g
-            .iter()
-            .zip(w)
-            .enumerate()
-            .find_map(|(i, (a, b))| summary_divergence(&format!("{path}[{i}]"), a, b, tol)),
-        (Value::Number(a), Value::Number(b)) => {
-            let (a, b) = (a.as_f64().unwrap_or(f64::NAN), b.as_f64().unwrap_or(f64::NAN));
-            let ok = (a - b).abs() <= tol.relative * b.abs().max(1.0);
-            (!ok).then(|| format!("{path}: got {a}, reference {b}"))
-        }
-        // The hash is bit-exact by design; the tolerances above decide.
-        (Value::String(_), Value::String(_)) if path.ends_with("trajectory_hash") => None,
-        // Verdict texts quote measured numbers; `passed` is compared.
-        (Value::String(_), Value::String(_)) if path.ends_with("detail") => None,
-        (a, b) => (a != b).then(|| format!("{path}: got {a}, reference {b}")),
-    }
-}
-
-fn check_world(path: &Path, bless: bool) -> Result<(), String> {
-    let s = dronesim::scenario::Scenario::from_file(path).map_err(|e| e.to_string())?;
-    let r = dronesim::simulate(&s);
-    let csv = compact(&r.trajectory).to_csv();
-    let summary = serde_json::to_value(&r.summary).expect("summary serialises");
-    let base = golden_dir().join(path.file_stem().unwrap());
-    let (csv_path, json_path) = (base.with_extension("csv"), base.with_extension("summary.json"));
-    if bless {
-        std::fs::create_dir_all(golden_dir()).unwrap();
-        std::fs::write(&csv_path, &csv).unwrap();
-        std::fs::write(&json_path, serde_json::to_string_pretty(&summary).unwrap() + "\n").unwrap();
-        return Ok(());
-    }
-    let missing = |p: &Path| {
-        format!(
-            "{}: no reference; create it with DRONESIM_BLESS=1 cargo test --release golden",
-            p.display()
-        )
-    };
-    let want_csv = std::fs::read_to_string(&csv_path).map_err(|_| missing(&csv_path))?;
-    let want_json: Value =
-        serde_json::from_str(&std::fs::read_to_string(&json_path).map_err(|_| missing(&json_path))?).unwrap();
-    let tol = tolerance(r.summary.dynamics);
-    let name = s.name.as_str();
-    if let Some(d) = first_divergence(name, &csv, &want_csv, &tol) {
-        return Err(d);
-    }
-    summary_divergence(name, &summary, &want_json, &tol).map_or(Ok(()), |d| Err(format!("summary {d}")))
-}
+use std::process::Command;
 
 #[test]
 fn golden_every_world_matches_its_reference() {
-    let bless = std::env::var("DRONESIM_BLESS").is_ok_and(|v| v == "1");
-    let mut worlds: Vec<PathBuf> = std::fs::read_dir(repo().join("worlds"))
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|x| x == "ron"))
+    let worlds = store::expand(&[repo().join("worlds")]).unwrap();
+    let opts = Options {
+        tolerance: None,
+        exact: false,
+        jobs: 2,
+    };
+    let results = store::check(&worlds, &repo().join("tests/golden"), &opts).unwrap();
+    assert_eq!(results.len(), worlds.len());
+    let bad: Vec<String> = results
+        .iter()
+        .filter(|r| r.verdict != Verdict::Pass)
+        .map(|r| format!("{}: {:?}", r.name, r.verdict))
         .collect();
-    worlds.sort();
-    // Two at a time (2-core CI).
-    let failures: Vec<String> = std::thread::scope(|scope| {
-        let chunks: Vec<_> = worlds.chunks(worlds.len().div_ceil(2)).collect();
-        let handles: Vec<_> = chunks
-            .into_iter()
-            .map(|chunk| {
-                scope.spawn(move || {
-                    chunk
-                        .iter()
-                        .filter_map(|w| check_world(w, bless).err())
-                        .collect::<Vec<_>>()
-                })
-            })
-            .collect();
-        handles.into_iter().flat_map(|h| h.join().unwrap()).collect()
-    });
-    assert!(failures.is_empty(), "golden mismatches:\n{}", failures.join("\n"));
+    assert!(
+        bad.is_empty(),
+        "golden mismatches (re-bless only on purpose: cargo run --release -- golden bless worlds --dir tests/golden):\n{}",
+        bad.join("\n")
+    );
 }
 
 /// The comparison itself can fail: a perturbed trajectory is reported with
-/// the first diverging time, robot and field.
+/// the first diverging time, robot and field, and the largest deviation.
 #[test]
 fn golden_comparison_names_the_first_divergence() {
     let s = world("line.ron").with_duration(0.3).unwrap();
     let r = simulate(&s);
-    let good = compact(&r.trajectory);
+    let good = thin(&r.trajectory);
     let mut bad = good.clone();
     bad.rows[2].robots[3].y += 1e-6;
-    let msg = first_divergence("line", &bad.to_csv(), &good.to_csv(), &tolerance("integrator")).unwrap();
+    bad.rows[3].robots[1].x -= 3e-6;
+    let tol = Tolerance::default_for("integrator");
+    let d = compare::trajectory(&bad.to_csv(), &good.to_csv(), &tol)
+        .unwrap()
+        .unwrap();
     assert!(
-        msg.starts_with("line: first divergence at t = 0.2 s, r3 field y: got"),
-        "{msg}"
+        d.first.starts_with("first divergence at t = 0.2 s, r3 field y: got"),
+        "{d}"
     );
-    assert!(first_divergence("line", &good.to_csv(), &good.to_csv(), &tolerance("integrator")).is_none());
+    assert!(
+        d.largest.starts_with("largest deviation: 2.99999") && d.largest.contains("e-6 m in r1_x at t = 0.3 s"),
+        "{d}"
+    );
+    assert!(compare::trajectory(&good.to_csv(), &good.to_csv(), &tol)
+        .unwrap()
+        .is_none());
+    // A looser tolerance accepts the 1e-6 and 3e-6 changes; --exact sees a last-bit one.
+    let loose = Tolerance {
+        value: 1e-5,
+        exact: false,
+    };
+    assert!(compare::trajectory(&bad.to_csv(), &good.to_csv(), &loose)
+        .unwrap()
+        .is_none());
+    let mut bit = good.clone();
+    bit.rows[1].robots[0].z = f64::from_bits(bit.rows[1].robots[0].z.to_bits() + 1);
+    assert!(compare::trajectory(&bit.to_csv(), &good.to_csv(), &tol)
+        .unwrap()
+        .is_none());
+    assert!(compare::trajectory(&bit.to_csv(), &good.to_csv(), &Tolerance::exact())
+        .unwrap()
+        .is_some());
+}
+
+fn dronesim(dir: &Path, args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_dronesim"))
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .expect("run dronesim")
+}
+
+/// A user's repository: a rigid world and its own copy of the vehicle.
+fn user_repo() -> tempfile::TempDir {
+    let d = tempfile::tempdir().unwrap();
+    std::fs::create_dir_all(d.path().join("worlds")).unwrap();
+    std::fs::copy(repo().join("vehicles/crazyflie.ron"), d.path().join("cf.ron")).unwrap();
+    std::fs::write(
+        d.path().join("worlds/hover_swap.ron"),
+        "(name: \"hover_swap\", duration: 1.0, dynamics: Rigid(vehicle: \"../cf.ron\"),
+          formation: Octahedron(radius: 1.0), target: Static((0.0, 0.0, 1.0)),
+          robots: Random(count: 6, seed: 4, center: (0.0, 0.0, 1.0), half_extent: (2.0, 2.0, 1.0)))",
+    )
+    .unwrap();
+    std::fs::write(
+        d.path().join("worlds/point.ron"),
+        "(name: \"point\", duration: 1.0, formation: Tetrahedron(radius: 1.0), target: Static((0.0, 0.0, 0.0)),
+          robots: Random(count: 4, seed: 1, center: (0.0, 0.0, 0.0), half_extent: (1.0, 1.0, 1.0)))",
+    )
+    .unwrap();
+    d
+}
+
+fn junit(path: &Path) -> (usize, usize, usize, Vec<(String, Option<String>)>) {
+    let text = std::fs::read_to_string(path).unwrap();
+    let doc = roxmltree::Document::parse(&text).expect("well-formed XML");
+    let suite = doc.root_element();
+    assert_eq!(suite.tag_name().name(), "testsuite");
+    let n = |a: &str| suite.attribute(a).unwrap().parse::<usize>().unwrap();
+    let cases = suite
+        .children()
+        .filter(|c| c.has_tag_name("testcase"))
+        .map(|c| {
+            assert_eq!(c.attribute("classname"), Some("dronesim.golden"));
+            assert!(c.attribute("time").unwrap().parse::<f64>().unwrap() >= 0.0);
+            let failure = c
+                .children()
+                .find(|f| f.has_tag_name("failure") || f.has_tag_name("error"))
+                .map(|f| format!("{}: {}", f.tag_name().name(), f.attribute("message").unwrap()));
+            (c.attribute("name").unwrap().to_string(), failure)
+        })
+        .collect();
+    (n("tests"), n("failures"), n("errors"), cases)
+}
+
+/// Two commands in a user's repository: bless once, check on every push. A
+/// 5 % change of the vehicle's velocity gain (which the world file does not
+/// show) fails the check with the first divergence named, in the JUnit
+/// report too; an edited world is reported as edited; a missing reference
+/// is bad input (exit 2).
+#[test]
+fn bless_then_check_in_a_users_repository() {
+    let d = user_repo();
+    let p = d.path();
+    let o = dronesim(p, &["golden", "bless", "worlds", "--dir", "golden"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for f in [
+        "hover_swap.csv",
+        "hover_swap.summary.json",
+        "point.csv",
+        "point.summary.json",
+        "manifest.json",
+    ] {
+        assert!(p.join("golden").join(f).is_file(), "{f}");
+    }
+    let o = dronesim(
+        p,
+        &["golden", "check", "worlds", "--dir", "golden", "--junit", "junit.xml"],
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stdout));
+    let (tests, failures, errors, cases) = junit(&p.join("junit.xml"));
+    assert_eq!((tests, failures, errors), (2, 0, 0));
+    assert!(cases.iter().all(|c| c.1.is_none()));
+    // Same binary, same machine: bit-identical.
+    let o = dronesim(p, &["golden", "check", "worlds", "--dir", "golden", "--exact"]);
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stdout));
+
+    // A physics change the world file does not show.
+    let cf = std::fs::read_to_string(p.join("cf.ron")).unwrap();
+    assert!(cf.contains("velocity_gain: 4.0,"));
+    std::fs::write(
+        p.join("cf.ron"),
+        cf.replace("velocity_gain: 4.0,", "velocity_gain: 4.2,"),
+    )
+    .unwrap();
+    let o = dronesim(
+        p,
+        &["golden", "check", "worlds", "--dir", "golden", "--junit", "junit.xml"],
+    );
+    assert_eq!(o.status.code(), Some(1));
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        out.contains("FAIL  hover_swap: first divergence at t = 0.1 s, r") && out.contains("largest deviation"),
+        "{out}"
+    );
+    assert!(
+        out.contains("note: ../cf.ron changed since bless") || out.contains("cf.ron changed since bless"),
+        "{out}"
+    );
+    assert!(out.contains("ok    point"), "{out}");
+    let (tests, failures, errors, cases) = junit(&p.join("junit.xml"));
+    assert_eq!((tests, failures, errors), (2, 1, 0));
+    let hover = cases.iter().find(|c| c.0 == "hover_swap").unwrap();
+    assert!(
+        hover
+            .1
+            .as_deref()
+            .unwrap()
+            .starts_with("failure: first divergence at t = 0.1 s"),
+        "{hover:?}"
+    );
+    // A loose enough tolerance accepts it (the flag overrides the defaults).
+    let o = dronesim(
+        p,
+        &["golden", "check", "worlds", "--dir", "golden", "--tolerance", "10"],
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stdout));
+    std::fs::write(p.join("cf.ron"), &cf).unwrap();
+
+    // An edited world, even with an identical trajectory.
+    let w = p.join("worlds/point.ron");
+    std::fs::write(&w, std::fs::read_to_string(&w).unwrap() + "\n// a comment\n").unwrap();
+    let o = dronesim(p, &["golden", "check", "worlds/point.ron", "--dir", "golden"]);
+    assert_eq!(o.status.code(), Some(1));
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        out.contains("worlds/point.ron was edited since it was blessed") && out.contains("golden bless"),
+        "{out}"
+    );
+
+    // No reference: bad input.
+    std::fs::write(
+        p.join("worlds/new.ron"),
+        std::fs::read_to_string(&w).unwrap().replace("\"point\"", "\"new\""),
+    )
+    .unwrap();
+    let o = dronesim(
+        p,
+        &[
+            "golden",
+            "check",
+            "worlds/new.ron",
+            "--dir",
+            "golden",
+            "--junit",
+            "junit.xml",
+        ],
+    );
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("no reference for new"));
+    let (_, failures, errors, _) = junit(&p.join("junit.xml"));
+    assert_eq!((failures, errors), (0, 1));
+}
+
+/// The per-world tolerance in the world file is used, and the flag wins.
+#[test]
+fn the_world_files_tolerance_is_the_default_for_its_check() {
+    let d = user_repo();
+    let w = d.path().join("worlds/point.ron");
+    let text = std::fs::read_to_string(&w)
+        .unwrap()
+        .replace("duration: 1.0,", "duration: 1.0, golden: (tolerance: 0.5),");
+    std::fs::write(&w, text).unwrap();
+    let s = dronesim::scenario::Scenario::from_file(&w).unwrap();
+    let none = Options {
+        tolerance: None,
+        exact: false,
+        jobs: 1,
+    };
+    assert_eq!(store::tolerance_for(&s, "integrator", &none).value, 0.5);
+    let flag = Options {
+        tolerance: Some(1e-3),
+        ..none
+    };
+    assert_eq!(store::tolerance_for(&s, "integrator", &flag).value, 1e-3);
+    let exact = Options { exact: true, ..none };
+    assert!(store::tolerance_for(&s, "integrator", &exact).exact);
+    let _: PathBuf = w;
 }
