@@ -147,6 +147,10 @@ pub struct Tracker {
 /// (21) state: the per-pair bound max(‖q_ij(0)‖, ‖c_ij‖), set at the first row.
 struct Bound21 {
     offsets: Vec<Vector3<f64>>,
+    /// Robot positions at the first row.
+    q0: Vec<Vector3<f64>>,
+    /// max(‖q_ij(0)‖, ‖c_ij‖) per pair, kept when every row is checked;
+    /// recomputed at each check otherwise (no O(N²) memory or first-row cost).
     bound: Vec<f64>,
     worst: (f64, Option<(usize, usize)>, Option<f64>),
     /// Check every this many recorded rows.
@@ -202,6 +206,7 @@ impl Tracker {
             layout_axis: collinear_axis(offsets, with_target),
             bound21: (offsets.len() <= MAX_ROBOTS_FOR_21).then(|| Bound21 {
                 offsets: offsets.to_vec(),
+                q0: Vec::new(),
                 bound: Vec::new(),
                 worst: (0.0, None, None),
                 row_stride: (offsets.len() * offsets.len().saturating_sub(1) / 2)
@@ -270,19 +275,33 @@ impl Tracker {
     pub fn observe_row(&mut self, t: f64, robots: &[Vector3<f64>]) {
         let Some(b) = &mut self.bound21 else { return };
         b.rows += 1;
-        let first = b.bound.is_empty();
-        if !first && (b.rows - 1) % b.row_stride != 0 {
+        let n = robots.len();
+        if b.q0.is_empty() {
+            // The first row is t = 0, where (21) holds by definition.
+            b.q0 = robots.to_vec();
+            if b.row_stride == 1 {
+                for i in 0..n {
+                    for j in i + 1..n {
+                        let d0 = (robots[i] - robots[j]).norm();
+                        b.bound.push(d0.max((b.offsets[i] - b.offsets[j]).norm()));
+                    }
+                }
+            }
             return;
         }
-        let n = robots.len();
+        if (b.rows - 1) % b.row_stride != 0 {
+            return;
+        }
         let mut k = 0;
         for i in 0..n {
             for j in i + 1..n {
-                let d = (robots[i] - robots[j]).norm();
-                if first {
-                    b.bound.push(d.max((b.offsets[i] - b.offsets[j]).norm()));
-                } else if d - b.bound[k] > b.worst.0 {
-                    b.worst = (d - b.bound[k], Some((i, j)), Some(t));
+                let bound = match b.bound.get(k) {
+                    Some(x) => *x,
+                    None => (b.q0[i] - b.q0[j]).norm().max((b.offsets[i] - b.offsets[j]).norm()),
+                };
+                let excess = (robots[i] - robots[j]).norm() - bound;
+                if excess > b.worst.0 {
+                    b.worst = (excess, Some((i, j)), Some(t));
                 }
                 k += 1;
             }
