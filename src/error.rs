@@ -100,6 +100,62 @@ impl InputError {
     }
 }
 
+/// Largest input file dronesim reads (bytes): far above any real world,
+/// suite or vehicle file, and small enough to read without risk.
+pub const MAX_INPUT_BYTES: u64 = 16 * 1024 * 1024;
+
+/// Reads an input file as text: bounded in size, and UTF-8 checked with the
+/// place of the first bad byte.
+pub fn read_input(path: &Path) -> Result<String, InputError> {
+    let meta = std::fs::metadata(path).map_err(|e| InputError::unreadable(path, &e))?;
+    if meta.is_dir() {
+        return Err(InputError {
+            missing_file: Some(path.to_path_buf()),
+            ..InputError::new(format!("{} is a directory, not a file", path.display()))
+                .hint("give the path of a .ron file")
+        });
+    }
+    if meta.len() > MAX_INPUT_BYTES {
+        return Err(InputError::new(format!(
+            "{} is {} bytes, more than dronesim reads from an input file ({MAX_INPUT_BYTES})",
+            path.display(),
+            meta.len()
+        ))
+        .hint("check the path: world, suite and vehicle files are a few kilobytes"));
+    }
+    let bytes = std::fs::read(path).map_err(|e| InputError::unreadable(path, &e))?;
+    String::from_utf8(bytes).map_err(|e| {
+        let bytes = e.as_bytes();
+        let at = e.utf8_error().valid_up_to();
+        let line = bytes[..at].iter().filter(|b| **b == b'\n').count() + 1;
+        let line_start = bytes[..at].iter().rposition(|b| *b == b'\n').map_or(0, |i| i + 1);
+        InputError::new(format!(
+            "invalid UTF-8 at line {line}, byte {} (byte 0x{:02x})",
+            at - line_start + 1,
+            bytes[at]
+        ))
+        .at(SourceLocation {
+            file: path.to_path_buf(),
+            line,
+            col: at - line_start + 1,
+        })
+        .hint("save the file as UTF-8 text")
+    })
+}
+
+/// A number for a message: shortest round-trip form, exponent notation
+/// outside [1e-4, 1e6) (so 1e300 is not printed as 301 digits).
+pub fn num(x: f64) -> String {
+    if !x.is_finite() {
+        return format!("{x}");
+    }
+    if x != 0.0 && (x.abs() < 1e-4 || x.abs() >= 1e6) {
+        format!("{x:e}")
+    } else {
+        format!("{x}")
+    }
+}
+
 impl fmt::Display for InputError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         if let Some(loc) = &self.location {

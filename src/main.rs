@@ -1,12 +1,29 @@
 //! The `dronesim` binary: parse arguments, run the command, print its error
 //! and map it to an exit code (0 ok, 1 failed run, 2 bad input).
 
-use clap::Parser;
+use clap::Parser as _;
 use dronesim::cli::{args::Cli, commands};
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
-    match commands::run(Cli::parse()) {
+    dronesim::report::output_set::install_signal_cleanup();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => {
+            use clap::error::ErrorKind::*;
+            if matches!(
+                e.kind(),
+                DisplayHelp | DisplayVersion | DisplayHelpOnMissingArgumentOrSubcommand
+            ) {
+                e.exit();
+            }
+            // clap's message, then the help line every error carries.
+            eprint!("{}", e.render());
+            eprintln!("  help: see `dronesim --help` (or `dronesim <command> --help`) for the arguments");
+            return ExitCode::from(dronesim::error::EXIT_BAD_INPUT);
+        }
+    };
+    match commands::run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {e}");

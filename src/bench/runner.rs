@@ -5,7 +5,7 @@ use super::report::{aggregate, parse_trials_csv, summary_csv, summary_json, tabl
 use super::suite::Suite;
 use super::trial::{enumerate, run_trial, TrialRow};
 use crate::error::InputError;
-use crate::report::files::write_atomic;
+use crate::report::output_set::OutputSet;
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use std::io::IsTerminal;
@@ -95,19 +95,21 @@ pub fn run_suite(suite: &Suite, opts: &BenchOptions) -> Result<(Meta, Vec<TrialR
 
 /// Writes `trials.csv`, `summary.csv` and `summary.json` into `dir`.
 pub fn write_outputs(dir: &Path, meta: Meta, rows: &[TrialRow]) -> std::io::Result<(Report, Vec<PathBuf>)> {
-    std::fs::create_dir_all(dir)?;
+    write_set(OutputSet::begin(dir)?, meta, rows)
+}
+
+/// Writes `trials.csv`, `summary.csv` and `summary.json` as one set (see
+/// `report::output_set`).
+pub fn write_set(mut set: OutputSet, meta: Meta, rows: &[TrialRow]) -> std::io::Result<(Report, Vec<PathBuf>)> {
     let rep = aggregate(meta, rows);
-    let mut written = Vec::new();
     for (name, text) in [
         ("trials.csv", trials_csv(rows)),
         ("summary.csv", summary_csv(&rep)),
         ("summary.json", summary_json(&rep)),
     ] {
-        let p = dir.join(name);
-        write_atomic(&p, text.as_bytes())?;
-        written.push(p);
+        set.write(name, text.as_bytes())?;
     }
-    Ok((rep, written))
+    Ok((rep, set.commit()?))
 }
 
 /// Reads shard outputs and combines them: same suite, seed and size, no

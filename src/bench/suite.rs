@@ -14,6 +14,12 @@ use crate::scenario::{world, Scenario};
 use nalgebra::Vector3;
 use std::path::Path;
 
+/// Most trials one cell may have (per suite file or `--trials`).
+pub const MAX_TRIALS_PER_CELL: usize = 1_000_000;
+
+/// Most trials one suite run may have in all (checked before any is listed).
+pub const MAX_TRIALS: usize = 10_000_000;
+
 /// Where trials start from.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Start {
@@ -200,13 +206,23 @@ fn cell_world(fam: &FamilyFile, robots: usize, dynm: &DynamicsEntryFile, strat: 
 
 impl Suite {
     pub fn from_file(path: &Path) -> Result<Self, InputError> {
-        let source = std::fs::read_to_string(path).map_err(|e| InputError::unreadable(path, &e))?;
+        let source = crate::error::read_input(path)?;
         Self::from_source(path, &source)
     }
 
     /// The validated scenario of a cell (starts are placeholders).
     pub fn cell(&self, family: usize, dynamics: usize, strategy: usize) -> &Scenario {
         &self.cells[(family * self.dynamics.len() + dynamics) * self.strategies.len() + strategy]
+    }
+
+    /// Trials in the whole suite (with `--trials` replacing the suite's),
+    /// or `None` when the count overflows.
+    pub fn total_trials(&self, trials_override: Option<usize>) -> Option<usize> {
+        let per_family = self.dynamics.iter().try_fold(0usize, |acc, d| {
+            let t = d.trials.unwrap_or(trials_override.unwrap_or(self.trials));
+            acc.checked_add(t.checked_mul(self.strategies.len())?)
+        })?;
+        per_family.checked_mul(self.families.len())
     }
 
     /// Every distinct validation warning of the cells, in cell order.
@@ -273,6 +289,17 @@ impl Suite {
                 (_, c) => c.unwrap_or(0),
             };
             let count = robot_count(&fam.formation, line_count);
+            if count > crate::scenario::MAX_ROBOTS {
+                return Err(err(
+                    &here("formation"),
+                    format!(
+                        "family {}: {count} robots is more than a world may have ({})",
+                        fam.name,
+                        crate::scenario::MAX_ROBOTS
+                    ),
+                    "use fewer robots",
+                ));
+            }
             if count < 2 {
                 return Err(err(
                     &here("formation"),

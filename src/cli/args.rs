@@ -26,7 +26,7 @@ pub struct RunArgs {
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Override the world's duration (s).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub duration: Option<f64>,
     /// Extra recorded columns: `attitude` adds quaternion, body rates, rotor
     /// thrusts and commanded velocity per robot (rigid dynamics only).
@@ -81,7 +81,7 @@ pub enum GoldenCommand {
         /// Override every world's tolerance (positions in m, γ and summary
         /// numbers relative) [default: the world's golden.tolerance, else
         /// 1e-9 Integrator, 1e-6 Rigid].
-        #[arg(long)]
+        #[arg(long, allow_negative_numbers = true)]
         tolerance: Option<f64>,
         /// Bit identity (same binary, same machine).
         #[arg(long, conflicts_with = "tolerance")]

@@ -3,10 +3,11 @@
 
 use super::args::{BenchArgs, BenchCommand, Cli, Command, GoldenCommand, RecordExtra, RunArgs};
 use crate::bench::report::Meta;
-use crate::bench::runner::{format_report, merge, run_suite, write_outputs, BenchOptions};
-use crate::bench::suite::Suite;
+use crate::bench::runner::{format_report, merge, run_suite, write_set, BenchOptions};
+use crate::bench::suite::{Suite, MAX_TRIALS, MAX_TRIALS_PER_CELL};
 use crate::bench::trial::TrialRow;
 use crate::error::{Error, InputError};
+use crate::report::output_set::{self, OutputSet};
 use crate::report::{files, text};
 use crate::scenario::Scenario;
 use std::path::{Path, PathBuf};
@@ -21,8 +22,26 @@ pub fn run(cli: Cli) -> Result<(), Error> {
     }
 }
 
+/// Opens the output set before any work, so a place that cannot take it
+/// fails now, not after the simulation.
+fn begin_outputs(dir: &Path) -> Result<OutputSet, Error> {
+    OutputSet::begin(dir).map_err(|e| {
+        InputError::new(format!("cannot write outputs to {}: {e}", dir.display()))
+            .hint("choose another --out (a new or empty directory, or a previous dronesim output)")
+            .into()
+    })
+}
+
 fn check(world: &Path) -> Result<(), Error> {
     let s = Scenario::from_file(world)?;
+    let dir = PathBuf::from("out").join(&s.name);
+    output_set::probe(&dir).map_err(|e| {
+        InputError::new(format!(
+            "the default output directory {} cannot take the run's outputs: {e}",
+            dir.display()
+        ))
+        .hint("run with --out DIR, or fix the directory")
+    })?;
     for w in &s.warnings {
         eprintln!("warning: {w}");
     }
@@ -52,9 +71,10 @@ fn run_world(args: RunArgs) -> Result<(), Error> {
             eprintln!("warning: {w}");
         }
     }
-    let report = crate::simulate(&scenario);
     let dir = args.out.unwrap_or_else(|| PathBuf::from("out").join(&scenario.name));
-    let written = files::write_all(&dir, &report).map_err(|source| Error::Output { dir, source })?;
+    let set = begin_outputs(&dir)?;
+    let report = crate::simulate(&scenario);
+    let written = files::write_all(set, &report).map_err(|source| Error::Output { dir, source })?;
     if !args.quiet {
         print!("{}", text::format_summary(&report.summary));
         for p in &written {
@@ -79,7 +99,8 @@ fn bench(args: BenchArgs) -> Result<(), Error> {
     if let Some(BenchCommand::Merge { dirs, out, quiet }) = args.command {
         let (meta, rows) = merge(&dirs).map_err(InputError::new)?;
         let dir = out.unwrap_or_else(|| PathBuf::from("out/bench").join(&meta.suite));
-        return finish(&dir, meta, &rows, quiet);
+        let set = begin_outputs(&dir)?;
+        return finish(set, &dir, meta, &rows, quiet);
     }
     let Some(path) = args.suite else {
         return Err(InputError::new("no suite file given; usage: dronesim bench SUITE.ron").into());
@@ -90,12 +111,25 @@ fn bench(args: BenchArgs) -> Result<(), Error> {
             eprintln!("warning: {w}");
         }
     }
-    if args.trials == Some(0) || args.jobs == Some(0) {
-        return Err(InputError::new("--trials and --jobs must be ≥ 1").into());
+    if let Some(t) = args.trials {
+        if t == 0 || t > MAX_TRIALS_PER_CELL {
+            return Err(
+                InputError::new(format!("--trials must be between 1 and {MAX_TRIALS_PER_CELL}, got {t}"))
+                    .hint("trials per cell")
+                    .into(),
+            );
+        }
     }
-    let jobs = args
-        .jobs
-        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let total = suite.total_trials(args.trials);
+    if total.is_none_or(|n| n > MAX_TRIALS) {
+        return Err(InputError::new(format!(
+            "the suite would run {} trials, more than one run takes ({MAX_TRIALS})",
+            total.map_or("more than 2^64".into(), |n| n.to_string())
+        ))
+        .hint("lower --trials or split the suite with --shard K/M")
+        .into());
+    }
+    let jobs = jobs_or_cores(args.jobs)?;
     let opts = BenchOptions {
         trials: args.trials,
         seed: args.seed,
@@ -103,7 +137,6 @@ fn bench(args: BenchArgs) -> Result<(), Error> {
         shard: args.shard,
         progress: !args.quiet,
     };
-    let (meta, rows) = run_suite(&suite, &opts)?;
     let dir = args.out.unwrap_or_else(|| {
         let base = PathBuf::from("out/bench").join(&suite.name);
         match args.shard {
@@ -111,11 +144,13 @@ fn bench(args: BenchArgs) -> Result<(), Error> {
             None => base,
         }
     });
-    finish(&dir, meta, &rows, args.quiet)
+    let set = begin_outputs(&dir)?;
+    let (meta, rows) = run_suite(&suite, &opts)?;
+    finish(set, &dir, meta, &rows, args.quiet)
 }
 
-fn finish(dir: &Path, meta: Meta, rows: &[TrialRow], quiet: bool) -> Result<(), Error> {
-    let (rep, written) = write_outputs(dir, meta, rows).map_err(|source| Error::Output {
+fn finish(set: OutputSet, dir: &Path, meta: Meta, rows: &[TrialRow], quiet: bool) -> Result<(), Error> {
+    let (rep, written) = write_set(set, meta, rows).map_err(|source| Error::Output {
         dir: dir.to_path_buf(),
         source,
     })?;
@@ -128,11 +163,20 @@ fn finish(dir: &Path, meta: Meta, rows: &[TrialRow], quiet: bool) -> Result<(), 
     Ok(())
 }
 
+/// Most worker threads a command starts.
+pub const MAX_JOBS: usize = 256;
+
 fn jobs_or_cores(jobs: Option<usize>) -> Result<usize, Error> {
     match jobs {
-        Some(0) => Err(InputError::new("--jobs must be ≥ 1").into()),
+        Some(j) if j == 0 || j > MAX_JOBS => Err(InputError::new(format!(
+            "--jobs must be between 1 and {MAX_JOBS}, got {j}"
+        ))
+        .hint("one job per core is fastest")
+        .into()),
         Some(j) => Ok(j),
-        None => Ok(std::thread::available_parallelism().map_or(1, |n| n.get())),
+        None => Ok(std::thread::available_parallelism()
+            .map_or(1, |n| n.get())
+            .min(MAX_JOBS)),
     }
 }
 

@@ -1,37 +1,44 @@
-//! Run output files: `trajectory.csv`, `summary.json` and the SVG figures.
-//! Files are written to a temporary name and renamed into place, so an
-//! interrupted or failed write never leaves a half-written output.
+//! Run output files: `trajectory.csv`, `summary.json` and the SVG figures,
+//! written as one set ([`super::output_set`]): a reader sees the complete
+//! previous set or the complete new one, never a mix or a half-written file.
 
+use super::output_set::OutputSet;
 use super::summary::RunReport;
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
-/// Writes every output of a run into `dir` (created if needed): the CSV,
-/// the JSON summary and the SVG figures; returns the files written.
-pub fn write_all(dir: &Path, result: &RunReport) -> std::io::Result<Vec<PathBuf>> {
-    std::fs::create_dir_all(dir)?;
+/// Writes every output of a run into `set` and swaps it in; returns the
+/// files written.
+pub fn write_all(mut set: OutputSet, result: &RunReport) -> std::io::Result<Vec<PathBuf>> {
     let mut json = serde_json::to_string_pretty(&result.summary).map_err(std::io::Error::other)?;
     json.push('\n');
     // Everything is rendered before anything is written.
     let mut files = vec![("trajectory.csv", result.trajectory.to_csv()), ("summary.json", json)];
     files.extend(super::figures::render(&result.summary.name, &result.trajectory).map_err(std::io::Error::other)?);
-    let mut written = Vec::new();
     for (name, content) in files {
-        let path = dir.join(name);
-        write_atomic(&path, content.as_bytes())?;
-        written.push(path);
+        set.write(name, content.as_bytes())?;
     }
-    Ok(written)
+    set.commit()
 }
 
-/// Write to `path.tmp`, flush to disk, then rename over `path`.
+/// Writes every output of a run into `dir` as one set.
+pub fn write_dir(dir: &Path, result: &RunReport) -> std::io::Result<Vec<PathBuf>> {
+    write_all(OutputSet::begin(dir)?, result)
+}
+
+/// One file, written atomically: to a fresh unique temporary name beside
+/// it (created exclusively, never through a planted symlink), flushed, then
+/// renamed over `path`.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
-    let tmp = path.with_extension(format!(
-        "{}.tmp",
-        path.extension().and_then(|e| e.to_str()).unwrap_or("")
-    ));
+    let nanos = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_nanos());
+    let name = path
+        .file_name()
+        .map_or_else(|| "out".into(), |n| n.to_string_lossy().into_owned());
+    let tmp = path.with_file_name(format!(".{name}.{}-{nanos}.tmp", std::process::id()));
     let result = (|| {
-        let mut f = std::fs::File::create(&tmp)?;
+        let mut f = std::fs::OpenOptions::new().write(true).create_new(true).open(&tmp)?;
         f.write_all(bytes)?;
         f.sync_all()?;
         std::fs::rename(&tmp, path)

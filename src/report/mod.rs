@@ -4,5 +4,6 @@
 
 pub mod figures;
 pub mod files;
+pub mod output_set;
 pub mod summary;
 pub mod text;

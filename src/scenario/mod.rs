@@ -21,6 +21,15 @@ use validate::InFile;
 /// as `dt: 1e-12` that would run for days).
 pub const MAX_STEPS: f64 = 1e9;
 
+/// Largest number of robots a world may have (checked before anything is
+/// allocated for them).
+pub const MAX_ROBOTS: usize = 100_000;
+
+/// Largest number of recorded values (rows × (3 per robot + 4)) a run may
+/// keep: 2.5e8 f64, 2 GB. The trajectory is held in memory until it is
+/// written, so a long run must record less often.
+pub const MAX_RECORDED_VALUES: f64 = 2.5e8;
+
 /// How the robots move.
 #[derive(Debug, Clone, PartialEq)]
 pub enum DynamicsModel {
@@ -97,7 +106,7 @@ pub struct Scenario {
 impl Scenario {
     /// Reads, parses and validates a world file.
     pub fn from_file(path: &Path) -> Result<Self, InputError> {
-        let source = std::fs::read_to_string(path).map_err(|e| InputError::unreadable(path, &e))?;
+        let source = crate::error::read_input(path)?;
         Self::from_source(path, &source)
     }
 
@@ -110,6 +119,12 @@ impl Scenario {
 
     pub fn robot_count(&self) -> usize {
         self.robots.len()
+    }
+
+    /// Values the trajectory would hold for a run of `duration` s.
+    pub fn recorded_values(&self, duration: f64) -> f64 {
+        let rows = (duration / self.dt / self.record_stride as f64).ceil() + 2.0;
+        rows * (3.0 * self.robot_count() as f64 + 4.0)
     }
 
     /// Number of physics steps in the run.
@@ -136,14 +151,28 @@ impl Scenario {
     pub fn with_duration(mut self, duration: f64) -> Result<Self, InputError> {
         if !(duration.is_finite() && duration > 0.0) {
             return Err(InputError::new(format!(
-                "--duration must be a finite number > 0 s, got {duration}"
-            )));
+                "--duration must be a finite number > 0 s, got {}",
+                crate::error::num(duration)
+            ))
+            .hint("give a duration in seconds, e.g. --duration 10"));
         }
         if duration < self.dt || duration / self.dt > MAX_STEPS {
             return Err(InputError::new(format!(
-                "--duration {duration} s must be between one step (dt = {} s) and {MAX_STEPS:e} steps",
-                self.dt
-            )));
+                "--duration {} s must be between one step (dt = {} s) and {MAX_STEPS:e} steps",
+                crate::error::num(duration),
+                crate::error::num(self.dt)
+            ))
+            .hint("give a duration in seconds, e.g. --duration 10"));
+        }
+        let values = self.recorded_values(duration);
+        if values > MAX_RECORDED_VALUES {
+            return Err(InputError::new(format!(
+                "--duration {} s would record {values:.3e} values ({} robots every {} s), more than dronesim keeps ({MAX_RECORDED_VALUES:e})",
+                crate::error::num(duration),
+                self.robot_count(),
+                crate::error::num(self.record_stride as f64 * self.dt)
+            ))
+            .hint("shorten the run or raise record.every in the world file"));
         }
         self.duration = duration;
         Ok(self)

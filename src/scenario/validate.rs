@@ -4,13 +4,13 @@
 //! expectations. Each error is located by a [`Locate`], so the same bad
 //! value gets the same message wherever it was written.
 
-use super::{Expectations, MAX_STEPS};
+use super::{Expectations, MAX_ROBOTS, MAX_STEPS};
 use crate::avoidance::cbf::CbfParams;
 use crate::avoidance::gain_modulation::{GainModulation, YieldPolicy};
 use crate::avoidance::strategy::Strategy;
 use crate::config::world::*;
 use crate::control::enclosing::{ControllerParams, Frames};
-use crate::error::{locate_field, InputError, SourceLocation};
+use crate::error::{locate_field, num, InputError, SourceLocation};
 use crate::formation::Shape;
 use crate::target::TargetMotion;
 use crate::vehicle::params::{load_vehicle, VehicleParams};
@@ -64,7 +64,7 @@ impl Checker<'_> {
         } else {
             Err(self.err(
                 field,
-                format!("`{name}` must be a finite number > 0 {unit}, got {v}"),
+                format!("`{name}` must be a finite number > 0 {unit}, got {}", num(v)),
                 "set a positive value",
             ))
         }
@@ -88,8 +88,9 @@ impl Checker<'_> {
                 Some(x) if !(x.is_finite() && (x > 0.0 || (allow_zero && x == 0.0))) => Err(self.err(
                     &["expect", name],
                     format!(
-                        "`expect.{name}` must be a finite number {} 0, got {x}",
-                        if allow_zero { "≥" } else { ">" }
+                        "`expect.{name}` must be a finite number {} 0, got {}",
+                        if allow_zero { "≥" } else { ">" },
+                        num(x)
                     ),
                     "fix the value or remove the expectation",
                 )),
@@ -186,7 +187,7 @@ impl Checker<'_> {
         } else {
             Err(self.err(
                 field,
-                format!("`{name}` must be a finite number ≥ 0 {unit}, got {v}"),
+                format!("`{name}` must be a finite number ≥ 0 {unit}, got {}", num(v)),
                 "set a value ≥ 0",
             ))
         }
@@ -198,7 +199,11 @@ impl Checker<'_> {
         if k < 1.0 || (k * dt - period).abs() > 1e-9 * period.max(dt) {
             return Err(self.err(
                 field,
-                format!("{what} = {period} s is not a whole multiple of dt = {dt} s"),
+                format!(
+                    "{what} = {} s is not a whole multiple of dt = {} s",
+                    num(period),
+                    num(dt)
+                ),
                 "choose a period that is k·dt for a whole k ≥ 1",
             ));
         }
@@ -257,10 +262,10 @@ impl Checker<'_> {
                 center,
                 half_extent,
             } => {
-                if *count == 0 {
+                if *count == 0 || *count > MAX_ROBOTS {
                     return Err(self.err(
                         &["robots", "count"],
-                        "`robots.count` must be ≥ 1".into(),
+                        format!("`robots.count` must be between 1 and {MAX_ROBOTS}, got {count}"),
                         "set the number of robots",
                     ));
                 }
@@ -344,10 +349,10 @@ impl Checker<'_> {
                 radius: p("radius", *radius)?,
             },
             FormationFile::Ring { radius, count } => {
-                if *count == 0 {
+                if *count == 0 || *count > MAX_ROBOTS {
                     return Err(self.err(
                         &["formation", "count"],
-                        "`formation.count` must be ≥ 1".into(),
+                        format!("`formation.count` must be between 1 and {MAX_ROBOTS}, got {count}"),
                         "set the number of robots on the ring",
                     ));
                 }
@@ -419,7 +424,7 @@ impl Checker<'_> {
         if dt > duration {
             return Err(self.err(
                 &["dt"],
-                format!("`dt` = {dt} s is longer than `duration` = {duration} s"),
+                format!("`dt` = {} s is longer than `duration` = {} s", num(dt), num(duration)),
                 "shorten dt",
             ));
         }

@@ -9,15 +9,25 @@ use crate::config::world::*;
 use crate::control::enclosing::{ControllerParams, Law};
 use crate::error::InputError;
 
+/// Longest world name (bytes): it names a directory, and file systems
+/// allow 255 bytes per name (the staging directory adds a suffix).
+pub const MAX_NAME_BYTES: usize = 200;
+
 /// Validates a world; errors are located by `loc`.
 pub fn validate(f: &WorldFile, loc: &dyn Locate) -> Result<Scenario, InputError> {
     let c = Checker { loc };
-    if f.name.is_empty() || f.name.contains(['/', '\\']) || f.name == "." || f.name == ".." {
+    if f.name.is_empty()
+        || f.name.contains(['/', '\\'])
+        || f.name == "."
+        || f.name == ".."
+        || f.name.chars().any(char::is_control)
+        || f.name.len() > MAX_NAME_BYTES
+    {
         return Err(c.err(
             &["name"],
             format!(
-                "`name` must be a non-empty plain file name (it names out/<name>/), got {:?}",
-                f.name
+                "`name` must be a plain file name of at most {MAX_NAME_BYTES} bytes without control characters (it names out/<name>/), got \"{}\"",
+                f.name.escape_debug()
             ),
             "use letters, digits, '-' or '_'",
         ));
@@ -53,6 +63,19 @@ pub fn validate(f: &WorldFile, loc: &dyn Locate) -> Result<Scenario, InputError>
         c.positive(&["record", "every"], "record.every", "s", f.record.every)?,
         dt,
     )?;
+    let rows = (duration / dt / record_stride as f64).ceil() + 2.0;
+    let values = rows * (3.0 * robots.len() as f64 + 4.0);
+    if values > super::MAX_RECORDED_VALUES {
+        return Err(c.err(
+            &["record", "every"],
+            format!(
+                "the run would record {values:.3e} values ({} robots, {rows:.3e} rows), more than dronesim keeps ({:e})",
+                robots.len(),
+                super::MAX_RECORDED_VALUES
+            ),
+            "record less often (a larger record.every) or shorten the run",
+        ));
+    }
     let comm_radius = match f.comm_radius {
         Some(r) => Some(c.positive(&["comm_radius"], "comm_radius", "m", r)?),
         None => None,

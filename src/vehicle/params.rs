@@ -61,7 +61,7 @@ impl VehicleParams {
 
 /// Reads, parses and validates one vehicle file.
 pub fn load_vehicle(path: &Path) -> Result<VehicleParams, InputError> {
-    let src = std::fs::read_to_string(path).map_err(|e| InputError::unreadable(path, &e))?;
+    let src = crate::error::read_input(path)?;
     parse_vehicle(path, &src)
 }
 

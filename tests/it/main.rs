@@ -9,6 +9,7 @@ mod golden;
 mod inputs;
 mod paper;
 mod rigid;
+mod robustness;
 mod sanity;
 mod theory;
 mod worlds;

@@ -1,0 +1,298 @@
+//! Output sets that a reader sees whole or not at all.
+//!
+//! Every file of a run is written into a fresh, private staging directory
+//! beside the target (unique name, created exclusively: an existing file or
+//! a planted symlink there makes the creation fail instead of being
+//! followed; files inside are created with `create_new`). At the end the
+//! staging directory is exchanged with the target in one atomic step
+//! (`renameat2(RENAME_EXCHANGE)` on Linux; a plain rename when there is no
+//! target yet) and the previous set — now in the staging path — is removed,
+//! so files of the old set that the new run does not produce do not
+//! survive. Two runs into one `--out` never mix: each stages privately and
+//! the later exchange wins. SIGINT/SIGTERM remove the staging directories
+//! and exit 130/143 without touching the previous outputs
+//! ([`install_signal_cleanup`]).
+//!
+//! A target that exists must be a directory dronesim may replace: one with
+//! the [`MARKER`] file, an empty one, or one holding only dronesim output
+//! names (sets written before the marker existed). Anything else is refused
+//! before the run starts, so `--out .` never deletes a user's files.
+
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+
+/// Marks a directory as a dronesim output set.
+pub const MARKER: &str = ".dronesim-output";
+
+/// File names an unmarked directory may hold and still be replaced.
+const KNOWN: &[&str] = &[
+    "trajectory.csv",
+    "summary.json",
+    "paths.svg",
+    "gamma.svg",
+    "speeds.svg",
+    "distances.svg",
+    "trials.csv",
+    "summary.csv",
+];
+
+/// Staging directories alive now (removed by the signal handler).
+static STAGING: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+
+fn staging_list() -> std::sync::MutexGuard<'static, Vec<PathBuf>> {
+    STAGING.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+/// On SIGINT or SIGTERM: remove every staging directory, then exit with
+/// 130 or 143. The previous outputs are never touched.
+pub fn install_signal_cleanup() {
+    use signal_hook::consts::signal::{SIGINT, SIGTERM};
+    let Ok(mut signals) = signal_hook::iterator::Signals::new([SIGINT, SIGTERM]) else {
+        return;
+    };
+    std::thread::spawn(move || {
+        if let Some(sig) = signals.forever().next() {
+            for dir in staging_list().drain(..) {
+                let _ = std::fs::remove_dir_all(dir);
+            }
+            std::process::exit(128 + sig);
+        }
+    });
+}
+
+/// Why a target cannot take an output set, if it cannot.
+fn refuse(target: &Path) -> Option<String> {
+    let meta = std::fs::symlink_metadata(target).ok()?;
+    if meta.file_type().is_symlink() {
+        return Some(format!(
+            "{} is a symbolic link; give the directory itself",
+            target.display()
+        ));
+    }
+    if !meta.is_dir() {
+        return Some(format!("{} exists and is not a directory", target.display()));
+    }
+    let entries: Vec<String> = match std::fs::read_dir(target) {
+        Ok(rd) => rd
+            .filter_map(|e| e.ok().map(|e| e.file_name().to_string_lossy().into_owned()))
+            .collect(),
+        Err(e) => return Some(format!("cannot read {}: {e}", target.display())),
+    };
+    let ours = entries.iter().any(|n| n == MARKER)
+        || entries
+            .iter()
+            .all(|n| KNOWN.contains(&n.as_str()) || n.ends_with(".tmp"));
+    (!ours).then(|| {
+        format!(
+            "{} holds files dronesim did not write (it would replace the whole directory)",
+            target.display()
+        )
+    })
+}
+
+/// Checks, without leaving a trace, that an output set could be written to
+/// `target`: it is replaceable and its parent is writable.
+pub fn probe(target: &Path) -> Result<(), String> {
+    if let Some(why) = refuse(target) {
+        return Err(why);
+    }
+    let parent = target
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    // The nearest existing ancestor must take a new directory.
+    let mut anc = parent;
+    while !anc.exists() {
+        match anc.parent() {
+            Some(p) if !p.as_os_str().is_empty() => anc = p,
+            _ => {
+                anc = Path::new(".");
+                break;
+            }
+        }
+    }
+    let probe = unique(anc, ".dronesim-probe");
+    std::fs::create_dir(&probe).map_err(|e| format!("cannot write in {}: {e}", anc.display()))?;
+    let _ = std::fs::remove_dir(&probe);
+    Ok(())
+}
+
+fn unique(parent: &Path, stem: &str) -> PathBuf {
+    use std::sync::atomic::{AtomicU64, Ordering};
+    static COUNTER: AtomicU64 = AtomicU64::new(0);
+    let nanos = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_nanos());
+    let n = COUNTER.fetch_add(1, Ordering::Relaxed);
+    parent.join(format!("{stem}-{}-{nanos}-{n}", std::process::id()))
+}
+
+/// A set being written.
+#[derive(Debug)]
+pub struct OutputSet {
+    target: PathBuf,
+    staging: PathBuf,
+    names: Vec<String>,
+    committed: bool,
+}
+
+impl OutputSet {
+    /// Creates the staging directory beside `target` (and `target`'s
+    /// parents): fails early, before any work, if the place cannot take it.
+    pub fn begin(target: &Path) -> std::io::Result<Self> {
+        if let Some(why) = refuse(target) {
+            return Err(std::io::Error::other(why));
+        }
+        let parent = target
+            .parent()
+            .filter(|p| !p.as_os_str().is_empty())
+            .unwrap_or(Path::new("."));
+        std::fs::create_dir_all(parent)?;
+        let name = target
+            .file_name()
+            .map_or_else(|| "out".into(), |n| n.to_string_lossy().into_owned());
+        let staging = unique(parent, &format!(".{name}.staging"));
+        std::fs::create_dir(&staging)?;
+        staging_list().push(staging.clone());
+        let set = Self {
+            target: target.to_path_buf(),
+            staging,
+            names: Vec::new(),
+            committed: false,
+        };
+        set.create(
+            MARKER,
+            b"dronesim output set; the whole directory is replaced by the next run\n",
+        )?;
+        Ok(set)
+    }
+
+    fn create(&self, name: &str, bytes: &[u8]) -> std::io::Result<()> {
+        let mut f = std::fs::OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(self.staging.join(name))?;
+        f.write_all(bytes)?;
+        f.sync_all()
+    }
+
+    /// Writes one file of the set.
+    pub fn write(&mut self, name: &str, bytes: &[u8]) -> std::io::Result<()> {
+        self.create(name, bytes)?;
+        self.names.push(name.to_string());
+        Ok(())
+    }
+
+    /// Swaps the set in; returns the final paths of its files.
+    pub fn commit(mut self) -> std::io::Result<Vec<PathBuf>> {
+        if let Some(why) = refuse(&self.target) {
+            return Err(std::io::Error::other(why));
+        }
+        if self.target.exists() {
+            exchange(&self.staging, &self.target)?;
+            // The staging path now holds the previous set.
+            std::fs::remove_dir_all(&self.staging)?;
+        } else {
+            std::fs::rename(&self.staging, &self.target).or_else(|e| {
+                // Another run created the target meanwhile: swap with it.
+                if self.target.is_dir() {
+                    exchange(&self.staging, &self.target).and_then(|_| std::fs::remove_dir_all(&self.staging))
+                } else {
+                    Err(e)
+                }
+            })?;
+        }
+        self.committed = true;
+        staging_list().retain(|p| p != &self.staging);
+        Ok(self.names.iter().map(|n| self.target.join(n)).collect())
+    }
+}
+
+impl Drop for OutputSet {
+    fn drop(&mut self) {
+        if !self.committed {
+            let _ = std::fs::remove_dir_all(&self.staging);
+            staging_list().retain(|p| p != &self.staging);
+        }
+    }
+}
+
+/// Atomically exchanges two directories.
+#[cfg(target_os = "linux")]
+fn exchange(a: &Path, b: &Path) -> std::io::Result<()> {
+    use std::ffi::CString;
+    use std::os::unix::ffi::OsStrExt;
+    let ca = CString::new(a.as_os_str().as_bytes()).map_err(std::io::Error::other)?;
+    let cb = CString::new(b.as_os_str().as_bytes()).map_err(std::io::Error::other)?;
+    // SAFETY: both paths are valid NUL-terminated strings for the call's duration.
+    let rc = unsafe {
+        libc::renameat2(
+            libc::AT_FDCWD,
+            ca.as_ptr(),
+            libc::AT_FDCWD,
+            cb.as_ptr(),
+            libc::RENAME_EXCHANGE,
+        )
+    };
+    if rc == 0 {
+        Ok(())
+    } else {
+        Err(std::io::Error::last_os_error())
+    }
+}
+
+/// Without an atomic exchange: move the old set aside, then the new one in
+/// (a reader may see no directory for an instant, never a mixed one).
+#[cfg(not(target_os = "linux"))]
+fn exchange(a: &Path, b: &Path) -> std::io::Result<()> {
+    let aside = unique(b.parent().unwrap_or(Path::new(".")), ".dronesim-old");
+    std::fs::rename(b, &aside)?;
+    std::fs::rename(a, b)?;
+    std::fs::rename(&aside, a)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_set_replaces_the_previous_one_whole() {
+        let d = tempfile::tempdir().unwrap();
+        let out = d.path().join("run");
+        let mut a = OutputSet::begin(&out).unwrap();
+        a.write("trajectory.csv", b"old").unwrap();
+        a.write("distances.svg", b"old").unwrap();
+        a.commit().unwrap();
+        let mut b = OutputSet::begin(&out).unwrap();
+        b.write("trajectory.csv", b"new").unwrap();
+        // Before the commit the reader still sees the old set.
+        assert_eq!(std::fs::read(out.join("trajectory.csv")).unwrap(), b"old");
+        b.commit().unwrap();
+        assert_eq!(std::fs::read(out.join("trajectory.csv")).unwrap(), b"new");
+        assert!(!out.join("distances.svg").exists(), "a file of the old set survived");
+        // Nothing staged is left beside it.
+        let left: Vec<_> = std::fs::read_dir(d.path())
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
+        assert_eq!(left, vec![std::ffi::OsString::from("run")]);
+    }
+
+    #[test]
+    fn a_dropped_set_leaves_nothing_and_foreign_directories_are_refused() {
+        let d = tempfile::tempdir().unwrap();
+        let out = d.path().join("run");
+        {
+            let mut a = OutputSet::begin(&out).unwrap();
+            a.write("summary.json", b"{}").unwrap();
+        }
+        assert_eq!(std::fs::read_dir(d.path()).unwrap().count(), 0);
+        std::fs::create_dir(&out).unwrap();
+        std::fs::write(out.join("notes.txt"), b"mine").unwrap();
+        let e = OutputSet::begin(&out).unwrap_err().to_string();
+        assert!(e.contains("holds files dronesim did not write"), "{e}");
+        assert!(probe(&out).is_err());
+        assert_eq!(std::fs::read(out.join("notes.txt")).unwrap(), b"mine");
+    }
+}

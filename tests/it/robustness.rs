@@ -1,0 +1,295 @@
+//! Issue 12: bad input always gets a clear error and exit 2, never a panic,
+//! an abort, a hang or a written output. One row per case: the files it
+//! writes, the arguments, the expected exit code and a fragment of stderr.
+
+use crate::common::repo;
+use std::path::Path;
+use std::process::Command;
+
+const WORLD: &str = "(name: \"w\", duration: 1.0, formation: Tetrahedron(radius: 1.0), target: Static((0.0, 0.0, 0.0)),
+  robots: Random(count: 4, seed: 1, center: (0.0, 0.0, 0.0), half_extent: (1.0, 1.0, 1.0)))";
+
+fn suite_with(old: &str, new: &str) -> String {
+    let src = std::fs::read_to_string(repo().join("benches/suites/tiny.ron")).unwrap();
+    assert!(src.contains(old), "{old}");
+    src.replacen(old, new, 1).replace(
+        "../../vehicles/crazyflie.ron",
+        &repo().join("vehicles/crazyflie.ron").display().to_string(),
+    )
+}
+
+struct Case {
+    what: &'static str,
+    /// (file name, bytes) written into a fresh directory.
+    files: Vec<(&'static str, Vec<u8>)>,
+    args: Vec<&'static str>,
+    code: i32,
+    fragment: &'static str,
+}
+
+fn case(
+    what: &'static str,
+    files: Vec<(&'static str, Vec<u8>)>,
+    args: &[&'static str],
+    code: i32,
+    fragment: &'static str,
+) -> Case {
+    Case {
+        what,
+        files,
+        args: args.to_vec(),
+        code,
+        fragment,
+    }
+}
+
+fn text(s: impl Into<String>) -> Vec<u8> {
+    s.into().into_bytes()
+}
+
+#[test]
+fn bad_inputs_are_rejected_cleanly() {
+    let cases = vec![
+        case(
+            "a billion robots",
+            vec![("w.ron", text(WORLD.replace("count: 4", "count: 1000000000000")))],
+            &["check", "w.ron"],
+            2,
+            "`robots.count` must be between 1 and 100000",
+        ),
+        case(
+            "a billion robots, run",
+            vec![("w.ron", text(WORLD.replace("count: 4", "count: 1000000000000")))],
+            &["w.ron", "--out", "o"],
+            2,
+            "robots.count",
+        ),
+        case(
+            "Swap pairs past usize/2",
+            vec![(
+                "s.ron",
+                text(suite_with("Swap(pairs: 1,", "Swap(pairs: 9223372036854775808,")),
+            )],
+            &["bench", "s.ron", "--out", "o"],
+            2,
+            "Swap needs 2·pairs ≤ robots",
+        ),
+        case(
+            "a ring of 1e12 in a suite",
+            vec![(
+                "s.ron",
+                text(suite_with(
+                    "Tetrahedron(radius: 1.0)",
+                    "Ring(radius: 1.0, count: 1000000000000)",
+                )),
+            )],
+            &["bench", "s.ron", "--out", "o"],
+            2,
+            "more than a world may have",
+        ),
+        case(
+            "a suite duration of 1e12 s",
+            vec![("s.ron", text(suite_with("duration: 4.0", "duration: 1000000000000.0")))],
+            &["bench", "s.ron", "--out", "o"],
+            2,
+            "more than dronesim runs in one world",
+        ),
+        case(
+            "--trials 1e12",
+            vec![],
+            &[
+                "bench",
+                "benches/suites/tiny.ron",
+                "--trials",
+                "1000000000000",
+                "--out",
+                "o",
+            ],
+            2,
+            "--trials must be between 1 and",
+        ),
+        case(
+            "--jobs 100000",
+            vec![],
+            &["bench", "benches/suites/tiny.ron", "--jobs", "100000", "--out", "o"],
+            2,
+            "--jobs must be between 1 and 256",
+        ),
+        case(
+            "a million seconds",
+            vec![],
+            &["worlds/octahedron.ron", "--duration", "1000000", "--out", "o"],
+            2,
+            "more than dronesim keeps",
+        ),
+        case(
+            "a negative duration",
+            vec![],
+            &["worlds/octahedron.ron", "--duration", "-1", "--out", "o"],
+            2,
+            "--duration must be a finite number > 0 s, got -1",
+        ),
+        case(
+            "an unknown flag",
+            vec![],
+            &["worlds/octahedron.ron", "--bogus"],
+            2,
+            "help: see `dronesim --help`",
+        ),
+        case(
+            "--out is a file",
+            vec![("o", text("x"))],
+            &["worlds/octahedron.ron", "--out", "o"],
+            2,
+            "exists and is not a directory",
+        ),
+        case(
+            "--out holds someone's files",
+            vec![("o/notes.txt", text("mine"))],
+            &["worlds/octahedron.ron", "--out", "o"],
+            2,
+            "holds files dronesim did not write",
+        ),
+        case(
+            "a control character in the name",
+            vec![("w.ron", text(WORLD.replace("\"w\"", "\"w\\u{1b}[31m\"")))],
+            &["check", "w.ron"],
+            2,
+            "without control characters",
+        ),
+        case(
+            "a 300-byte name",
+            vec![(
+                "w.ron",
+                text(WORLD.replace("\"w\"", &format!("\"{}\"", "n".repeat(300)))),
+            )],
+            &["check", "w.ron"],
+            2,
+            "at most 200 bytes",
+        ),
+        case(
+            "non-UTF-8",
+            vec![("w.ron", {
+                let mut b = text(WORLD);
+                b.insert(9, 0xff);
+                b
+            })],
+            &["check", "w.ron"],
+            2,
+            "w.ron:1:10: invalid UTF-8 at line 1, byte 10",
+        ),
+        case(
+            "a huge number prints compactly",
+            vec![("w.ron", text(WORLD.replace("duration: 1.0", "duration: -1e300")))],
+            &["check", "w.ron"],
+            2,
+            "got -1e300",
+        ),
+        case(
+            "nested comments with non-ASCII before the bad field",
+            vec![(
+                "w.ron",
+                text(WORLD.replace("duration: 1.0,", "/* é /* duration: 1 */ ü */\n duration: -2.0,")),
+            )],
+            &["check", "w.ron"],
+            2,
+            "w.ron:2:2: `duration` must be a finite number > 0 s, got -2",
+        ),
+        case(
+            "a directory as the world",
+            vec![("d/x", text(""))],
+            &["check", "d"],
+            2,
+            "is a directory, not a file",
+        ),
+    ];
+    for c in cases {
+        let dir = tempfile::tempdir().unwrap();
+        for (name, bytes) in &c.files {
+            let p = dir.path().join(name);
+            std::fs::create_dir_all(p.parent().unwrap()).unwrap();
+            std::fs::write(&p, bytes).unwrap();
+        }
+        let args: Vec<String> = c
+            .args
+            .iter()
+            .map(|a| {
+                if a.starts_with("worlds/") || a.starts_with("benches/") {
+                    repo().join(a).display().to_string()
+                } else {
+                    a.to_string()
+                }
+            })
+            .collect();
+        let o = Command::new(env!("CARGO_BIN_EXE_dronesim"))
+            .args(&args)
+            .current_dir(dir.path())
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(c.code), "{}: {err}", c.what);
+        assert!(
+            err.contains(c.fragment),
+            "{}: stderr lacks {:?}:\n{err}",
+            c.what,
+            c.fragment
+        );
+        assert!(!err.contains("panicked"), "{}: {err}", c.what);
+        // Nothing was written (an existing --out keeps exactly its files).
+        let out = dir.path().join("o");
+        if out.is_dir() {
+            let names: Vec<_> = std::fs::read_dir(&out)
+                .unwrap()
+                .map(|e| e.unwrap().file_name())
+                .collect();
+            assert_eq!(
+                names.len(),
+                usize::from(c.files.iter().any(|f| f.0.starts_with("o/"))),
+                "{}: {names:?}",
+                c.what
+            );
+        }
+        let staging = std::fs::read_dir(dir.path())
+            .unwrap()
+            .filter(|e| e.as_ref().unwrap().file_name().to_string_lossy().contains("staging"))
+            .count();
+        assert_eq!(staging, 0, "{}: a staging directory was left", c.what);
+    }
+}
+
+/// A run killed while it simulates leaves the previous outputs as they were
+/// and no staging directory: SIGINT exits 130, SIGTERM 143.
+#[test]
+fn a_signal_leaves_the_previous_outputs_untouched() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("o");
+    let run = |duration: &str| {
+        Command::new(env!("CARGO_BIN_EXE_dronesim"))
+            .args([
+                repo().join("worlds/cube_moving_rigid.ron").to_str().unwrap(),
+                "--out",
+                out.to_str().unwrap(),
+                "--quiet",
+                "--duration",
+                duration,
+            ])
+            .spawn()
+            .unwrap()
+    };
+    assert!(run("1").wait().unwrap().success());
+    let before = std::fs::read(out.join("summary.json")).unwrap();
+    for (sig, code) in [(libc::SIGINT, 130), (libc::SIGTERM, 143)] {
+        let mut child = run("3000");
+        std::thread::sleep(std::time::Duration::from_millis(500));
+        // SAFETY: signalling our own child process.
+        unsafe { libc::kill(child.id() as i32, sig) };
+        assert_eq!(child.wait().unwrap().code(), Some(code));
+        assert_eq!(std::fs::read(out.join("summary.json")).unwrap(), before);
+        let left: Vec<_> = std::fs::read_dir(dir.path())
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
+        assert_eq!(left, vec![std::ffi::OsString::from("o")], "staging left: {left:?}");
+    }
+    let _: &Path = &out;
+}
