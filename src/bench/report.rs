@@ -20,6 +20,19 @@ pub struct Meta {
     pub total_trials: usize,
     /// "K/M" for a shard's output; `None` for a full run or a merge.
     pub shard: Option<String>,
+    /// The suite's cells in trial order, so `bench merge` can recompute
+    /// which trial each index is (absent in outputs of older versions).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cell_layout: Option<Vec<CellLayout>>,
+}
+
+/// One cell of the suite: its labels and trial count.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct CellLayout {
+    pub family: String,
+    pub dynamics: String,
+    pub strategy: String,
+    pub trials: usize,
 }
 
 /// Statistics of one family × dynamics × strategy cell.

@@ -1,7 +1,9 @@
 //! Running a suite (in parallel, optionally one shard of it) and merging
 //! shard outputs.
 
-use super::report::{aggregate, parse_trials_csv, summary_csv, summary_json, table, trials_csv, Meta, Report};
+use super::report::{
+    aggregate, parse_trials_csv, summary_csv, summary_json, table, trials_csv, CellLayout, Meta, Report,
+};
 use super::suite::Suite;
 use super::trial::{enumerate, run_trial, TrialRow};
 use crate::error::InputError;
@@ -83,12 +85,26 @@ pub fn run_suite(suite: &Suite, opts: &BenchOptions) -> Result<(Meta, Vec<TrialR
             .collect::<Result<_, _>>()
     })?;
     bar.finish_and_clear();
+    let mut cell_layout = Vec::new();
+    for f in &suite.families {
+        for (d, dynm) in suite.dynamics.iter().enumerate() {
+            for st in &suite.strategies {
+                cell_layout.push(CellLayout {
+                    family: f.name.clone(),
+                    dynamics: dynm.label.to_string(),
+                    strategy: st.label.clone(),
+                    trials: super::trial::cell_trials(suite, d, opts.trials),
+                });
+            }
+        }
+    }
     let meta = Meta {
         suite: suite.name.clone(),
         suite_hash: format!("{:016x}", suite.source_hash),
         seed,
         total_trials: total,
         shard: opts.shard.map(|s| s.to_string()),
+        cell_layout: Some(cell_layout),
     };
     Ok((meta, rows))
 }
@@ -112,8 +128,64 @@ pub fn write_set(mut set: OutputSet, meta: Meta, rows: &[TrialRow]) -> std::io::
     Ok((rep, set.commit()?))
 }
 
-/// Reads shard outputs and combines them: same suite, seed and size, no
-/// trial twice, none missing.
+/// (family, dynamics, strategy, k) of every trial index, from the layout.
+fn expected_trials(layout: &[CellLayout]) -> Vec<(&CellLayout, usize)> {
+    layout.iter().flat_map(|c| (0..c.trials).map(move |k| (c, k))).collect()
+}
+
+/// Checks one shard's rows against what its index says the trial is.
+fn verify_rows(
+    dir: &Path,
+    shard: Option<&str>,
+    layout: &[CellLayout],
+    total: usize,
+    rows: &[TrialRow],
+) -> Result<(), String> {
+    let expected = expected_trials(layout);
+    if expected.len() != total {
+        return Err(format!(
+            "{}: its summary.json lists cells of {} trials but says {total}",
+            dir.display(),
+            expected.len()
+        ));
+    }
+    let residue = match shard {
+        Some(s) => Some(
+            s.parse::<Shard>()
+                .map_err(|e| format!("{}: summary.json shard {s:?}: {e}", dir.display()))?,
+        ),
+        None => None,
+    };
+    for (line, r) in rows.iter().enumerate() {
+        let at = format!(
+            "{} row {} (index {})",
+            dir.join("trials.csv").display(),
+            line + 2,
+            r.index
+        );
+        let Some((cell, k)) = expected.get(r.index) else {
+            return Err(format!("{at}: the suite has only {total} trials"));
+        };
+        if let Some(sh) = residue {
+            if r.index % sh.m != sh.k {
+                return Err(format!("{at}: not a trial of shard {sh}"));
+            }
+        }
+        if (r.family.as_str(), r.dynamics.as_str(), r.strategy.as_str(), r.k)
+            != (cell.family.as_str(), cell.dynamics.as_str(), cell.strategy.as_str(), *k)
+        {
+            return Err(format!(
+                "{at}: is {}/{}/{} #{}, but the suite's trial {} is {}/{}/{} #{k}",
+                r.family, r.dynamics, r.strategy, r.k, r.index, cell.family, cell.dynamics, cell.strategy
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Reads shard outputs and combines them: same suite, seed and size; every
+/// row the trial its index says (cells, labels, shard residue); no trial
+/// twice, none missing.
 pub fn merge(dirs: &[PathBuf]) -> Result<(Meta, Vec<TrialRow>), String> {
     let mut meta: Option<Meta> = None;
     let mut rows: Vec<TrialRow> = Vec::new();
@@ -123,7 +195,10 @@ pub fn merge(dirs: &[PathBuf]) -> Result<(Meta, Vec<TrialRow>), String> {
         };
         let m: Meta = serde_json::from_str(&read("summary.json")?)
             .map_err(|e| format!("{}: not a bench summary.json: {e}", d.join("summary.json").display()))?;
+        let shard = m.shard.clone();
         let m = Meta { shard: None, ..m };
+        let layout = m.cell_layout.clone();
+        let total = m.total_trials;
         match &meta {
             None => meta = Some(m),
             Some(first) if *first != m => {
@@ -142,9 +217,12 @@ pub fn merge(dirs: &[PathBuf]) -> Result<(Meta, Vec<TrialRow>), String> {
             }
             Some(_) => {}
         }
-        rows.extend(
-            parse_trials_csv(&read("trials.csv")?).map_err(|e| format!("{}: {e}", d.join("trials.csv").display()))?,
-        );
+        let mine =
+            parse_trials_csv(&read("trials.csv")?).map_err(|e| format!("{}: {e}", d.join("trials.csv").display()))?;
+        if let Some(layout) = &layout {
+            verify_rows(d, shard.as_deref(), layout, total, &mine)?;
+        }
+        rows.extend(mine);
     }
     let meta = meta.ok_or("bench merge needs at least one directory")?;
     rows.sort_by_key(|r| r.index);

@@ -224,3 +224,41 @@ fn a_suite_rejects_what_a_world_rejects_with_the_same_message() {
         );
     }
 }
+
+/// `bench merge` checks every row against the trial its index names in the
+/// suite's cell layout, and names the shard and row it rejects.
+#[test]
+fn merge_rejects_rows_that_are_not_the_suites_trials() {
+    use dronesim::bench::runner::merge;
+    let s = tiny();
+    let d = tempfile::tempdir().unwrap();
+    let shard = |k| {
+        let (m, r) = run_suite(&s, &opts(2, Some(Shard { k, m: 2 }))).unwrap();
+        let dir = d.path().join(format!("s{k}"));
+        write_outputs(&dir, m, &r).unwrap();
+        dir
+    };
+    let (s0, s1) = (shard(0), shard(1));
+    assert!(merge(&[s0.clone(), s1.clone()]).is_ok());
+    let csv = read(&s0, "trials.csv");
+    let tamper = |new: String| {
+        std::fs::write(s0.join("trials.csv"), new).unwrap();
+        merge(&[s0.clone(), s1.clone()]).unwrap_err()
+    };
+    // Trial 2's row: "2,box,integrator,none,2,…" in shard 0.
+    let row = csv.lines().find(|l| l.starts_with("2,")).unwrap().to_string();
+    let e = tamper(csv.replace(&row, &row.replacen("2,", "999,", 1)));
+    assert!(
+        e.contains("s0/trials.csv row") && e.contains("index 999") && e.contains("only 16 trials"),
+        "{e}"
+    );
+    let e = tamper(csv.replace(&row, &row.replacen(",none,", ",invented,", 1)));
+    assert!(
+        e.contains("is box/integrator/invented #2, but the suite's trial 2 is box/integrator/none #2"),
+        "{e}"
+    );
+    let e = tamper(csv.replace(&row, &row.replacen("2,", "3,", 1)));
+    assert!(e.contains("index 3") && e.contains("not a trial of shard 0/2"), "{e}");
+    std::fs::write(s0.join("trials.csv"), &csv).unwrap();
+    assert!(merge(&[s0, s1]).is_ok());
+}
