@@ -5,6 +5,7 @@ mod bench;
 mod cli;
 mod common;
 mod determinism;
+mod fuzz;
 mod golden;
 mod inputs;
 mod paper;
