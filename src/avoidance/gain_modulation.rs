@@ -161,27 +161,119 @@ mod tests {
     use super::*;
     use approx::assert_relative_eq;
 
+    /// Hand-computed axes: n = (R c_ab × q_ab)/‖·‖ off the line, and for
+    /// an exactly head-on pair q_ab × e_k with e_k the axis of q_ab's
+    /// smallest component (the first of equal ones).
     #[test]
-    fn sidestep_axis_is_perpendicular_and_shared_by_the_pair() {
-        let (q, rc) = (Vector3::new(-2.0, 0.0, 0.0), Vector3::new(2.0, 0.0, 0.0));
-        let n = sidestep_axis(&q, &rc);
-        assert_relative_eq!(n.norm(), 1.0);
-        assert_relative_eq!(n.dot(&q), 0.0);
-        // Robot j sees (−q, −Rc) for the same pair but the runtime always
-        // passes (a < b); the non-degenerate axis is sign-invariant anyway.
-        let (q2, rc2) = (Vector3::new(-2.0, -0.1, 0.0), Vector3::new(2.0, 0.0, 0.0));
-        assert_relative_eq!(sidestep_axis(&q2, &rc2), sidestep_axis(&-q2, &-rc2));
+    fn sidestep_axis_is_the_documented_perpendicular() {
+        // (2,0,0) × (−2,−0.1,0) = (0, 0, −0.2).
+        let n = sidestep_axis(&Vector3::new(-2.0, -0.1, 0.0), &Vector3::new(2.0, 0.0, 0.0));
+        assert_relative_eq!(n, Vector3::new(0.0, 0.0, -1.0), epsilon = 1e-15);
+        // Head-on along x: e_k = y, (−2,0,0) × (0,1,0) = (0, 0, −2).
+        let n = sidestep_axis(&Vector3::new(-2.0, 0.0, 0.0), &Vector3::new(2.0, 0.0, 0.0));
+        assert_eq!(n, Vector3::new(0.0, 0.0, -1.0));
+        // Head-on along (1, 1, 0.1): smallest component z.
+        let q = Vector3::new(1.0, 1.0, 0.1);
+        let n = sidestep_axis(&q, &(-2.0 * q));
+        assert_relative_eq!(n, q.cross(&Vector3::z()).normalize(), epsilon = 1e-15);
+        assert_relative_eq!(n.dot(&q), 0.0, epsilon = 1e-15);
     }
 
-    /// The axis turns the relative error δ = q − Rc the way the pair already
-    /// passes: the rotation part −Kλ n × δ of δ̇ moves q away from the origin.
+    fn prediction(a: Agent, b: Agent, t: Option<f64>, start: Vector3<f64>, end: Vector3<f64>) -> Prediction {
+        Prediction {
+            a,
+            b,
+            path: crate::avoidance::predict::PathPrediction {
+                collision: true,
+                s_contact: Some(0.5),
+                min_distance: 0.0,
+                s_min: 0.5,
+            },
+            time_of_contact: t,
+            start,
+            end,
+        }
+    }
+
+    /// The schedule: who yields (policy), by how much (factor), about which
+    /// axis (λ n), for how long (hold after the last prediction).
     #[test]
-    fn sidestep_turns_away_from_the_origin() {
-        let (q, rc) = (Vector3::new(-1.0, -0.05, 0.0), Vector3::new(1.0, 0.0, 0.0));
-        let n = sidestep_axis(&q, &rc);
-        let delta = q - rc;
-        let turn = -n.cross(&delta);
-        // q passes the origin at negative y; the turn pushes it further to −y.
-        assert!(turn.y < 0.0, "{turn}");
+    fn the_schedule_slows_and_turns_the_yielding_robots_for_the_hold() {
+        let g = GainModulation {
+            factor: 0.25,
+            hold: 0.5,
+            margin: 0.0,
+            yield_policy: YieldPolicy::HigherIndex,
+            sidestep: 2.0,
+        };
+        let mut m = Modulator::new(g, 4, 1.6);
+        let mut gains = GainSchedule::nominal(4, 1.6);
+        let (q, rc) = (Vector3::new(-2.0, -0.1, 0.0), Vector3::new(2.0, 0.0, 0.0));
+        let preds = [
+            prediction(Agent::Robot(0), Agent::Robot(2), Some(1.0), q, rc),
+            prediction(Agent::Robot(1), Agent::Target, Some(0.5), q, rc),
+        ];
+        assert_eq!(m.schedule(0.0, &preds, &mut gains), 2);
+        assert_eq!(gains.gains, vec![1.6, 0.4, 0.4, 1.6]);
+        let axis = Vector3::new(0.0, 0.0, -2.0);
+        assert_eq!(gains.skews, vec![Vector3::zeros(), axis, axis, Vector3::zeros()]);
+        // Within the hold without a new prediction: still modulated; after it: nominal.
+        assert_eq!(m.schedule(0.5, &[], &mut gains), 2);
+        assert_eq!(m.schedule(0.51, &[], &mut gains), 0);
+        assert_eq!(gains, GainSchedule::nominal(4, 1.6));
+        // Both: the two robots of the pair yield.
+        let mut both = Modulator::new(
+            GainModulation {
+                yield_policy: YieldPolicy::Both,
+                ..g
+            },
+            4,
+            1.6,
+        );
+        both.schedule(0.0, &preds[..1], &mut gains);
+        assert_eq!(gains.gains, vec![0.4, 1.6, 0.4, 1.6]);
+    }
+
+    /// The controller applies the scheduled skew as K_i (I + [ω_i]×) on the
+    /// law term, and the turn moves the pair's relative vector off its
+    /// collision line, the way it already passes (away from the origin).
+    #[test]
+    fn the_controller_turns_a_sidestepping_robot_off_the_line() {
+        use crate::control::enclosing::{Controller, ControllerParams, Frames, Law, Measurement};
+        let offsets = crate::formation::Shape::Octahedron { radius: 1.0 }.offsets();
+        let params = ControllerParams {
+            gain: 1.0,
+            cyclic_pursuit: 0.0,
+            target_feedforward: false,
+            max_speed: None,
+            frames: Frames::Global,
+        };
+        let mut ctl = Controller::new(params, Law::Enclosing, offsets.clone());
+        // Robots 0 and 1 (offsets ±x) start swapped, slightly off the x axis.
+        let mut robots = offsets.clone();
+        robots[0] = Vector3::new(-1.0, -0.05, 0.0);
+        robots[1] = Vector3::new(1.0, 0.0, 0.0);
+        let m = Measurement {
+            robots: &robots,
+            target: Some(Vector3::zeros()),
+            target_velocity: None,
+        };
+        let mut plain = vec![Vector3::zeros(); 6];
+        let solve = ctl.solve(&m);
+        ctl.commands(&m, &solve, &ctl.nominal_gains(), &mut plain);
+        let (q, rc) = (
+            robots[0] - robots[1],
+            solve.rotation.rotation * (offsets[0] - offsets[1]),
+        );
+        let omega = sidestep_axis(&q, &rc) * 1.0;
+        let mut gains = ctl.nominal_gains();
+        gains.skews[0] = omega;
+        let mut turned = vec![Vector3::zeros(); 6];
+        ctl.commands(&m, &solve, &gains, &mut turned);
+        assert_relative_eq!(turned[0], plain[0] + omega.cross(&plain[0]), epsilon = 1e-12);
+        assert_eq!(turned[1..], plain[1..]);
+        // q passes the origin at negative y; the turn pushes q further to −y.
+        let dq = turned[0] - plain[0];
+        assert!(dq.y < 0.0 && q.y < 0.0, "{dq}");
     }
 }

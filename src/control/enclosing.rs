@@ -468,17 +468,40 @@ mod tests {
         let robots = start();
         let mut u = vec![Vector3::zeros(); 6];
         let gains = c.nominal_gains();
-        c.solve_and_command(
-            &Measurement {
-                robots: &robots,
-                target: Some(Vector3::new(20.0, 1.0, 0.0)),
-                target_velocity: None,
-            },
-            &gains,
-            &mut u,
-        );
-        for v in &u {
+        let m = Measurement {
+            robots: &robots,
+            target: Some(Vector3::new(20.0, 1.0, 0.0)),
+            target_velocity: None,
+        };
+        let k = c.solve_and_command(&m, &gains, &mut u).rotation;
+        for (i, v) in u.iter().enumerate() {
             assert_relative_eq!(v.norm(), 0.1, epsilon = 1e-12);
+            // The unsaturated law (6) command, computed by hand, scaled to 0.1.
+            let raw = 1.5 * (Vector3::new(20.0, 1.0, 0.0) - robots[i] + k.rotation * octahedron()[i]);
+            assert_relative_eq!(*v, raw * (0.1 / raw.norm()), epsilon = 1e-12);
         }
+    }
+
+    /// The pursuit term K_p (q_{i+1} − q_i), indices mod N−1: in a
+    /// two-robot world robot 0 pursues robot 1 and robot 1 pursues robot 0;
+    /// the term is the difference of the commands with and without it.
+    #[test]
+    fn cyclic_pursuit_adds_kp_times_the_next_robot_minus_this_one() {
+        let offsets = vec![Vector3::new(1.0, 0.0, 0.0), Vector3::new(-1.0, 0.0, 0.0)];
+        let robots = [Vector3::new(0.3, 2.0, -1.0), Vector3::new(-1.5, 0.5, 0.7)];
+        let m = Measurement {
+            robots: &robots,
+            target: Some(Vector3::new(0.1, 0.2, 0.3)),
+            target_velocity: None,
+        };
+        let mut with = params(Frames::Global);
+        with.cyclic_pursuit = 0.7;
+        let mut plain = Controller::new(params(Frames::Global), Law::Enclosing, offsets.clone());
+        let mut pursuit = Controller::new(with, Law::Enclosing, offsets);
+        let (mut u0, mut u1) = (vec![Vector3::zeros(); 2], vec![Vector3::zeros(); 2]);
+        plain.solve_and_command(&m, &plain.nominal_gains(), &mut u0);
+        pursuit.solve_and_command(&m, &pursuit.nominal_gains(), &mut u1);
+        assert_relative_eq!(u1[0] - u0[0], 0.7 * (robots[1] - robots[0]), epsilon = 1e-12);
+        assert_relative_eq!(u1[1] - u0[1], 0.7 * (robots[0] - robots[1]), epsilon = 1e-12);
     }
 }

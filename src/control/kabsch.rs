@@ -125,9 +125,24 @@ mod tests {
         // q is a mirror image of c: the best *rotation* needs d = −1.
         let c = cloud();
         let q: Vec<_> = c.iter().map(|p| Vector3::new(-p.x, p.y, p.z)).collect();
-        let k = rotation(&cross_covariance(&c, &q));
+        let a = cross_covariance(&c, &q);
+        let k = rotation(&a);
         assert_eq!(k.d, -1.0);
         assert_relative_eq!(k.rotation.determinant(), 1.0, epsilon = 1e-12);
+        // Not just any proper rotation: the global maximiser of tr(RA) over
+        // SO(3), s₁ + s₂ − s₃, from singular values computed independently.
+        assert_relative_eq!((k.rotation * a).trace(), optimum(&a), epsilon = 1e-9);
+        assert!(a.trace() < optimum(&a) - 1e-3, "identity must not pass");
+    }
+
+    /// max over R ∈ SO(3) of tr(RA) = s₁ + s₂ + sign(det A)·s₃, with the
+    /// singular values from the eigenvalues of AᵀA (not from the SVD under test).
+    fn optimum(a: &Matrix3<f64>) -> f64 {
+        let eig = nalgebra::SymmetricEigen::new(a.transpose() * a);
+        let mut s: Vec<f64> = eig.eigenvalues.iter().map(|l| l.max(0.0).sqrt()).collect();
+        s.sort_by(|x, y| y.total_cmp(x));
+        let d = if a.determinant() < 0.0 { -1.0 } else { 1.0 };
+        s[0] + s[1] + d * s[2]
     }
 
     #[test]
@@ -137,10 +152,14 @@ mod tests {
         let point = vec![Vector3::new(1.0, 1.0, 1.0); 5];
         let plane: Vec<_> = c.iter().map(|p| Vector3::new(p.x, p.y, 0.0)).collect();
         for q in [line, point, plane] {
-            let k = rotation(&cross_covariance(&c, &q));
+            let a = cross_covariance(&c, &q);
+            let k = rotation(&a);
             assert!(k.rotation.iter().all(|x| x.is_finite()));
             assert_relative_eq!(k.rotation.determinant(), 1.0, epsilon = 1e-9);
             assert_relative_eq!(k.rotation * k.rotation.transpose(), Matrix3::identity(), epsilon = 1e-9);
+            // Still a global minimiser of the cost: tr(RA) at its optimum
+            // (rank ≤ 2 here, so s₃ = 0 and the sign of det A does not matter).
+            assert_relative_eq!((k.rotation * a).trace(), optimum(&a), epsilon = 1e-9);
         }
         assert_eq!(rotation(&Matrix3::zeros()).rotation, Matrix3::identity());
     }

@@ -397,12 +397,18 @@ mod tests {
         let p = vehicle("crazyflie.ron");
         let (err, ratio) = hover(&p, Vector3::new(0.0, 0.0, 1.0));
         eprintln!("crazyflie hover: drift {err:.3e} m, thrust/weight {ratio:.9}");
-        assert!(err < 0.01, "drift {err}");
-        assert!((ratio - 1.0).abs() < 0.01, "ratio {ratio}");
+        // Measured: drift 0.0 m, thrust = weight to the last digits; the
+        // bounds are round-off, so any bias in the hover feed-forward or the
+        // gravity compensation fails them.
+        assert!(err < 1e-9, "drift {err}");
+        assert!((ratio - 1.0).abs() < 1e-9, "ratio {ratio}");
         let p = vehicle("x500.ron");
         let (err, ratio) = hover(&p, Vector3::new(0.0, 0.0, 1.0));
         eprintln!("x500 hover: drift {err:.3e} m, thrust/weight {ratio:.9}");
-        assert!(err < 0.01 && (ratio - 1.0).abs() < 0.01);
+        assert!(
+            err < 1e-9 && (ratio - 1.0).abs() < 1e-9,
+            "x500: drift {err}, ratio {ratio}"
+        );
     }
 
     struct StepResponse {
@@ -410,6 +416,8 @@ mod tests {
         overshoot: f64,
         max_tilt: f64,
         displacement: Vector3<f64>,
+        /// No rotor command had to be clamped (the mixer's request was
+        /// always inside the thrust range).
         rotors_in_limits: bool,
     }
 
@@ -436,9 +444,7 @@ mod tests {
                 a.quat_wxyz[3],
             ));
             max_tilt = max_tilt.max((q * Vector3::z()).z.clamp(-1.0, 1.0).acos());
-            for f in a.rotor_thrusts.iter().chain(&a.rotor_commanded) {
-                ok &= (p.rotor_thrust_min..=p.rotor_thrust_max).contains(f);
-            }
+            ok &= !w.states[0].rotor_saturated;
         }
         let mut pos = [Vector3::zeros()];
         w.robot_positions(&mut pos);

@@ -317,4 +317,29 @@ mod tests {
         let gentle = desired_accel(&p, &Vector3::zeros(), &Vector3::new(0.0, 0.0, -0.5));
         assert_relative_eq!(gentle.z, GRAVITY - p.velocity_gain * 0.5, epsilon = 1e-12);
     }
+
+    /// The rotor lag is the exact first-order response: one step of dt
+    /// moves each actual thrust by (1 − e^{−dt/τ}) of the way to its command.
+    #[test]
+    fn one_step_of_rotor_lag_is_one_minus_e_to_the_minus_dt_over_tau() {
+        let p = crazyflie();
+        let dt = 1e-3;
+        let k = LoopConstants::new(&p, dt);
+        let level = UnitQuaternion::identity();
+        let mut state = VehicleState::hover(&p, &level);
+        let before = state.rotors.actual;
+        let body = BodyState {
+            pos_w: Vector3::zeros(),
+            vel_w: Vector3::zeros(),
+            rot_wb: level,
+            omega_b: Vector3::zeros(),
+        };
+        wrench_with(&p, &k, &mut state, &body, Vector3::new(0.0, 0.0, 0.5));
+        let frac = 1.0 - (-dt / p.rotor_time_constant).exp();
+        for i in 0..4 {
+            let (cmd, act) = (state.rotors.commanded[i], state.rotors.actual[i]);
+            assert!(cmd > before[i] + 1e-3, "a climb command raises rotor {i}");
+            assert_relative_eq!(act, before[i] + frac * (cmd - before[i]), max_relative = 1e-12);
+        }
+    }
 }

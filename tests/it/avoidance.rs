@@ -101,13 +101,23 @@ fn issue_4_head_on_pair_is_avoided_by_gain_modulation_with_sidestep() {
 /// (factor 1e-4) leaves the other one flying into it.
 #[test]
 fn plain_gain_modulation_does_not_break_an_exact_head_on() {
+    let none = simulate(&integrator("None"));
+    let t_none = none.summary.contacts.as_ref().unwrap().first_contact_time.unwrap();
     for av in [
         "GainModulation()",
         "GainModulation(yield_policy: HigherIndex)",
         "GainModulation(factor: 0.0001, yield_policy: HigherIndex)",
     ] {
-        let (contacts, min_sep, _) = outcome(&integrator(av));
-        assert!(contacts >= 1, "{av}: {contacts} contacts, min separation {min_sep}");
+        let r = simulate(&integrator(av));
+        let c = r.summary.contacts.as_ref().unwrap();
+        assert!(c.robot_robot >= 1, "{av}: {c:?}");
+        // The modulation did act: robots ran a lowered gain, the paths
+        // changed, and the slowed pair met later than without it (measured
+        // for `Both`: 2.389 s against 0.595 s).
+        let a = r.summary.avoidance.as_ref().unwrap();
+        assert!(a.modulated_robot_updates > 100, "{av}: {a:?}");
+        assert_ne!(r.summary.trajectory_hash, none.summary.trajectory_hash, "{av}");
+        assert!(c.first_contact_time.unwrap() > t_none + 0.1, "{av}: {c:?}");
     }
 }
 
@@ -117,7 +127,10 @@ fn plain_gain_modulation_does_not_break_an_exact_head_on() {
 fn cbf_keeps_the_head_on_pair_apart_but_deadlocks() {
     let (contacts, min_sep, t_conv) = outcome(&integrator("Cbf()"));
     assert_eq!(contacts, 0);
-    assert!(min_sep >= 0.2, "{min_sep}");
+    // The pair closed in to the barrier's distance D = 2r + margin = 0.25 m
+    // (measured 0.25034 m from 2 m apart): a filter that stopped the robots,
+    // or zeroed every command, would leave them 2 m apart.
+    assert!((0.25..0.26).contains(&min_sep), "{min_sep}");
     assert_eq!(t_conv, None);
 }
 

@@ -112,4 +112,17 @@ fn a_64_drone_swarm_stays_finite_and_bounded_for_ten_minutes() {
         assert!(row.gamma.is_finite());
     }
     assert!(r.summary.peak_speed.is_finite() && r.summary.peak_speed < 5.0);
+    // And they did fly the task: every drone moved, and γ fell to the
+    // moving target's floor, orders of magnitude below γ₀ (a swarm that
+    // never moved would keep γ₀).
+    let (first, last) = (&r.trajectory.rows[0], r.trajectory.rows.last().unwrap());
+    for (a, b) in first.robots.iter().zip(&last.robots) {
+        assert!((a - b).norm() > 0.5, "a drone never moved: {a} → {b}");
+    }
+    let measured = r.summary.gamma_mean_last_third.unwrap();
+    eprintln!(
+        "swarm64: γ₀ {:.3e}, mean γ over the last third {measured:.3e}",
+        r.summary.gamma_initial
+    );
+    assert!(measured < 1e-3 * r.summary.gamma_initial, "{measured}");
 }
