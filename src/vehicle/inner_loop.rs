@@ -336,10 +336,10 @@ mod tests {
         };
         wrench_with(&p, &k, &mut state, &body, Vector3::new(0.0, 0.0, 0.5));
         let frac = 1.0 - (-dt / p.rotor_time_constant).exp();
-        for i in 0..4 {
+        for (i, f0) in before.iter().enumerate() {
             let (cmd, act) = (state.rotors.commanded[i], state.rotors.actual[i]);
-            assert!(cmd > before[i] + 1e-3, "a climb command raises rotor {i}");
-            assert_relative_eq!(act, before[i] + frac * (cmd - before[i]), max_relative = 1e-12);
+            assert!(cmd > f0 + 1e-3, "a climb command raises rotor {i}");
+            assert_relative_eq!(act, f0 + frac * (cmd - f0), max_relative = 1e-12);
         }
     }
 }
