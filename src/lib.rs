@@ -26,6 +26,7 @@ pub mod physics;
 pub mod record;
 pub mod report;
 pub mod scenario;
+pub mod sensing;
 pub mod sim;
 pub mod target;
 pub mod theory;

@@ -14,11 +14,9 @@ use crate::control::enclosing::{Controller, Measurement};
 use crate::metrics::tracker::{Instant, Metrics, Tracker};
 use crate::record::{Row, Trajectory};
 use crate::scenario::Scenario;
+use crate::sensing::SensorNoise;
 use crate::theory::Saturation;
 use nalgebra::Vector3;
-use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
-use rand_distr::{Distribution, Normal};
 
 /// Everything a run produced; the report layer turns it into the summary.
 #[derive(Debug, Clone)]
@@ -38,20 +36,6 @@ pub struct RunResult {
     /// How long actuators were at a limit (Rigid).
     pub saturation: Option<Saturation>,
     pub trajectory: Trajectory,
-}
-
-/// Gaussian sensing noise on every position the controller reads.
-struct SensorNoise {
-    dist: Normal<f64>,
-    rng: ChaCha8Rng,
-}
-
-impl SensorNoise {
-    fn perturb(&mut self, p: &mut Vector3<f64>) {
-        for x in p.iter_mut() {
-            *x += self.dist.sample(&mut self.rng);
-        }
-    }
 }
 
 /// Runs a scenario to the end (or to its first failure).
@@ -78,10 +62,7 @@ pub fn run(scenario: &Scenario) -> RunResult {
         .filter(|_| predict)
         .map(|r| Avoidance::new(scenario.avoidance, n, ctl.params().gain, r, scenario.target_radius));
     let mut tracker = Tracker::new(&scenario.offsets, scenario.target.exists(), scenario.comm_radius);
-    let mut noise = scenario.sensing_noise.map(|(std, seed)| SensorNoise {
-        dist: Normal::new(0.0, std).expect("validated: std is finite and ≥ 0"),
-        rng: ChaCha8Rng::seed_from_u64(seed),
-    });
+    let mut noise = scenario.sensing_noise.map(|(std, seed)| SensorNoise::new(std, seed));
     // The controller's R at a tick is the metrics' R too when it was solved
     // from the true positions (no sensing noise).
     let tick_rotation_is_truth = noise.is_none();

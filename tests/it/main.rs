@@ -13,4 +13,3 @@ mod rigid;
 mod robustness;
 mod sanity;
 mod theory;
-mod worlds;

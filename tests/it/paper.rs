@@ -64,8 +64,8 @@ fn rotation_is_constant_and_gamma_decays_at_twice_the_gain() {
     }
 }
 
-/// Inequality (21): ‖q_ij(t)‖ ≤ max(‖q_ij(t₀)‖, ‖c_ij‖) for every pair at
-/// every recorded step.
+/// Inequality (21): ‖q_ij(t)‖ ≤ max(‖q_ij(t₀)‖, ‖c_ij‖) for every pair
+/// (robots and target) at every recorded row (every 10 ms), with t₀ = 0.
 #[test]
 fn inequality_21_holds_for_every_pair_at_every_step() {
     for name in ["octahedron.ron", "line.ron"] {
