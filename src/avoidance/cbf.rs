@@ -307,4 +307,86 @@ mod tests {
         let h = q.norm_squared() - 0.25f64.powi(2);
         assert!(2.0 * q.dot(&(cmds[0] - cmds[1])) >= -p.gamma * h - 1e-12);
     }
+
+    fn params() -> CbfParams {
+        CbfParams {
+            gamma: 2.0,
+            margin: 0.05,
+        }
+    }
+
+    /// Robot–target: the robot takes the whole constraint,
+    /// −2 q_iNᵀ w ≤ γ h_iN with h = ‖q_iN‖² − (r + r_N + margin)², and a
+    /// command straight at the target is cut to exactly that bound.
+    #[test]
+    fn the_robot_takes_the_whole_target_constraint() {
+        let robots = [Vector3::new(1.0, 0.0, 0.0)];
+        let target = Some(Vector3::zeros());
+        let mut cmds = [Vector3::new(-5.0, 0.0, 0.0)];
+        let s = filter(&params(), &robots, target, None, 0.1, 0.2, &mut cmds, &mut Vec::new());
+        let h = 1.0 - (0.1f64 + 0.2 + 0.05).powi(2);
+        // −2 q·w ≤ γ h with q = (1,0,0): w_x ≥ −γ h / 2.
+        assert!((cmds[0].x + 2.0 * h / 2.0).abs() < 1e-12, "{}", cmds[0]);
+        assert_eq!((s.modified, s.infeasible), (1, 0));
+    }
+
+    /// Robot–robot: each robot of a pair takes half, −2 q_ijᵀ w_i ≤ γ h_ij / 2,
+    /// so two robots closing head-on are each cut to half the allowed rate.
+    #[test]
+    fn each_robot_of_a_pair_takes_half() {
+        let robots = [Vector3::new(-0.5, 0.0, 0.0), Vector3::new(0.5, 0.0, 0.0)];
+        let mut cmds = [Vector3::new(3.0, 0.0, 0.0), Vector3::new(-3.0, 0.0, 0.0)];
+        filter(&params(), &robots, None, None, 0.1, 0.1, &mut cmds, &mut Vec::new());
+        let h = 1.0 - (0.25f64).powi(2);
+        // Robot 0: q_01 = (−1,0,0): 2 w_x ≤ γ h/2 → w_x ≤ γ h / 4.
+        assert!((cmds[0].x - 2.0 * h / 4.0).abs() < 1e-12, "{}", cmds[0]);
+        assert!((cmds[1].x + 2.0 * h / 4.0).abs() < 1e-12, "{}", cmds[1]);
+        // Together: ḣ = 2 q_01ᵀ(u_0 − u_1) = −γ h exactly at the bound.
+        let hdot = 2.0 * (robots[0] - robots[1]).dot(&(cmds[0] - cmds[1]));
+        assert!((hdot + 2.0 * h).abs() < 1e-12, "{hdot}");
+    }
+
+    /// Constraints are on w = u − v_N: robots translating with a moving
+    /// target (u = v_N for all) are left alone however close they are,
+    /// since the common velocity cannot change any h.
+    #[test]
+    fn a_common_translation_with_the_target_is_not_filtered() {
+        let robots = [
+            Vector3::new(-0.16, 0.0, 0.0),
+            Vector3::new(0.16, 0.0, 0.0),
+            Vector3::new(0.0, 0.5, 0.0),
+        ];
+        // Along the pair's axis: filtering u instead of w would cut robot 0.
+        let v = Vector3::new(4.0, 0.0, 0.0);
+        let mut cmds = [v; 3];
+        let s = filter(
+            &params(),
+            &robots,
+            Some(Vector3::new(0.0, -0.5, 0.0)),
+            Some(v),
+            0.05,
+            0.05,
+            &mut cmds,
+            &mut Vec::new(),
+        );
+        assert_eq!(cmds, [v; 3]);
+        assert_eq!((s.modified, s.infeasible), (0, 0));
+    }
+
+    /// Robots already overlapping (h < 0 on both sides of a robot) can make
+    /// the QP infeasible: the least-violating command is used and counted.
+    #[test]
+    fn infeasible_qps_are_counted() {
+        // Robot 1 squeezed between robots 0 and 2, all overlapping: no w
+        // of robot 1 can increase both barriers at the demanded rate.
+        let robots = [
+            Vector3::new(-0.05, 0.0, 0.0),
+            Vector3::zeros(),
+            Vector3::new(0.05, 0.0, 0.0),
+        ];
+        let mut cmds = [Vector3::zeros(); 3];
+        let s = filter(&params(), &robots, None, None, 0.1, 0.1, &mut cmds, &mut Vec::new());
+        assert!(s.infeasible >= 1, "{s:?}");
+        assert!(cmds.iter().all(|c| c.iter().all(|x| x.is_finite())));
+    }
 }
