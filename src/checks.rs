@@ -3,9 +3,7 @@
 //! (`dronesim worlds/my_case.ron` exits 1 when one fails).
 
 use crate::contacts::Contacts;
-use crate::geometry::inside_convex_hull;
 use crate::metrics::tracker::Metrics;
-use crate::record::Trajectory;
 use crate::scenario::Expectations;
 use serde::Serialize;
 
@@ -26,7 +24,6 @@ pub struct Observed<'a> {
     pub contacts: Option<&'a Contacts>,
     /// s
     pub simulated_time: f64,
-    pub trajectory: &'a Trajectory,
 }
 
 /// Checks every set expectation against the run.
@@ -86,17 +83,9 @@ pub fn evaluate(e: &Expectations, r: &Observed) -> Vec<Verdict> {
         );
     }
     if let Some(t) = e.target_inside_hull_after {
-        let outside = r
-            .trajectory
-            .rows
-            .iter()
-            .filter(|row| row.t >= t)
-            .find(|row| row.target.is_some_and(|p| !inside_convex_hull(&row.robots, &p, 0.0)));
+        let outside = s.hull_first_outside;
         let detail = match outside {
-            Some(row) => format!(
-                "target inside the robots' convex hull from {t} s: outside at t = {} s",
-                row.t
-            ),
+            Some(at) => format!("target inside the robots' convex hull from {t} s: outside at t = {at} s"),
             None => format!("target inside the robots' convex hull from {t} s: inside at every recorded row"),
         };
         push("target_inside_hull_after", outside.is_none(), detail);

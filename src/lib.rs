@@ -32,17 +32,22 @@ pub mod target;
 pub mod theory;
 pub mod vehicle;
 
-/// Runs a scenario, checks its expectations and assembles the report: what
-/// `dronesim WORLD.ron` does before writing the outputs.
+/// Runs a scenario, checks its expectations and assembles the report,
+/// keeping every recorded row in memory.
 pub fn simulate(scenario: &scenario::Scenario) -> report::summary::RunReport {
-    let run = sim::run::run(scenario);
+    simulate_into(scenario, record::Recorder::keep_all())
+}
+
+/// The same with the rows sent to `recorder` (what `dronesim WORLD.ron`
+/// does: rows stream to `trajectory.csv`).
+pub fn simulate_into(scenario: &scenario::Scenario, recorder: record::Recorder) -> report::summary::RunReport {
+    let run = sim::run::run_into(scenario, recorder);
     let verdicts = checks::evaluate(
         &scenario.expect,
         &checks::Observed {
             metrics: &run.metrics,
             contacts: run.contacts.as_ref(),
             simulated_time: run.simulated_time,
-            trajectory: &run.trajectory,
         },
     );
     report::summary::assemble(scenario, run, verdicts)

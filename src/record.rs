@@ -50,71 +50,212 @@ pub struct Trajectory {
     pub rows: Vec<Row>,
 }
 
-impl Trajectory {
-    /// FNV-1a over the little-endian bits of every recorded value, so the
-    /// hash is the same on every platform for the same numbers.
-    pub fn state_hash(&self) -> u64 {
-        let mut h = fnv::FnvHasher::default();
+/// FNV-1a over the little-endian bits of every recorded value, row by row,
+/// so the hash is the same on every platform for the same numbers.
+#[derive(Default)]
+pub struct RowHasher(fnv::FnvHasher);
+
+impl RowHasher {
+    pub fn add(&mut self, row: &Row) {
+        let h = &mut self.0;
         let mut put = |x: f64| h.write(&x.to_bits().to_le_bytes());
-        for row in &self.rows {
-            put(row.t);
-            row.target.iter().flat_map(|p| p.iter()).for_each(|x| put(*x));
-            row.robots.iter().flat_map(|p| p.iter()).for_each(|x| put(*x));
-            put(row.gamma);
-            for a in row.attitude.iter().flatten() {
-                a.quaternion
-                    .iter()
-                    .chain(a.omega_b.iter())
-                    .chain(&a.rotor_thrusts)
-                    .chain(a.vel_cmd.iter())
-                    .for_each(|x| put(*x));
-            }
+        put(row.t);
+        row.target.iter().flat_map(|p| p.iter()).for_each(|x| put(*x));
+        row.robots.iter().flat_map(|p| p.iter()).for_each(|x| put(*x));
+        put(row.gamma);
+        for a in row.attitude.iter().flatten() {
+            a.quaternion
+                .iter()
+                .chain(a.omega_b.iter())
+                .chain(&a.rotor_thrusts)
+                .chain(a.vel_cmd.iter())
+                .for_each(|x| put(*x));
         }
+    }
+
+    pub fn finish(&self) -> u64 {
+        self.0.finish()
+    }
+}
+
+/// The CSV header for rows like `first`.
+pub fn csv_header(first: &Row) -> String {
+    let mut s = String::new();
+    let n = first.robots.len();
+    s.push_str("t,target_x,target_y,target_z");
+    for i in 0..n {
+        let _ = write!(s, ",r{i}_x,r{i}_y,r{i}_z");
+    }
+    s.push_str(",gamma");
+    if first.attitude.is_some() {
+        for i in 0..n {
+            let _ = write!(
+                s,
+                ",r{i}_qw,r{i}_qx,r{i}_qy,r{i}_qz,r{i}_wx,r{i}_wy,r{i}_wz,r{i}_f1,r{i}_f2,r{i}_f3,r{i}_f4,r{i}_cmd_x,r{i}_cmd_y,r{i}_cmd_z"
+            );
+        }
+    }
+    s.push('\n');
+    s
+}
+
+/// One CSV line (full precision, shortest round-trip text), appended to `s`.
+pub fn csv_row(row: &Row, s: &mut String) {
+    let _ = write!(s, "{}", row.t);
+    match row.target {
+        Some(p) => {
+            let _ = write!(s, ",{},{},{}", p.x, p.y, p.z);
+        }
+        None => s.push_str(",,,"),
+    }
+    for p in &row.robots {
+        let _ = write!(s, ",{},{},{}", p.x, p.y, p.z);
+    }
+    let _ = write!(s, ",{}", row.gamma);
+    for a in row.attitude.iter().flatten() {
+        let [w, x, y, z] = a.quaternion;
+        let [f1, f2, f3, f4] = a.rotor_thrusts;
+        let _ = write!(
+            s,
+            ",{w},{x},{y},{z},{},{},{},{f1},{f2},{f3},{f4},{},{},{}",
+            a.omega_b.x, a.omega_b.y, a.omega_b.z, a.vel_cmd.x, a.vel_cmd.y, a.vel_cmd.z
+        );
+    }
+    s.push('\n');
+}
+
+impl Trajectory {
+    /// The hash of every row (see [`RowHasher`]).
+    pub fn state_hash(&self) -> u64 {
+        let mut h = RowHasher::default();
+        self.rows.iter().for_each(|r| h.add(r));
         h.finish()
     }
 
     pub fn to_csv(&self) -> String {
         let mut s = String::new();
         let Some(first) = self.rows.first() else { return s };
-        let n = first.robots.len();
-        s.push_str("t,target_x,target_y,target_z");
-        for i in 0..n {
-            let _ = write!(s, ",r{i}_x,r{i}_y,r{i}_z");
-        }
-        s.push_str(",gamma");
-        if first.attitude.is_some() {
-            for i in 0..n {
-                let _ = write!(
-                    s,
-                    ",r{i}_qw,r{i}_qx,r{i}_qy,r{i}_qz,r{i}_wx,r{i}_wy,r{i}_wz,r{i}_f1,r{i}_f2,r{i}_f3,r{i}_f4,r{i}_cmd_x,r{i}_cmd_y,r{i}_cmd_z"
-                );
-            }
-        }
-        s.push('\n');
+        s.push_str(&csv_header(first));
         for row in &self.rows {
-            let _ = write!(s, "{}", row.t);
-            match row.target {
-                Some(p) => {
-                    let _ = write!(s, ",{},{},{}", p.x, p.y, p.z);
-                }
-                None => s.push_str(",,,"),
-            }
-            for p in &row.robots {
-                let _ = write!(s, ",{},{},{}", p.x, p.y, p.z);
-            }
-            let _ = write!(s, ",{}", row.gamma);
-            for a in row.attitude.iter().flatten() {
-                let [w, x, y, z] = a.quaternion;
-                let [f1, f2, f3, f4] = a.rotor_thrusts;
-                let _ = write!(
-                    s,
-                    ",{w},{x},{y},{z},{},{},{},{f1},{f2},{f3},{f4},{},{},{}",
-                    a.omega_b.x, a.omega_b.y, a.omega_b.z, a.vel_cmd.x, a.vel_cmd.y, a.vel_cmd.z
-                );
-            }
-            s.push('\n');
+            csv_row(row, &mut s);
         }
         s
+    }
+}
+
+/// Rows the figures draw at most (evenly thinned, last row kept).
+pub const MAX_FIGURE_ROWS: usize = 2000;
+
+/// Where the rows of a run go. `All` keeps every row in memory (the
+/// library default: tests, goldens, the bench). `Streaming` writes each row
+/// to `trajectory.csv` as the run goes (buffered) and keeps only the rows
+/// the figures draw — every k-th of the `expected` rows, so at most
+/// [`MAX_FIGURE_ROWS`], plus the last — so memory stays
+/// flat in the run's length.
+pub enum Recorder {
+    All(Trajectory, RowHasher),
+    Streaming(Box<Stream>),
+}
+
+pub struct Stream {
+    csv: std::io::BufWriter<std::fs::File>,
+    line: String,
+    error: Option<std::io::Error>,
+    stride: usize,
+    index: usize,
+    kept: Vec<Row>,
+    last: Option<Row>,
+    hasher: RowHasher,
+}
+
+/// What a recorder leaves: the kept rows, the hash and count of all rows,
+/// and the first write error, if any.
+pub struct Recorded {
+    pub trajectory: Trajectory,
+    pub hash: u64,
+    pub rows: usize,
+    /// Only some rows were kept (the CSV on disk has them all).
+    pub thinned: bool,
+    pub error: Option<std::io::Error>,
+}
+
+impl Recorder {
+    pub fn keep_all() -> Self {
+        Recorder::All(Trajectory::default(), RowHasher::default())
+    }
+
+    /// Streams into `csv`; `expected` rows make the figures' stride.
+    pub fn streaming(csv: std::fs::File, expected: usize) -> Self {
+        Recorder::Streaming(Box::new(Stream {
+            csv: std::io::BufWriter::with_capacity(1 << 16, csv),
+            line: String::new(),
+            error: None,
+            stride: expected.div_ceil(MAX_FIGURE_ROWS).max(1),
+            index: 0,
+            kept: Vec::new(),
+            last: None,
+            hasher: RowHasher::default(),
+        }))
+    }
+
+    pub fn push(&mut self, row: Row) {
+        match self {
+            Recorder::All(t, h) => {
+                h.add(&row);
+                t.rows.push(row);
+            }
+            Recorder::Streaming(s) => {
+                use std::io::Write as _;
+                s.hasher.add(&row);
+                s.line.clear();
+                if s.index == 0 {
+                    s.line.push_str(&csv_header(&row));
+                }
+                csv_row(&row, &mut s.line);
+                if s.error.is_none() {
+                    if let Err(e) = s.csv.write_all(s.line.as_bytes()) {
+                        s.error = Some(e);
+                    }
+                }
+                if s.index % s.stride == 0 {
+                    s.kept.push(row);
+                    s.last = None;
+                } else {
+                    s.last = Some(row);
+                }
+                s.index += 1;
+            }
+        }
+    }
+
+    /// The time of the last row pushed.
+    pub fn finish(self) -> Recorded {
+        match self {
+            Recorder::All(t, h) => Recorded {
+                rows: t.rows.len(),
+                hash: h.finish(),
+                trajectory: t,
+                thinned: false,
+                error: None,
+            },
+            Recorder::Streaming(s) => {
+                use std::io::Write as _;
+                let mut s = *s;
+                let mut error = s.error.take();
+                if error.is_none() {
+                    error = s.csv.flush().and_then(|_| s.csv.get_ref().sync_all()).err();
+                }
+                let mut kept = s.kept;
+                kept.extend(s.last);
+                Recorded {
+                    thinned: s.stride > 1,
+                    trajectory: Trajectory { rows: kept },
+                    hash: s.hasher.finish(),
+                    rows: s.index,
+                    error,
+                }
+            }
+        }
     }
 }
 

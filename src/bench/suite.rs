@@ -366,7 +366,10 @@ impl Suite {
                         dynamics: j,
                         strategy: k,
                     };
-                    cells.push(world::validate(&cell_world(fam, counts[i], d, s), &loc)?);
+                    let cell = world::validate(&cell_world(fam, counts[i], d, s), &loc)?;
+                    cell.check_fits_in_memory()
+                        .map_err(|e| e.at(loc.locate(&["duration"])))?;
+                    cells.push(cell);
                 }
             }
             let offsets = cells.last().map(|c: &Scenario| c.offsets.clone()).unwrap_or_default();

@@ -72,9 +72,15 @@ fn run_world(args: RunArgs) -> Result<(), Error> {
         }
     }
     let dir = args.out.unwrap_or_else(|| PathBuf::from("out").join(&scenario.name));
-    let set = begin_outputs(&dir)?;
-    let report = crate::simulate(&scenario);
-    let written = files::write_all(set, &report).map_err(|source| Error::Output { dir, source })?;
+    let mut set = begin_outputs(&dir)?;
+    // Rows stream to trajectory.csv as the run goes: memory stays flat.
+    let csv = set.create_stream("trajectory.csv").map_err(|source| Error::Output {
+        dir: dir.clone(),
+        source,
+    })?;
+    let recorder = crate::record::Recorder::streaming(csv, crate::sim::run::expected_rows(&scenario));
+    let report = crate::simulate_into(&scenario, recorder);
+    let written = files::finish_streamed(set, &report).map_err(|source| Error::Output { dir, source })?;
     if !args.quiet {
         print!("{}", text::format_summary(&report.summary));
         for p in &written {

@@ -138,6 +138,7 @@ struct Recorded {
 
 fn record(world: &Path) -> Result<Recorded, String> {
     let scenario = Scenario::from_file(world).map_err(|e| e.to_string())?;
+    scenario.check_fits_in_memory().map_err(|e| e.to_string())?;
     let start = std::time::Instant::now();
     let r = crate::simulate(&scenario);
     let seconds = start.elapsed().as_secs_f64();

@@ -79,6 +79,12 @@ pub struct Metrics {
     pub rotation_drift_deg: f64,
     pub inequality_21: Inequality21,
     pub connectivity: Option<Connectivity>,
+    /// With a hull check from time T: the first recorded row at or after T
+    /// whose target was outside the robots' convex hull (`None`: none was).
+    pub hull_first_outside: Option<f64>,
+    /// Mean γ over the recorded rows of the last third of the planned run
+    /// (`None` when the run ended before that third began).
+    pub gamma_mean_last_third: Option<f64>,
 }
 
 /// The samples the γ fit used.
@@ -142,6 +148,11 @@ pub struct Tracker {
     bound21: Option<Bound21>,
     comm: Option<CommTracker>,
     order: Vec<usize>,
+    hull_after: Option<f64>,
+    hull_first_outside: Option<f64>,
+    /// Rows from this time on enter the last-third mean.
+    last_third_from: f64,
+    last_third: (f64, usize),
 }
 
 /// (21) state: the per-pair bound max(‖q_ij(0)‖, ‖c_ij‖), set at the first row.
@@ -216,7 +227,19 @@ impl Tracker {
             }),
             comm,
             order: Vec::new(),
+            hull_after: None,
+            hull_first_outside: None,
+            last_third_from: f64::INFINITY,
+            last_third: (0.0, 0),
         }
+    }
+
+    /// Checks made at recorded rows: the target inside the hull from
+    /// `hull_after` on, and the mean γ from 2/3 of `planned_end` on.
+    pub fn with_row_checks(mut self, hull_after: Option<f64>, planned_end: f64) -> Self {
+        self.hull_after = hull_after;
+        self.last_third_from = planned_end * 2.0 / 3.0;
+        self
     }
 
     /// Observes one instant.
@@ -271,8 +294,18 @@ impl Tracker {
         }
     }
 
-    /// At a recorded row: checks inequality (21) for every robot pair.
-    pub fn observe_row(&mut self, t: f64, robots: &[Vector3<f64>]) {
+    /// At a recorded row: inequality (21) for every robot pair, the hull
+    /// check and the last-third mean of γ.
+    pub fn observe_row(&mut self, t: f64, robots: &[Vector3<f64>], target: Option<Vector3<f64>>, gamma: f64) {
+        if let (Some(after), Some(p), None) = (self.hull_after, target, self.hull_first_outside) {
+            if t >= after && !crate::geometry::inside_convex_hull(robots, &p, 0.0) {
+                self.hull_first_outside = Some(t);
+            }
+        }
+        if t >= self.last_third_from {
+            self.last_third.0 += gamma;
+            self.last_third.1 += 1;
+        }
         let Some(b) = &mut self.bound21 else { return };
         b.rows += 1;
         let n = robots.len();
@@ -363,6 +396,8 @@ impl Tracker {
             }),
             rotation_drift_deg: self.drift_rad.to_degrees(),
             inequality_21,
+            hull_first_outside: self.hull_first_outside,
+            gamma_mean_last_third: (self.last_third.1 > 0).then(|| self.last_third.0 / self.last_third.1 as f64),
             connectivity: self.comm.map(|c| Connectivity {
                 comm_radius: c.radius,
                 desired_edges: c.desired.len(),

@@ -19,7 +19,7 @@ fn err<E: std::fmt::Debug>(e: E) -> String {
 
 /// Figures draw at most this many rows (evenly thinned, last row kept), so
 /// a long run still gives small files.
-pub const MAX_POINTS: usize = 2000;
+pub const MAX_POINTS: usize = crate::record::MAX_FIGURE_ROWS;
 
 /// (file name, SVG text) for every figure of this trajectory.
 pub fn render(name: &str, full: &Trajectory) -> Result<Vec<(&'static str, String)>> {
@@ -34,7 +34,15 @@ pub fn render(name: &str, full: &Trajectory) -> Result<Vec<(&'static str, String
         .enumerate()
         .filter(|(k, _)| k % stride == 0 || *k == last)
         .map(|(_, r)| r.clone());
-    let t = &Trajectory { rows: rows.collect() };
+    render_thinned(name, &Trajectory { rows: rows.collect() })
+}
+
+/// The figures of rows already thinned by the same rule (a streamed run
+/// keeps exactly those).
+pub fn render_thinned(name: &str, t: &Trajectory) -> Result<Vec<(&'static str, String)>> {
+    if t.rows.len() < 2 {
+        return Ok(Vec::new());
+    }
     let mut out = vec![
         ("paths.svg", paths(name, t)?),
         ("gamma.svg", gamma(name, t)?),

@@ -21,6 +21,26 @@ pub fn write_all(mut set: OutputSet, result: &RunReport) -> std::io::Result<Vec<
     set.commit()
 }
 
+/// Finishes a streamed run's set (its `trajectory.csv` is already in it):
+/// the summary and the figures (from the kept rows), then swaps it in.
+pub fn finish_streamed(mut set: OutputSet, result: &RunReport) -> std::io::Result<Vec<PathBuf>> {
+    if let Some(e) = &result.write_error {
+        return Err(std::io::Error::new(e.kind(), format!("trajectory.csv: {e}")));
+    }
+    let mut json = serde_json::to_string_pretty(&result.summary).map_err(std::io::Error::other)?;
+    json.push('\n');
+    set.write("summary.json", json.as_bytes())?;
+    let figures = if result.thinned {
+        super::figures::render_thinned(&result.summary.name, &result.trajectory)
+    } else {
+        super::figures::render(&result.summary.name, &result.trajectory)
+    };
+    for (name, content) in figures.map_err(std::io::Error::other)? {
+        set.write(name, content.as_bytes())?;
+    }
+    set.commit()
+}
+
 /// Writes every output of a run into `dir` as one set.
 pub fn write_dir(dir: &Path, result: &RunReport) -> std::io::Result<Vec<PathBuf>> {
     write_all(OutputSet::begin(dir)?, result)

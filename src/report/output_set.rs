@@ -177,6 +177,17 @@ impl OutputSet {
         f.sync_all()
     }
 
+    /// A file of the set to be written as the run goes (e.g. the streamed
+    /// `trajectory.csv`).
+    pub fn create_stream(&mut self, name: &str) -> std::io::Result<std::fs::File> {
+        let f = std::fs::OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(self.staging.join(name))?;
+        self.names.push(name.to_string());
+        Ok(f)
+    }
+
     /// Writes one file of the set.
     pub fn write(&mut self, name: &str, bytes: &[u8]) -> std::io::Result<()> {
         self.create(name, bytes)?;

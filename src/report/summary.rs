@@ -69,17 +69,22 @@ pub struct Summary {
     pub theory: Theory,
     /// Accepted-with-a-caveat findings of validation (also printed at load).
     pub warnings: Vec<String>,
-    /// Mean γ over the recorded rows of the last third of the run: what
-    /// `theory.gamma_floor_mean` is compared with.
+    /// Mean γ over the recorded rows of the last third of the (planned)
+    /// run: what `theory.gamma_floor_mean_last_third` is compared with.
     pub gamma_mean_last_third: Option<f64>,
 }
 
 /// A finished run as the user sees it.
-#[derive(Debug, Clone)]
+#[derive(Debug)]
 pub struct RunReport {
     pub outcome: Outcome,
     pub summary: Summary,
+    /// Every recorded row, or for a streamed run only the figures' rows
+    /// (`thinned`; the CSV on disk has them all).
     pub trajectory: Trajectory,
+    pub thinned: bool,
+    /// The first error writing a streamed `trajectory.csv`.
+    pub write_error: Option<std::io::Error>,
 }
 
 /// The report of a run of `scenario`.
@@ -105,7 +110,7 @@ pub fn assemble(scenario: &Scenario, run: RunResult, expectations: Vec<Verdict>)
         rotation_initial: m.rotation_initial,
         connectivity: m.connectivity,
         contacts: run.contacts,
-        trajectory_hash: format!("{:016x}", run.trajectory.state_hash()),
+        trajectory_hash: format!("{:016x}", run.trajectory_hash),
         expectations,
         predicted_collisions: run.avoidance.as_ref().map(|a| a.predicted_collisions),
         avoidance: run.avoidance,
@@ -115,22 +120,13 @@ pub fn assemble(scenario: &Scenario, run: RunResult, expectations: Vec<Verdict>)
         inequality_21: m.inequality_21,
         theory,
         warnings: scenario.warnings.clone(),
-        gamma_mean_last_third: mean_last_third(&run.trajectory),
+        gamma_mean_last_third: m.gamma_mean_last_third,
     };
     RunReport {
         outcome: run.outcome,
         summary,
         trajectory: run.trajectory,
+        thinned: run.thinned,
+        write_error: run.write_error,
     }
-}
-
-fn mean_last_third(tr: &Trajectory) -> Option<f64> {
-    let end = tr.rows.last()?.t;
-    let tail: Vec<f64> = tr
-        .rows
-        .iter()
-        .filter(|r| r.t >= end * 2.0 / 3.0)
-        .map(|r| r.gamma)
-        .collect();
-    (!tail.is_empty()).then(|| tail.iter().sum::<f64>() / tail.len() as f64)
 }

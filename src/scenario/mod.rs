@@ -25,9 +25,10 @@ pub const MAX_STEPS: f64 = 1e9;
 /// allocated for them).
 pub const MAX_ROBOTS: usize = 100_000;
 
-/// Largest number of recorded values (rows × (3 per robot + 4)) a run may
-/// keep: 2.5e8 f64, 2 GB. The trajectory is held in memory until it is
-/// written, so a long run must record less often.
+/// Largest number of recorded values (rows × (3 per robot + 4)) a run that
+/// keeps every row in memory may record: 2.5e8 f64, 2 GB. `dronesim
+/// WORLD.ron` streams its rows to disk and is not bound by it; golden
+/// checks and benchmark trials keep their rows and are.
 pub const MAX_RECORDED_VALUES: f64 = 2.5e8;
 
 /// How the robots move.
@@ -121,10 +122,24 @@ impl Scenario {
         self.robots.len()
     }
 
-    /// Values the trajectory would hold for a run of `duration` s.
-    pub fn recorded_values(&self, duration: f64) -> f64 {
-        let rows = (duration / self.dt / self.record_stride as f64).ceil() + 2.0;
+    /// Values a run of this scenario records (rows × (3 per robot + 4)).
+    pub fn recorded_values(&self) -> f64 {
+        let rows = (self.duration / self.dt / self.record_stride as f64).ceil() + 2.0;
         rows * (3.0 * self.robot_count() as f64 + 4.0)
+    }
+
+    /// Refuses a run whose rows would not fit in memory (for callers that
+    /// keep them all).
+    pub fn check_fits_in_memory(&self) -> Result<(), InputError> {
+        let values = self.recorded_values();
+        if values > MAX_RECORDED_VALUES {
+            return Err(InputError::new(format!(
+                "{}: the run would keep {values:.3e} recorded values in memory, more than {MAX_RECORDED_VALUES:e}",
+                self.name
+            ))
+            .hint("record less often (a larger record.every) or shorten the run"));
+        }
+        Ok(())
     }
 
     /// Number of physics steps in the run.
@@ -163,16 +178,6 @@ impl Scenario {
                 crate::error::num(self.dt)
             ))
             .hint("give a duration in seconds, e.g. --duration 10"));
-        }
-        let values = self.recorded_values(duration);
-        if values > MAX_RECORDED_VALUES {
-            return Err(InputError::new(format!(
-                "--duration {} s would record {values:.3e} values ({} robots every {} s), more than dronesim keeps ({MAX_RECORDED_VALUES:e})",
-                crate::error::num(duration),
-                self.robot_count(),
-                crate::error::num(self.record_stride as f64 * self.dt)
-            ))
-            .hint("shorten the run or raise record.every in the world file"));
         }
         self.duration = duration;
         Ok(self)

@@ -63,19 +63,6 @@ pub fn validate(f: &WorldFile, loc: &dyn Locate) -> Result<Scenario, InputError>
         c.positive(&["record", "every"], "record.every", "s", f.record.every)?,
         dt,
     )?;
-    let rows = (duration / dt / record_stride as f64).ceil() + 2.0;
-    let values = rows * (3.0 * robots.len() as f64 + 4.0);
-    if values > super::MAX_RECORDED_VALUES {
-        return Err(c.err(
-            &["record", "every"],
-            format!(
-                "the run would record {values:.3e} values ({} robots, {rows:.3e} rows), more than dronesim keeps ({:e})",
-                robots.len(),
-                super::MAX_RECORDED_VALUES
-            ),
-            "record less often (a larger record.every) or shorten the run",
-        ));
-    }
     let comm_radius = match f.comm_radius {
         Some(r) => Some(c.positive(&["comm_radius"], "comm_radius", "m", r)?),
         None => None,

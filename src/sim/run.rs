@@ -12,14 +12,14 @@ use crate::avoidance::strategy::{Avoidance, AvoidanceSummary, Strategy};
 use crate::contacts::{Contacts, EncounterCounter};
 use crate::control::enclosing::{Controller, Measurement};
 use crate::metrics::tracker::{Instant, Metrics, Tracker};
-use crate::record::{Row, Trajectory};
+use crate::record::{Recorder, Row, Trajectory};
 use crate::scenario::Scenario;
 use crate::sensing::SensorNoise;
 use crate::theory::Saturation;
 use nalgebra::Vector3;
 
 /// Everything a run produced; the report layer turns it into the summary.
-#[derive(Debug, Clone)]
+#[derive(Debug)]
 pub struct RunResult {
     pub outcome: Outcome,
     /// "integrator" or "rigid".
@@ -33,13 +33,32 @@ pub struct RunResult {
     pub contacts: Option<Contacts>,
     /// Prediction and avoidance counters; `None` when nothing was predicted.
     pub avoidance: Option<AvoidanceSummary>,
+    /// FNV-1a over the bits of every recorded row (`RowHasher`).
+    pub trajectory_hash: u64,
+    /// Rows recorded (all of them; `trajectory` may hold fewer).
+    pub rows_recorded: usize,
+    /// A streamed run keeps only the figures' rows in `trajectory`.
+    pub thinned: bool,
+    /// The first error writing a streamed `trajectory.csv`.
+    pub write_error: Option<std::io::Error>,
     /// How long actuators were at a limit (Rigid).
     pub saturation: Option<Saturation>,
     pub trajectory: Trajectory,
 }
 
-/// Runs a scenario to the end (or to its first failure).
+/// Runs a scenario to the end (or to its first failure), keeping every row.
 pub fn run(scenario: &Scenario) -> RunResult {
+    run_into(scenario, Recorder::keep_all())
+}
+
+/// Rows a run of `scenario` to its end records.
+pub fn expected_rows(scenario: &Scenario) -> usize {
+    let steps = scenario.step_count();
+    steps / scenario.record_stride + 1 + usize::from(steps % scenario.record_stride != 0)
+}
+
+/// Runs a scenario, sending every recorded row to `recorder`.
+pub fn run_into(scenario: &Scenario, mut recorder: Recorder) -> RunResult {
     let n = scenario.robot_count();
     let dt = scenario.dt;
     let steps = scenario.step_count();
@@ -61,13 +80,14 @@ pub fn run(scenario: &Scenario) -> RunResult {
         .robot_radius
         .filter(|_| predict)
         .map(|r| Avoidance::new(scenario.avoidance, n, ctl.params().gain, r, scenario.target_radius));
-    let mut tracker = Tracker::new(&scenario.offsets, scenario.target.exists(), scenario.comm_radius);
+    let mut tracker = Tracker::new(&scenario.offsets, scenario.target.exists(), scenario.comm_radius)
+        .with_row_checks(scenario.expect.target_inside_hull_after, steps as f64 * dt);
     let mut noise = scenario.sensing_noise.map(|(std, seed)| SensorNoise::new(std, seed));
     // The controller's R at a tick is the metrics' R too when it was solved
     // from the true positions (no sensing noise).
     let tick_rotation_is_truth = noise.is_none();
 
-    let mut trajectory = Trajectory::default();
+    let mut last_row_t = 0.0;
     let mut pos = vec![Vector3::zeros(); n];
     let mut measured = vec![Vector3::zeros(); n];
     let mut cmds = vec![Vector3::zeros(); n];
@@ -142,11 +162,11 @@ pub fn run(scenario: &Scenario) -> RunResult {
             });
             if k % scenario.record_stride == 0 || last {
                 tracker.sample_for_fit(t, gamma);
-                tracker.observe_row(t, &pos);
+                tracker.observe_row(t, &pos, target_now, gamma);
                 let attitude = scenario
                     .record_attitude
                     .then(|| (0..n).filter_map(|i| dynamics.attitude(i, cmds[i])).collect());
-                trajectory.rows.push(Row {
+                recorder.push(Row {
                     t,
                     target: target_now,
                     robots: pos.clone(),
@@ -154,6 +174,7 @@ pub fn run(scenario: &Scenario) -> RunResult {
                     rotation: kabsch.rotation,
                     attitude,
                 });
+                last_row_t = t;
             }
             if let Some(c) = collided {
                 outcome = Outcome::Collided { t: c.t, a: c.a, b: c.b };
@@ -187,15 +208,20 @@ pub fn run(scenario: &Scenario) -> RunResult {
     }
 
     let ended_finite = !matches!(outcome, Outcome::NonFinite { .. });
+    let recorded = recorder.finish();
     RunResult {
         outcome,
         dynamics: dynamics.label(),
         steps: k,
-        simulated_time: trajectory.rows.last().map_or(0.0, |r| r.t),
+        simulated_time: if recorded.rows > 0 { last_row_t } else { 0.0 },
         metrics: tracker.finish(ended_finite),
         contacts: encounters.map(EncounterCounter::into_log),
         avoidance: avoidance.map(Avoidance::into_summary),
         saturation: dynamics.saturation(),
-        trajectory,
+        trajectory_hash: recorded.hash,
+        rows_recorded: recorded.rows,
+        thinned: recorded.thinned,
+        write_error: recorded.error,
+        trajectory: recorded.trajectory,
     }
 }

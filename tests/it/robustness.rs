@@ -116,11 +116,24 @@ fn bad_inputs_are_rejected_cleanly() {
             "--jobs must be between 1 and 256",
         ),
         case(
-            "a million seconds",
+            "ten million seconds",
             vec![],
-            &["worlds/octahedron.ron", "--duration", "1000000", "--out", "o"],
+            &["worlds/octahedron.ron", "--duration", "10000000", "--out", "o"],
             2,
-            "more than dronesim keeps",
+            "and 1e9 steps",
+        ),
+        case(
+            "a suite whose trials would not fit in memory",
+            vec![(
+                "s.ron",
+                text(suite_with(
+                    "dt: 0.02, control_rate: 50.0, duration: 4.0",
+                    "dt: 0.001, control_rate: 1000.0, duration: 900000.0",
+                )),
+            )],
+            &["bench", "s.ron", "--out", "o"],
+            2,
+            "in memory",
         ),
         case(
             "a negative duration",
