@@ -215,7 +215,10 @@ impl Checker<'_> {
         if !c.cyclic_pursuit.is_finite() {
             return Err(self.err(
                 &["controller", "cyclic_pursuit"],
-                format!("`controller.cyclic_pursuit` must be finite, got {}", c.cyclic_pursuit),
+                format!(
+                    "`controller.cyclic_pursuit` must be finite, got {}",
+                    num(c.cyclic_pursuit)
+                ),
                 "use 0.0 to disable",
             ));
         }

@@ -84,7 +84,10 @@ pub fn validate(f: &WorldFile, loc: &dyn Locate) -> Result<Scenario, InputError>
     if !(noise.is_finite() && noise >= 0.0) {
         return Err(c.err(
             &["sensing", "noise_std"],
-            format!("`sensing.noise_std` must be a finite number ≥ 0 m, got {noise}"),
+            format!(
+                "`sensing.noise_std` must be a finite number ≥ 0 m, got {}",
+                crate::error::num(noise)
+            ),
             "use 0 for exact sensing",
         ));
     }

@@ -83,7 +83,7 @@ fn validate(path: &Path, src: &str, f: VehicleFile) -> Result<VehicleParams, Inp
         } else {
             Err(bad(
                 field,
-                format!("`{field}` must be a finite number > 0, got {v}"),
+                format!("`{field}` must be a finite number > 0, got {}", crate::error::num(v)),
                 "use SI units (kg, m, s, N); see docs/vehicles.md",
             ))
         }
@@ -102,7 +102,10 @@ fn validate(path: &Path, src: &str, f: VehicleFile) -> Result<VehicleParams, Inp
     if !(f.rotor_thrust_min.is_finite() && f.rotor_thrust_min >= 0.0) {
         return Err(bad(
             "rotor_thrust_min",
-            format!("`rotor_thrust_min` must be finite and ≥ 0, got {}", f.rotor_thrust_min),
+            format!(
+                "`rotor_thrust_min` must be finite and ≥ 0, got {}",
+                crate::error::num(f.rotor_thrust_min)
+            ),
             "rotors only push; use 0 if the motor can stop",
         ));
     }
@@ -122,14 +125,20 @@ fn validate(path: &Path, src: &str, f: VehicleFile) -> Result<VehicleParams, Inp
     if !(f.drag_coefficient.is_finite() && f.drag_coefficient >= 0.0) {
         return Err(bad(
             "drag_coefficient",
-            format!("`drag_coefficient` must be finite and ≥ 0, got {}", f.drag_coefficient),
+            format!(
+                "`drag_coefficient` must be finite and ≥ 0, got {}",
+                crate::error::num(f.drag_coefficient)
+            ),
             "linear drag in N·s/m; 0 disables drag",
         ));
     }
     if !(f.max_tilt_deg.is_finite() && f.max_tilt_deg > 0.0 && f.max_tilt_deg < 90.0) {
         return Err(bad(
             "max_tilt_deg",
-            format!("`max_tilt_deg` must be in (0, 90) degrees, got {}", f.max_tilt_deg),
+            format!(
+                "`max_tilt_deg` must be in (0, 90) degrees, got {}",
+                crate::error::num(f.max_tilt_deg)
+            ),
             "typical values are 20–45",
         ));
     }

@@ -306,3 +306,46 @@ fn a_signal_leaves_the_previous_outputs_untouched() {
     }
     let _: &Path = &out;
 }
+
+/// Runs racing into one --out never leave a mixed set: after each round the
+/// directory holds one run's complete set (its CSV has that run's columns,
+/// its summary that run's name), and no staging directory is left.
+#[test]
+fn concurrent_runs_into_one_out_never_mix() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("o");
+    let spawn = |world: &str, extra: &[&str]| {
+        Command::new(env!("CARGO_BIN_EXE_dronesim"))
+            .arg(repo().join("worlds").join(world))
+            .args(["--out", out.to_str().unwrap(), "--quiet"])
+            .args(extra)
+            .stderr(std::process::Stdio::null())
+            .spawn()
+            .unwrap()
+    };
+    for _ in 0..6 {
+        let mut a = spawn("octahedron.ron", &["--duration", "2"]);
+        let mut b = spawn("line.ron", &["--duration", "2"]);
+        a.wait().unwrap();
+        b.wait().unwrap();
+        let summary: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+        let robots = summary["robots"].as_u64().unwrap() as usize;
+        let csv = std::fs::read_to_string(out.join("trajectory.csv")).unwrap();
+        let header = csv.lines().next().unwrap();
+        assert_eq!(
+            header.split(',').count(),
+            4 + 3 * robots + 1,
+            "{} with {header}",
+            summary["name"]
+        );
+        // The figures belong to the same run as the summary.
+        let paths = std::fs::read_to_string(out.join("paths.svg")).unwrap();
+        assert!(paths.contains(summary["name"].as_str().unwrap()), "{}", summary["name"]);
+        let left: Vec<_> = std::fs::read_dir(dir.path())
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
+        assert_eq!(left, vec![std::ffi::OsString::from("o")], "{left:?}");
+    }
+}
