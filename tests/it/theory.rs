@@ -179,3 +179,31 @@ fn without_a_model_the_rate_is_null_with_a_reason() {
     assert_eq!(r.summary.theoretical_gamma_rate, None);
     assert!(r.summary.theory.reason.as_deref().unwrap().contains("avoidance"));
 }
+
+/// §V-B beyond the integrator: (21) makes a desired edge present at t = 0
+/// unlosable on the integrator, but the rigid law-(23) overshoot breaks
+/// (21) (measured 0.18 m for r1–r3), and with a communication radius just
+/// above the pair's bound the edge is lost — and reported.
+#[test]
+fn a_rigid_overshoot_loses_a_desired_edge_that_the_integrator_keeps() {
+    let s = world("formation_only_rigid.ron");
+    let r = simulate(&s);
+    let b = &r.summary.inequality_21;
+    let (i, j) = b.worst_pair.unwrap();
+    let violation = b.max_violation.unwrap();
+    assert!(violation > 0.1, "{violation}");
+    let bound = (s.robots[i] - s.robots[j])
+        .norm()
+        .max((s.offsets[i] - s.offsets[j]).norm());
+    let radius = bound + 0.5 * violation;
+    let mut rigid = s.clone();
+    rigid.comm_radius = Some(radius);
+    let c = simulate(&rigid).summary.connectivity.unwrap();
+    // Lost edges are, by definition, desired and present at t = 0.
+    assert!(c.lost_desired_edges.contains(&(i, j)), "{c:?}");
+    // The integrator flying the same world with the same radius keeps every edge.
+    let mut integ = world("formation_only.ron");
+    integ.comm_radius = Some(radius);
+    let c = simulate(&integ).summary.connectivity.unwrap();
+    assert!(c.lost_desired_edges.is_empty(), "{c:?}");
+}
