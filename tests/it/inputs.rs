@@ -1,6 +1,7 @@
 //! Bad input is rejected with a message that says where and what to do.
 
 use crate::common::*;
+use std::path::Path;
 
 const GOOD: &str = r#"(
     name: "ok",
@@ -128,4 +129,101 @@ fn feedforward_without_a_target_is_rejected() {
 fn a_missing_world_file_is_reported() {
     let e = dronesim::scenario::Scenario::from_file(std::path::Path::new("no/such/world.ron")).unwrap_err();
     assert!(e.to_string().starts_with("cannot read no/such/world.ron"), "{e}");
+}
+
+/// Every validated field's error points at that field's own line and
+/// column, and names it.
+#[test]
+fn each_bad_field_is_located_at_its_own_line() {
+    let base = "(
+  name: \"loc\",
+  duration: 2.0,
+  dt: 0.001,
+  control_rate: 100.0,
+  controller: (
+    gain: 1.0,
+    max_speed: 3.0,
+  ),
+  formation: Octahedron(
+    radius: 1.0,
+  ),
+  target: Sinusoid(
+    center: (0.0, 0.0, 0.0),
+    amplitude: (1.0, 0.0, 0.0),
+    omega: (0.1, 0.0, 0.0),
+  ),
+  target_radius: 0.05,
+  robot_radius: 0.05,
+  robots: Random(
+    count: 6,
+    seed: 1,
+    center: (0.0, 0.0, 0.0),
+    half_extent: (1.0, 1.0, 1.0),
+  ),
+  record: (
+    every: 0.01,
+  ),
+  comm_radius: 4.0,
+  sensing: (
+    noise_std: 0.0,
+  ),
+  avoidance: GainModulation(
+    factor: 0.5,
+    hold: 0.5,
+    margin: 0.05,
+  ),
+  expect: (
+    converged_by: 5.0,
+    max_peak_speed: 5.0,
+  ),
+)";
+    let cases = [
+        ("duration: 2.0", "duration: -2.0", "`duration`"),
+        ("dt: 0.001", "dt: 0.0", "`dt`"),
+        ("control_rate: 100.0", "control_rate: 300.0", "control_rate"),
+        ("gain: 1.0", "gain: -1.0", "`controller.gain`"),
+        ("max_speed: 3.0", "max_speed: 0.0", "`controller.max_speed`"),
+        ("radius: 1.0", "radius: -1.0", "`formation.radius`"),
+        (
+            "center: (0.0, 0.0, 0.0),\n    amplitude",
+            "center: (0.0, NaN, 0.0),\n    amplitude",
+            "`target.center`",
+        ),
+        ("target_radius: 0.05", "target_radius: 0.0", "`target_radius`"),
+        ("robot_radius: 0.05", "robot_radius: -0.05", "`robot_radius`"),
+        ("count: 6", "count: 0", "`robots.count`"),
+        (
+            "half_extent: (1.0, 1.0, 1.0)",
+            "half_extent: (1.0, -1.0, 1.0)",
+            "`robots.half_extent`",
+        ),
+        ("every: 0.01", "every: 0.0015", "`record.every`"),
+        ("comm_radius: 4.0", "comm_radius: -4.0", "`comm_radius`"),
+        ("noise_std: 0.0", "noise_std: -1.0", "`sensing.noise_std`"),
+        ("factor: 0.5", "factor: 0.0", "`avoidance.factor`"),
+        ("hold: 0.5", "hold: -1.0", "`avoidance.hold`"),
+        ("margin: 0.05", "margin: -0.05", "`avoidance.margin`"),
+        ("converged_by: 5.0", "converged_by: -5.0", "`expect.converged_by`"),
+        ("max_peak_speed: 5.0", "max_peak_speed: 0.0", "`expect.max_peak_speed`"),
+    ];
+    // The base world itself is valid.
+    dronesim::scenario::Scenario::from_source(Path::new("loc.ron"), base).unwrap_or_else(|e| panic!("{e}"));
+    for (old, new, name) in cases {
+        assert!(base.contains(old), "{old}");
+        let src = base.replacen(old, new, 1);
+        let e = dronesim::scenario::Scenario::from_source(Path::new("loc.ron"), &src).unwrap_err();
+        let key = new.split(':').next().unwrap().trim();
+        let (line, text) = src
+            .lines()
+            .enumerate()
+            .find(|(_, l)| l.trim_start().starts_with(&format!("{key}:")) && l.contains(new.lines().next().unwrap()))
+            .unwrap();
+        let loc = e.location.clone().expect("located");
+        assert_eq!(
+            (loc.line, loc.col),
+            (line + 1, text.find(key).unwrap() + 1),
+            "{new}: {e}"
+        );
+        assert!(e.message.contains(name), "{new}: {e}");
+    }
 }
