@@ -27,7 +27,7 @@ pub fn run(cli: Cli) -> Result<(), Error> {
 fn begin_outputs(dir: &Path) -> Result<OutputSet, Error> {
     OutputSet::begin(dir).map_err(|e| {
         InputError::new(format!("cannot write outputs to {}: {e}", dir.display()))
-            .hint("choose another --out (a new or empty directory, or a previous dronesim output)")
+            .hint("choose a new or empty --out, or a previous output of this dronesim (delete an older one first)")
             .into()
     })
 }

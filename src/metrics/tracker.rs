@@ -8,6 +8,9 @@ use nalgebra::{Rotation3, UnitQuaternion, Vector3};
 use serde::Serialize;
 use std::collections::{BTreeMap, BTreeSet};
 
+/// Samples the γ fit keeps at most (see [`Tracker::sample_for_fit`]).
+pub const MAX_FIT_SAMPLES: usize = 100_000;
+
 /// The exponential fit of γ uses samples down to this fraction of γ₀
 /// (below it floating-point round-off, not the dynamics, sets γ).
 pub const FIT_FLOOR_RATIO: f64 = 1e-12;
@@ -136,6 +139,9 @@ pub struct Tracker {
     convergence: Convergence,
     fit: Vec<(f64, f64)>,
     fit_open: bool,
+    /// Keep every this-many-th fit sample (doubles when the fit is full).
+    fit_stride: usize,
+    fit_seen: usize,
     min_inter: Option<(f64, usize, usize)>,
     min_target: Option<f64>,
     peak_speed: f64,
@@ -208,6 +214,8 @@ impl Tracker {
             convergence: Convergence::new(CONVERGED_RATIO),
             fit: Vec::new(),
             fit_open: true,
+            fit_stride: 1,
+            fit_seen: 0,
             min_inter: None,
             min_target: None,
             peak_speed: 0.0,
@@ -342,10 +350,27 @@ impl Tracker {
     }
 
     /// Feeds a recorded row into the exponential fit of γ.
+    /// At most [`MAX_FIT_SAMPLES`] samples are kept: beyond, every other
+    /// one is dropped and the stride doubles, so a run whose γ never
+    /// reaches the floor (a moving target) keeps flat memory; runs below
+    /// that many rows use every row.
     pub fn sample_for_fit(&mut self, t: f64, gamma: f64) {
         let gamma0 = self.gamma0.unwrap_or(gamma);
         if self.fit_open && gamma > 0.0 && gamma >= FIT_FLOOR_RATIO * gamma0 {
-            self.fit.push((t, gamma.ln()));
+            if self.fit_seen % self.fit_stride == 0 {
+                if self.fit.len() == MAX_FIT_SAMPLES {
+                    let mut k = 0;
+                    self.fit.retain(|_| {
+                        k += 1;
+                        (k - 1) % 2 == 0
+                    });
+                    self.fit_stride *= 2;
+                }
+                if self.fit_seen % self.fit_stride == 0 {
+                    self.fit.push((t, gamma.ln()));
+                }
+            }
+            self.fit_seen += 1;
         } else {
             self.fit_open = false;
         }

@@ -13,10 +13,13 @@
 //! and exit 130/143 without touching the previous outputs
 //! ([`install_signal_cleanup`]).
 //!
-//! A target that exists must be a directory dronesim may replace: one with
-//! the [`MARKER`] file, an empty one, or one holding only dronesim output
-//! names (sets written before the marker existed). Anything else is refused
-//! before the run starts, so `--out .` never deletes a user's files.
+//! A target that exists must be a directory dronesim may replace: an empty
+//! one, or one with the [`MARKER`] file that holds nothing but regular files
+//! with dronesim output names. Anything else — a subdirectory, a file a user
+//! added, an unmarked directory (also a set from a version without the
+//! marker) — is refused before the run starts, so no user file is ever
+//! deleted. `--out .` (or any path that is or contains the working
+//! directory) is refused too.
 
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
@@ -53,8 +56,16 @@ pub fn install_signal_cleanup() {
     };
     std::thread::spawn(move || {
         if let Some(sig) = signals.forever().next() {
-            for dir in staging_list().drain(..) {
-                let _ = std::fs::remove_dir_all(dir);
+            // Held until exit: no set is begun or swapped in meanwhile.
+            let mut list = staging_list();
+            for dir in list.drain(..) {
+                // A writer may still add a file: retry a few times.
+                for _ in 0..20 {
+                    if std::fs::remove_dir_all(&dir).is_ok() || !dir.exists() {
+                        break;
+                    }
+                    std::thread::sleep(std::time::Duration::from_millis(5));
+                }
             }
             std::process::exit(128 + sig);
         }
@@ -63,6 +74,17 @@ pub fn install_signal_cleanup() {
 
 /// Why a target cannot take an output set, if it cannot.
 fn refuse(target: &Path) -> Option<String> {
+    if target.file_name().is_none() {
+        return Some(format!(
+            "{} is not a directory name (give e.g. out/run1)",
+            target.display()
+        ));
+    }
+    if let (Ok(cwd), Ok(abs)) = (std::env::current_dir(), std::path::absolute(target)) {
+        if cwd.starts_with(&abs) {
+            return Some(format!("{} is or contains the working directory", target.display()));
+        }
+    }
     let meta = std::fs::symlink_metadata(target).ok()?;
     if meta.file_type().is_symlink() {
         return Some(format!(
@@ -73,27 +95,44 @@ fn refuse(target: &Path) -> Option<String> {
     if !meta.is_dir() {
         return Some(format!("{} exists and is not a directory", target.display()));
     }
-    let entries: Vec<String> = match std::fs::read_dir(target) {
-        Ok(rd) => rd
-            .filter_map(|e| e.ok().map(|e| e.file_name().to_string_lossy().into_owned()))
-            .collect(),
+    let rd = match std::fs::read_dir(target) {
+        Ok(rd) => rd,
         Err(e) => return Some(format!("cannot read {}: {e}", target.display())),
     };
-    let ours = entries.iter().any(|n| n == MARKER)
-        || entries
-            .iter()
-            .all(|n| KNOWN.contains(&n.as_str()) || n.ends_with(".tmp"));
-    (!ours).then(|| {
-        format!(
-            "{} holds files dronesim did not write (it would replace the whole directory)",
+    let (mut marked, mut foreign, mut any) = (false, None, false);
+    for e in rd.flatten() {
+        any = true;
+        let name = e.file_name().to_string_lossy().into_owned();
+        let regular = e.file_type().is_ok_and(|t| t.is_file());
+        if name == MARKER && regular {
+            marked = true;
+        } else if !(regular && KNOWN.contains(&name.as_str())) && foreign.is_none() {
+            foreign = Some(name);
+        }
+    }
+    if !any {
+        return None;
+    }
+    match (marked, foreign) {
+        (true, None) => None,
+        (_, Some(name)) => Some(format!(
+            "{} holds `{name}`, which dronesim did not write (it replaces the whole directory)",
             target.display()
-        )
-    })
+        )),
+        (false, None) => Some(format!(
+            "{} has no {MARKER} marker (an output of an older dronesim, or someone's files)",
+            target.display()
+        )),
+    }
 }
 
 /// Checks, without leaving a trace, that an output set could be written to
 /// `target`: it is replaceable and its parent is writable.
-pub fn probe(target: &Path) -> Result<(), String> {
+pub fn probe(shown: &Path) -> Result<(), String> {
+    if let Some(why) = refuse(shown) {
+        return Err(why);
+    }
+    let target = &std::path::absolute(shown).map_err(|e| e.to_string())?;
     if let Some(why) = refuse(target) {
         return Err(why);
     }
@@ -131,6 +170,9 @@ fn unique(parent: &Path, stem: &str) -> PathBuf {
 /// A set being written.
 #[derive(Debug)]
 pub struct OutputSet {
+    /// As the user gave it (for the paths reported).
+    shown: PathBuf,
+    /// Absolute, with `.` components removed (for the file operations).
     target: PathBuf,
     staging: PathBuf,
     names: Vec<String>,
@@ -140,7 +182,11 @@ pub struct OutputSet {
 impl OutputSet {
     /// Creates the staging directory beside `target` (and `target`'s
     /// parents): fails early, before any work, if the place cannot take it.
-    pub fn begin(target: &Path) -> std::io::Result<Self> {
+    pub fn begin(shown: &Path) -> std::io::Result<Self> {
+        if let Some(why) = refuse(shown) {
+            return Err(std::io::Error::other(why));
+        }
+        let target = &std::path::absolute(shown)?;
         if let Some(why) = refuse(target) {
             return Err(std::io::Error::other(why));
         }
@@ -153,9 +199,14 @@ impl OutputSet {
             .file_name()
             .map_or_else(|| "out".into(), |n| n.to_string_lossy().into_owned());
         let staging = unique(parent, &format!(".{name}.staging"));
-        std::fs::create_dir(&staging)?;
-        staging_list().push(staging.clone());
+        {
+            // Created and registered together, so a signal cannot leak it.
+            let mut list = staging_list();
+            std::fs::create_dir(&staging)?;
+            list.push(staging.clone());
+        }
         let set = Self {
+            shown: shown.to_path_buf(),
             target: target.to_path_buf(),
             staging,
             names: Vec::new(),
@@ -197,6 +248,9 @@ impl OutputSet {
 
     /// Swaps the set in; returns the final paths of its files.
     pub fn commit(mut self) -> std::io::Result<Vec<PathBuf>> {
+        // Swapped in while holding the staging list, so a signal handler
+        // never deletes a path that has just become the target.
+        let list = staging_list();
         if let Some(why) = refuse(&self.target) {
             return Err(std::io::Error::other(why));
         }
@@ -215,8 +269,9 @@ impl OutputSet {
             })?;
         }
         self.committed = true;
-        staging_list().retain(|p| p != &self.staging);
-        Ok(self.names.iter().map(|n| self.target.join(n)).collect())
+        let mut list = list;
+        list.retain(|p| p != &self.staging);
+        Ok(self.names.iter().map(|n| self.shown.join(n)).collect())
     }
 }
 
@@ -302,8 +357,33 @@ mod tests {
         std::fs::create_dir(&out).unwrap();
         std::fs::write(out.join("notes.txt"), b"mine").unwrap();
         let e = OutputSet::begin(&out).unwrap_err().to_string();
-        assert!(e.contains("holds files dronesim did not write"), "{e}");
+        assert!(e.contains("holds `notes.txt`, which dronesim did not write"), "{e}");
         assert!(probe(&out).is_err());
         assert_eq!(std::fs::read(out.join("notes.txt")).unwrap(), b"mine");
+    }
+
+    /// Only empty or marked directories of plain dronesim outputs are
+    /// replaced: a user's subdirectory or an unmarked set is refused.
+    #[test]
+    fn nothing_but_dronesim_outputs_is_ever_replaced() {
+        let d = tempfile::tempdir().unwrap();
+        let out = d.path().join("u");
+        std::fs::create_dir_all(out.join("trajectory.csv")).unwrap();
+        std::fs::write(out.join("trajectory.csv/notes.txt"), b"mine").unwrap();
+        assert!(OutputSet::begin(&out).is_err());
+        std::fs::remove_dir_all(&out).unwrap();
+        std::fs::create_dir(&out).unwrap();
+        std::fs::write(out.join("summary.csv"), b"mine").unwrap();
+        let e = OutputSet::begin(&out).unwrap_err().to_string();
+        assert!(e.contains("no .dronesim-output marker"), "{e}");
+        assert_eq!(std::fs::read(out.join("summary.csv")).unwrap(), b"mine");
+        // A marked set the user added a file to is refused too.
+        let run = d.path().join("run");
+        let mut a = OutputSet::begin(&run).unwrap();
+        a.write("summary.json", b"{}").unwrap();
+        a.commit().unwrap();
+        std::fs::write(run.join("mine.txt"), b"x").unwrap();
+        assert!(OutputSet::begin(&run).is_err());
+        assert!(OutputSet::begin(Path::new(".")).is_err());
     }
 }

@@ -209,12 +209,26 @@ pub fn run_into(scenario: &Scenario, mut recorder: Recorder) -> RunResult {
 
     let ended_finite = !matches!(outcome, Outcome::NonFinite { .. });
     let recorded = recorder.finish();
+    let mut metrics = tracker.finish(ended_finite);
+    if k < steps {
+        // Stopped early: the last third of the run that happened, from the
+        // rows kept (all of them unless streamed and thinned).
+        let from = last_row_t * 2.0 / 3.0;
+        let tail: Vec<f64> = recorded
+            .trajectory
+            .rows
+            .iter()
+            .filter(|r| r.t >= from)
+            .map(|r| r.gamma)
+            .collect();
+        metrics.gamma_mean_last_third = (!tail.is_empty()).then(|| tail.iter().sum::<f64>() / tail.len() as f64);
+    }
     RunResult {
         outcome,
         dynamics: dynamics.label(),
         steps: k,
         simulated_time: if recorded.rows > 0 { last_row_t } else { 0.0 },
-        metrics: tracker.finish(ended_finite),
+        metrics,
         contacts: encounters.map(EncounterCounter::into_log),
         avoidance: avoidance.map(Avoidance::into_summary),
         saturation: dynamics.saturation(),

@@ -161,7 +161,7 @@ fn bad_inputs_are_rejected_cleanly() {
             vec![("o/notes.txt", text("mine"))],
             &["worlds/octahedron.ron", "--out", "o"],
             2,
-            "holds files dronesim did not write",
+            "which dronesim did not write",
         ),
         case(
             "a control character in the name",
