@@ -246,3 +246,23 @@ fn prediction_matches_the_simulated_path() {
     // (a few hundred over the 30 worlds) are all checked.
     assert!(pairs > 200 && hits > 0, "{pairs} pairs, {hits} predicted contacts");
 }
+
+/// Avoidance with each robot in its own frame: prediction uses the
+/// common-frame R of the measurement, and the sidestep still separates the
+/// exactly head-on pair; without avoidance the local-frame run collides.
+#[test]
+fn avoidance_works_with_local_frames() {
+    use dronesim::control::enclosing::Frames;
+    let local = |av: &str| {
+        let mut s = integrator(av);
+        s.controller.frames = Frames::Local { seed: 5 };
+        s
+    };
+    let (contacts, _, _) = outcome(&local("None"));
+    assert!(contacts >= 1);
+    let r = simulate(&local("GainModulation(factor: 1.0, sidestep: 1.0)"));
+    let a = r.summary.avoidance.as_ref().unwrap();
+    assert!(a.predicted_collisions >= 1 && a.modulated_robot_updates > 0, "{a:?}");
+    assert_eq!(r.summary.contacts.as_ref().unwrap().robot_robot, 0);
+    assert!(r.summary.time_to_converge.is_some());
+}

@@ -262,3 +262,32 @@ fn merge_rejects_rows_that_are_not_the_suites_trials() {
     std::fs::write(s0.join("trials.csv"), &csv).unwrap();
     assert!(merge(&[s0, s1]).is_ok());
 }
+
+/// `bench merge` refuses a shard given twice, shards of another seed, and a
+/// malformed trials.csv, naming the input.
+#[test]
+fn merge_refuses_duplicates_other_runs_and_malformed_rows() {
+    use dronesim::bench::runner::merge;
+    let s = tiny();
+    let d = tempfile::tempdir().unwrap();
+    let shard = |k, seed: Option<u64>, name: &str| {
+        let o = BenchOptions {
+            seed,
+            ..opts(2, Some(Shard { k, m: 2 }))
+        };
+        let (m, r) = run_suite(&s, &o).unwrap();
+        let dir = d.path().join(name);
+        write_outputs(&dir, m, &r).unwrap();
+        dir
+    };
+    let (s0, s1) = (shard(0, None, "s0"), shard(1, None, "s1"));
+    let e = merge(&[s0.clone(), s0.clone(), s1.clone()]).unwrap_err();
+    assert!(e.contains("appears in more than one input"), "{e}");
+    let other = shard(1, Some(99), "other");
+    let e = merge(&[s0.clone(), other.clone()]).unwrap_err();
+    assert!(e.contains("is from another run") && e.contains("seed 99"), "{e}");
+    let csv = read(&s1, "trials.csv");
+    std::fs::write(s1.join("trials.csv"), csv.replacen("\n1,", "\nnot-a-number,", 1)).unwrap();
+    let e = merge(&[s0, s1.clone()]).unwrap_err();
+    assert!(e.contains(&s1.join("trials.csv").display().to_string()), "{e}");
+}
