@@ -232,4 +232,68 @@ mod tests {
         assert_eq!((log.pairs[0].a, log.pairs[0].b), (Agent::Robot(0), Agent::Robot(1)));
         assert_eq!(c.first().map(|e| e.t), Some(0.1));
     }
+
+    /// A scripted source: these candidate pairs (in this order), all
+    /// touching, and a fixed gap for the re-arm check.
+    struct Script {
+        pairs: Vec<(Agent, Agent)>,
+        gap: f64,
+    }
+
+    impl ContactSource for Script {
+        fn contact_label(&self) -> &'static str {
+            "script"
+        }
+        fn for_each_candidate(&self, f: &mut dyn FnMut(Agent, Agent, f64, bool)) {
+            for &(a, b) in &self.pairs {
+                f(a, b, -0.01, false);
+            }
+        }
+        fn gap(&self, _: Agent, _: Agent) -> f64 {
+            self.gap
+        }
+    }
+
+    /// The log counts robot–robot and robot–target encounters apart, each
+    /// pair under its own entry with its count and first time; a pair
+    /// offered twice in one update (both orders) is one encounter.
+    #[test]
+    fn the_log_counts_each_pair_and_kind() {
+        let (r0, r1, r2, t) = (Agent::Robot(0), Agent::Robot(1), Agent::Robot(2), Agent::Target);
+        let mut c = EncounterCounter::new("script");
+        let both_orders = Script {
+            pairs: vec![(r1, r0), (r0, r1), (r2, t)],
+            gap: -0.01,
+        };
+        assert_eq!(c.update(0.5, &both_orders).len(), 2);
+        // Apart (re-armed), then r0–r1 again and a new pair sharing r0.
+        c.update(
+            0.6,
+            &Script {
+                pairs: vec![],
+                gap: 1.0,
+            },
+        );
+        c.update(
+            0.7,
+            &Script {
+                pairs: vec![(r0, r1), (r0, r2)],
+                gap: -0.01,
+            },
+        );
+        let log = c.into_log();
+        assert_eq!(log.source, "script");
+        assert_eq!((log.robot_robot, log.robot_target), (3, 1));
+        assert_eq!(log.first_contact_time, Some(0.5));
+        let count = |a, b| {
+            log.pairs
+                .iter()
+                .find(|p| (p.a, p.b) == (a, b))
+                .map(|p| (p.count, p.first_time))
+        };
+        assert_eq!(count(r0, r1), Some((2, 0.5)));
+        assert_eq!(count(r2, t), Some((1, 0.5)));
+        assert_eq!(count(r0, r2), Some((1, 0.7)));
+        assert_eq!(log.pairs.len(), 3);
+    }
 }
