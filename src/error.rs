@@ -156,6 +156,28 @@ pub fn num(x: f64) -> String {
     }
 }
 
+/// A computed number for a message, rounded to 6 significant digits
+/// (factors, limits, suggested rates), exponent notation outside
+/// [1e-4, 1e6). Input values use [`num`], which prints them exactly.
+pub fn compact(x: f64) -> String {
+    if !x.is_finite() {
+        return format!("{x}");
+    }
+    if x != 0.0 && (x.abs() < 1e-4 || x.abs() >= 1e6) {
+        let s = format!("{x:.5e}");
+        let (mantissa, exponent) = s.split_once('e').unwrap_or((&s, "0"));
+        let mantissa = mantissa.trim_end_matches('0').trim_end_matches('.');
+        return format!("{mantissa}e{exponent}");
+    }
+    let s = format!("{x:.6}");
+    let s = s.trim_end_matches('0').trim_end_matches('.');
+    if s == "-0" {
+        "0".into()
+    } else {
+        s.to_string()
+    }
+}
+
 impl fmt::Display for InputError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         if let Some(loc) = &self.location {

@@ -7,7 +7,7 @@ use crate::avoidance::strategy::Strategy;
 use crate::config::defaults;
 use crate::config::world::*;
 use crate::control::enclosing::{ControllerParams, Law};
-use crate::error::InputError;
+use crate::error::{compact, InputError};
 
 /// Longest world name (bytes): it names a directory, and file systems
 /// allow 255 bytes per name (the staging directory adds a suffix).
@@ -255,23 +255,4 @@ fn sampled_stability(
         ));
     }
     Ok(warnings)
-}
-
-/// A number in the shortest form that reads well: 6 significant digits,
-/// exponent notation outside [1e-4, 1e6).
-pub fn compact(x: f64) -> String {
-    if x != 0.0 && (x.abs() < 1e-4 || x.abs() >= 1e6) {
-        let s = format!("{x:.5e}");
-        let (mantissa, exponent) = s.split_once('e').unwrap_or((&s, "0"));
-        let mantissa = mantissa.trim_end_matches('0').trim_end_matches('.');
-        format!("{mantissa}e{exponent}")
-    } else {
-        let s = format!("{x:.6}");
-        let s = s.trim_end_matches('0').trim_end_matches('.');
-        if s == "-0" {
-            "0".into()
-        } else {
-            s.to_string()
-        }
-    }
 }
