@@ -1,12 +1,13 @@
 //! Rigid-body speed: the full pipeline (enclosing controller at 100 Hz,
 //! vehicle model, rapier, contact counting, metrics and recording) against
 //! the same scene as bare rapier bodies (same bodies and colliders, no
-//! controller or vehicle model), for N = 6, 64, 512 drones at dt = 1 ms.
+//! controller or vehicle model), for N = 6, 64, 512, 4096 (and 16384 on request, see [`sizes`]) drones
+//! at dt = 1 ms.
 //!
-//! Two bare scenes: `bare_rapier` bodies translate at the enclosing law's
-//! initial velocities but never rotate; `bare_rapier_spinning` bodies also
-//! rotate, each at the angular velocity its controlled drone has in the
-//! middle of the window (drones tilt at 1–5 rad/s there). rapier takes
+//! Two bare scenes: `bare_rapier` bodies translate at the velocity their
+//! controlled drone has in the middle of the window but never rotate;
+//! `bare_rapier_spinning` bodies also rotate, each at its drone's
+//! mid-window angular velocity (drones tilt at 1–5 rad/s there). rapier takes
 //! early exits for a body with ω = 0 (the atan2 in `pose_errors`, the
 //! gyroscopic correction) that no flying drone takes, so the spinning scene
 //! is the engine doing the same work as in the controlled run; the overhead
@@ -21,7 +22,6 @@
 //! acts on a neighbour every step, the pair search's busy case).
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
-use dronesim::control::enclosing::{Controller, Measurement};
 use dronesim::physics::rigid_world::{RigidConfig, RigidWorld};
 use dronesim::scenario::{DynamicsModel, Scenario};
 use dronesim::simulate;
@@ -44,14 +44,13 @@ fn scene_with(n: usize, extra: &str, on_lattice: bool) -> Scenario {
     let formation = if n == 6 {
         "Octahedron(radius: 1.0)".to_string()
     } else {
-        let side = (n as f64).cbrt().round() as usize;
-        assert_eq!(side * side * side, n);
-        let h = (side as f64 - 1.0) / 2.0;
+        let [a, b, c] = lattice_sides(n);
+        let centred = |i: usize, side: usize| i as f64 - (side as f64 - 1.0) / 2.0;
         let mut v = Vec::new();
-        for i in 0..side {
-            for j in 0..side {
-                for k in 0..side {
-                    v.push(format!("({}, {}, {})", i as f64 - h, j as f64 - h, k as f64 - h));
+        for i in 0..a {
+            for j in 0..b {
+                for k in 0..c {
+                    v.push(format!("({}, {}, {})", centred(i, a), centred(j, b), centred(k, c)));
                 }
             }
         }
@@ -72,22 +71,57 @@ fn scene_with(n: usize, extra: &str, on_lattice: bool) -> Scenario {
     Scenario::from_source(&root.join("bench.ron"), &src).expect("bench scene is valid")
 }
 
-/// World-frame angular velocity of every drone of the controlled run at
-/// the middle of the benchmark window (t = STEPS·dt / 2).
-fn mid_window_angular_velocities(s: &Scenario) -> Vec<Vector3<f64>> {
+/// Sides of the lattice of `n` points: a cube (64, 512, 4096) or, for
+/// 16384, 32 × 32 × 16.
+fn lattice_sides(n: usize) -> [usize; 3] {
+    let side = (n as f64).cbrt().round() as usize;
+    if side * side * side == n {
+        return [side; 3];
+    }
+    let side = ((n / 2) as f64).cbrt().round() as usize * 2;
+    assert_eq!(side * side * (side / 2), n, "no lattice for {n}");
+    [side, side, side / 2]
+}
+
+/// Swarm sizes measured: 6, 64, 512 and 4096 drones, plus 16384 when
+/// `DRONESIM_BENCH_16384=1` (≈ 1 min more; the single large point).
+fn sizes() -> Vec<usize> {
+    let mut n = vec![6, 64, 512, 4096];
+    if std::env::var("DRONESIM_BENCH_16384").is_ok_and(|v| v == "1") {
+        n.push(16384);
+    }
+    n
+}
+
+/// Linear and angular (world-frame) velocity of every drone of the
+/// controlled run at the middle of the benchmark window (t = STEPS·dt / 2):
+/// the linear one by a central difference of the recorded positions one
+/// step either side (O(dt²)), the angular one as recorded.
+fn mid_window_motion(s: &Scenario) -> (Vec<Vector3<f64>>, Vec<Vector3<f64>>) {
     let mut probe = s.clone().with_attitude_recording().expect("valid");
-    probe.record_stride = STEPS / 2;
+    probe.record_stride = 1;
     let result = simulate(&probe);
-    let mid = &result.trajectory.rows[1];
+    let k = STEPS / 2;
+    let (before, mid, after) = (
+        &result.trajectory.rows[k - 1],
+        &result.trajectory.rows[k],
+        &result.trajectory.rows[k + 1],
+    );
     assert!((mid.t - STEPS as f64 * s.dt / 2.0).abs() < 1e-9, "row at {}", mid.t);
+    let linear = before
+        .robots
+        .iter()
+        .zip(&after.robots)
+        .map(|(a, b)| (b - a) / (2.0 * s.dt))
+        .collect();
     let attitude = mid.attitude.as_ref().expect("attitude recorded");
-    attitude.iter().map(|a| a.omega_world()).collect()
+    (linear, attitude.iter().map(|a| a.omega_world()).collect())
 }
 
 fn rigid(c: &mut Criterion) {
     let mut group = c.benchmark_group("rigid");
     group.sample_size(10);
-    for n in [6usize, 64, 512] {
+    for n in sizes() {
         let s = scene(n);
         let DynamicsModel::Rigid { vehicle, .. } = &s.dynamics else {
             unreachable!()
@@ -98,32 +132,28 @@ fn rigid(c: &mut Criterion) {
             prediction_distance: None,
             aero: None,
         };
-        // The bare bodies fly at the enclosing law's initial velocities, so
-        // the engine sees a moving swarm (broad phase and BVH refits) as in
-        // the controlled run, not a static one.
-        let mut v0 = vec![Vector3::zeros(); n];
-        let mut ctl = Controller::new(s.controller.clone(), s.law, s.offsets.clone());
-        let gains = ctl.nominal_gains();
-        ctl.solve_and_command(
-            &Measurement {
-                robots: &s.robots,
-                target: s.target.position(0.0),
-                target_velocity: None,
-            },
-            &gains,
-            &mut v0,
-        );
-        let w_mid = mid_window_angular_velocities(&s);
+        // The bare bodies fly at the controlled drones' velocities in the
+        // middle of the window (they start at rest and speed up), so the
+        // engine sees the same moving swarm — broad phase, BVH refits and
+        // contacts — as in the controlled run. (Until 2026-12-15 they flew
+        // at the law's initial commands, up to 11 m/s from a random start:
+        // at 4096 drones that crowded the bare scene with contacts the
+        // controlled run never has.)
+        let (v_mid, w_mid) = mid_window_motion(&s);
         group.throughput(Throughput::Elements((n * STEPS) as u64));
         group.bench_with_input(BenchmarkId::new("dronesim", n), &n, |b, _| {
             b.iter(|| black_box(simulate(&s)))
         });
+        // Downwash and the hovering lattice up to 512 (`benches/aero.rs`
+        // measures them at 512); the swarm sizes measure the three columns.
         let downwash = ", aero: (downwash: true)";
-        let s_dw = scene_with(n, downwash, false);
-        group.bench_with_input(BenchmarkId::new("dronesim_downwash", n), &n, |b, _| {
-            b.iter(|| black_box(simulate(&s_dw)))
-        });
-        if n > 6 {
+        if n <= 512 {
+            let s_dw = scene_with(n, downwash, false);
+            group.bench_with_input(BenchmarkId::new("dronesim_downwash", n), &n, |b, _| {
+                b.iter(|| black_box(simulate(&s_dw)))
+            });
+        }
+        if n > 6 && n <= 512 {
             let (lat, lat_dw) = (scene_with(n, "", true), scene_with(n, downwash, true));
             group.bench_with_input(BenchmarkId::new("lattice", n), &n, |b, _| {
                 b.iter(|| black_box(simulate(&lat)))
@@ -134,7 +164,7 @@ fn rigid(c: &mut Criterion) {
         }
         let fly_bare = |spin: Option<&[Vector3<f64>]>| {
             let mut w = RigidWorld::bare(vehicle, &s.robots, s.target.position(0.0), &cfg);
-            w.set_robot_velocities(&v0);
+            w.set_robot_velocities(&v_mid);
             if let Some(spin) = spin {
                 w.set_robot_angular_velocities(spin);
             }

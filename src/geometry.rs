@@ -89,44 +89,40 @@ mod tests {
     }
 }
 
-/// Whether `p` lies inside the convex hull of `points` (within `tol`, in
-/// m), by checking it against every supporting plane through three of the
-/// points: O(n⁴), meant for the few robots of an enclosing formation. A
-/// degenerate (planar or lower-dimensional) hull contains no interior point.
+/// Whether `p` lies inside the convex hull of `points`, or within `tol`
+/// (m) of it. A degenerate hull (all points within [`PLANE_TOL`] of one plane)
+/// has no interior and contains nothing. O(n) per GJK iteration
+/// ([`crate::physics::queries::distance_to_hull`]), so it is affordable at
+/// every recorded row of a 4096-drone run; the facet enumeration it
+/// replaced was O(n⁴) (kept as the reference in the tests).
 pub fn inside_convex_hull(points: &[Vector3<f64>], p: &Vector3<f64>, tol: f64) -> bool {
-    let n = points.len();
-    let mut facets = 0;
-    for i in 0..n {
-        for j in i + 1..n {
-            for k in j + 1..n {
-                let normal = (points[j] - points[i]).cross(&(points[k] - points[i]));
-                let len = normal.norm();
-                if len < 1e-12 {
-                    continue;
-                }
-                let nrm = normal / len;
-                let side = |q: &Vector3<f64>| nrm.dot(&(q - points[i]));
-                let (mut above, mut below) = (false, false);
-                for q in points {
-                    let s = side(q);
-                    above |= s > 1e-9;
-                    below |= s < -1e-9;
-                }
-                if above && below {
-                    continue; // not a supporting plane
-                }
-                if !above && !below {
-                    return false; // every point on one plane: flat hull
-                }
-                facets += 1;
-                let inward = if above { 1.0 } else { -1.0 };
-                if inward * side(p) < -tol {
-                    return false;
-                }
-            }
-        }
-    }
-    facets > 0
+    spans_3d(points) && crate::physics::queries::distance_to_hull(points, p) <= tol + PLANE_TOL
+}
+
+/// Points this close (m) to a plane count as on it.
+const PLANE_TOL: f64 = 1e-9;
+
+/// Whether `points` are not all within 1e-9 m of one plane: the farthest
+/// point from the first, the farthest from that line, the farthest from
+/// that plane (three O(n) passes).
+fn spans_3d(points: &[Vector3<f64>]) -> bool {
+    let Some(&a) = points.first() else { return false };
+    let farthest = |f: &dyn Fn(&Vector3<f64>) -> f64| points.iter().map(f).fold(0.0, f64::max);
+    let argmax =
+        |f: &dyn Fn(&Vector3<f64>) -> f64| points.iter().max_by(|x, y| f(x).total_cmp(&f(y))).copied().unwrap_or(a);
+    let b = argmax(&|q| (q - a).norm());
+    let Some(u) = (b - a).try_normalize(1e-12) else {
+        return false;
+    };
+    let off_line = |q: &Vector3<f64>| {
+        let r = q - a;
+        (r - u * r.dot(&u)).norm()
+    };
+    let c = argmax(&off_line);
+    let Some(n) = (b - a).cross(&(c - a)).try_normalize(1e-24) else {
+        return false;
+    };
+    farthest(&|q| n.dot(&(q - a)).abs()) > PLANE_TOL
 }
 
 #[cfg(test)]
@@ -141,5 +137,106 @@ mod hull_tests {
         assert!(!inside_convex_hull(&cube, &Vector3::new(0.9, 0.9, 0.9 + 0.2), 0.0));
         let flat = crate::formation::Shape::Ring { radius: 1.0, count: 6 }.offsets();
         assert!(!inside_convex_hull(&flat, &Vector3::zeros(), 0.0));
+    }
+
+    /// The O(n⁴) definition this replaced: `p` is inside when no supporting
+    /// plane through three of the points has it on its outer side.
+    fn inside_by_facets(points: &[Vector3<f64>], p: &Vector3<f64>) -> bool {
+        let n = points.len();
+        let mut facets = 0;
+        for i in 0..n {
+            for j in i + 1..n {
+                for k in j + 1..n {
+                    let normal = (points[j] - points[i]).cross(&(points[k] - points[i]));
+                    let Some(nrm) = normal.try_normalize(1e-12) else {
+                        continue;
+                    };
+                    let side = |q: &Vector3<f64>| nrm.dot(&(q - points[i]));
+                    let above = points.iter().any(|q| side(q) > 1e-9);
+                    let below = points.iter().any(|q| side(q) < -1e-9);
+                    if above && below {
+                        continue;
+                    }
+                    if !above && !below {
+                        return false;
+                    }
+                    facets += 1;
+                    if (if above { 1.0 } else { -1.0 }) * side(p) < 0.0 {
+                        return false;
+                    }
+                }
+            }
+        }
+        facets > 0
+    }
+
+    /// GJK on the support function agrees with the facet enumeration on
+    /// random clouds, lattice clouds with many coplanar points, flat and
+    /// collinear sets, and points on and just off the shipped shapes' hulls.
+    #[test]
+    fn hull_test_matches_the_facet_definition() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        let mut clouds: Vec<Vec<Vector3<f64>>> = Vec::new();
+        for n in 4..=14 {
+            for _ in 0..40 {
+                clouds.push(
+                    (0..n)
+                        .map(|_| Vector3::from_fn(|_, _| rng.random_range(-1.0..1.0)))
+                        .collect(),
+                );
+            }
+        }
+        // A 3×3×3 lattice (faces of nine coplanar points) and its corners.
+        let lattice: Vec<_> = (0..27)
+            .map(|i| Vector3::new((i % 3) as f64 - 1.0, ((i / 3) % 3) as f64 - 1.0, (i / 9) as f64 - 1.0))
+            .collect();
+        clouds.push(lattice);
+        clouds.push(crate::formation::Shape::Cube { edge: 2.0 }.offsets());
+        clouds.push(crate::formation::Shape::Octahedron { radius: 1.0 }.offsets());
+        clouds.push((0..8).map(|i| Vector3::new(i as f64, 2.0 * i as f64, 0.5)).collect());
+        clouds.push(
+            (0..8)
+                .map(|i| Vector3::new((i % 3) as f64, (i / 3) as f64, 0.0))
+                .collect(),
+        );
+        let (mut inside, mut outside, mut flat) = (0, 0, 0);
+        for cloud in &clouds {
+            for _ in 0..30 {
+                let p = Vector3::from_fn(|_, _| rng.random_range(-1.3..1.3));
+                let want = inside_by_facets(cloud, &p);
+                // Skip points within 1e-6 m of a facet, where the two may
+                // round differently; the definition is the same.
+                let near_facet = [-1e-6, 1e-6].iter().any(|&e| {
+                    (0..3).any(|k| {
+                        let mut q = p;
+                        q[k] += e;
+                        inside_by_facets(cloud, &q) != want
+                    })
+                });
+                if near_facet {
+                    continue;
+                }
+                assert_eq!(inside_convex_hull(cloud, &p, 0.0), want, "p = {p:?} in {cloud:?}");
+                match (want, spans_3d(cloud)) {
+                    (true, _) => inside += 1,
+                    (false, true) => outside += 1,
+                    (false, false) => flat += 1,
+                }
+            }
+        }
+        assert!(
+            inside > 500 && outside > 2000 && flat >= 60,
+            "{inside} {outside} {flat}"
+        );
+        // On a face and on a vertex: inside (closed hull); 1 µm beyond: not,
+        // unless the tolerance allows it.
+        let cube = crate::formation::Shape::Cube { edge: 2.0 }.offsets();
+        assert!(inside_convex_hull(&cube, &Vector3::new(1.0, 0.3, -0.2), 0.0));
+        assert!(inside_convex_hull(&cube, &Vector3::new(1.0, 1.0, 1.0), 0.0));
+        let beyond = Vector3::new(1.0 + 1e-6, 0.3, -0.2);
+        assert!(!inside_convex_hull(&cube, &beyond, 0.0));
+        assert!(inside_convex_hull(&cube, &beyond, 2e-6));
+        assert!(!inside_convex_hull(&[], &Vector3::zeros(), 1.0));
     }
 }

@@ -203,12 +203,24 @@ impl Trajectory {
 /// Rows the figures draw at most (evenly thinned, last row kept).
 pub const MAX_FIGURE_ROWS: usize = 2000;
 
+/// Robot-rows (one robot's position and view in one row, ≈ 136 bytes with
+/// attitude) the figures' rows hold at most: 2^19 ≈ 71 MB. A swarm keeps
+/// fewer rows (1,024 at 512 robots, 128 at 4,096), so the memory a run
+/// keeps for its figures stops growing with N once N × rows reaches it.
+pub const MAX_FIGURE_ROBOT_ROWS: usize = 1 << 19;
+
+/// Rows the figures of an `n`-robot run draw at most: [`MAX_FIGURE_ROWS`],
+/// fewer for a swarm ([`MAX_FIGURE_ROBOT_ROWS`]), never fewer than 64.
+pub fn figure_rows(n: usize) -> usize {
+    (MAX_FIGURE_ROBOT_ROWS / n.max(1)).clamp(64, MAX_FIGURE_ROWS)
+}
+
 /// Where the rows of a run go. `All` keeps every row in memory (the
 /// library default: tests, goldens, the bench). `Streaming` writes each row
 /// to `trajectory.csv` as the run goes (buffered) and keeps only the rows
 /// the figures draw — every k-th of the `expected` rows, so at most
-/// [`MAX_FIGURE_ROWS`], plus the last — so memory stays
-/// flat in the run's length.
+/// [`figure_rows`], plus the last — so memory stays flat in the run's
+/// length and, for swarms, in the number of robots.
 pub enum Recorder {
     /// Every row; the flag says whether rows carry their [`RowView`].
     All(Trajectory, RowHasher, bool),
@@ -257,13 +269,14 @@ impl Recorder {
         }
     }
 
-    /// Streams into `csv`; `expected` rows make the figures' stride.
-    pub fn streaming(csv: std::fs::File, expected: usize) -> Self {
+    /// Streams into `csv`; `expected` rows of `robots` robots make the
+    /// figures' stride.
+    pub fn streaming(csv: std::fs::File, expected: usize, robots: usize) -> Self {
         Recorder::Streaming(Box::new(Stream {
             csv: std::io::BufWriter::with_capacity(1 << 16, csv),
             line: String::new(),
             error: None,
-            stride: expected.div_ceil(MAX_FIGURE_ROWS).max(1),
+            stride: expected.div_ceil(figure_rows(robots)).max(1),
             index: 0,
             kept: Vec::new(),
             last: None,

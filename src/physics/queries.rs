@@ -41,3 +41,41 @@ pub fn ball_sweep_hits_origin(a: &Vector3<f64>, b: &Vector3<f64>, radius: f64) -
     .flatten()
     .map(|h| h.time_of_impact.clamp(0.0, 1.0))
 }
+
+/// The points `q_i − p` as one convex shape: parry's GJK asks it only for
+/// its support point (the farthest point along a direction), which is one
+/// O(n) pass, so no hull is ever built.
+struct CloudAround<'a> {
+    points: &'a [Vector3<f64>],
+    p: Vector3<f64>,
+}
+
+impl parry3d_f64::shape::SupportMap for CloudAround<'_> {
+    fn local_support_point(&self, dir: Vector) -> Vector {
+        let d = Vector3::new(dir.x, dir.y, dir.z);
+        let best = self
+            .points
+            .iter()
+            .max_by(|a, b| a.dot(&d).total_cmp(&b.dot(&d)))
+            .copied()
+            .unwrap_or(self.p);
+        to_glam(&(best - self.p))
+    }
+}
+
+/// Distance (m) from `p` to the convex hull of `points` (0 inside), by
+/// GJK on the hull's support function: O(n) per GJK iteration, a few
+/// dozen iterations, where enumerating facets costs O(n⁴).
+pub fn distance_to_hull(points: &[Vector3<f64>], p: &Vector3<f64>) -> f64 {
+    use parry3d_f64::query::gjk::{project_origin, ConstantOrigin, CsoPoint, VoronoiSimplex};
+    let cloud = CloudAround { points, p: *p };
+    // GJK starts from one support point of the shape (as parry's own point
+    // queries do); an empty simplex would hold the origin already.
+    let start = CsoPoint::from_shapes(&Pose::IDENTITY, &cloud, &ConstantOrigin, Vector::X);
+    let mut simplex = VoronoiSimplex::new();
+    simplex.reset(start);
+    match project_origin(&Pose::IDENTITY, &cloud, &mut simplex) {
+        None => 0.0,
+        Some(closest) => closest.length(),
+    }
+}

@@ -20,16 +20,17 @@ fn err<E: std::fmt::Debug>(e: E) -> String {
     format!("figure: {e:?}")
 }
 
-/// Figures draw at most this many rows (evenly thinned, last row kept), so
-/// a long run still gives small files.
-pub const MAX_POINTS: usize = crate::record::MAX_FIGURE_ROWS;
-
 /// (file name, SVG text) for every figure of this trajectory.
 pub fn render(name: &str, full: &Trajectory, scene: &Scene) -> Result<Vec<(&'static str, String)>> {
     if full.rows.len() < 2 {
         return Ok(Vec::new());
     }
-    let stride = full.rows.len().div_ceil(MAX_POINTS);
+    // At most `figure_rows(n)` rows (evenly thinned, last row kept), so a
+    // long run or a swarm still gives small files.
+    let stride = full
+        .rows
+        .len()
+        .div_ceil(crate::record::figure_rows(full.rows[0].robots.len()));
     let last = full.rows.len() - 1;
     let rows = full
         .rows

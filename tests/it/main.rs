@@ -16,5 +16,6 @@ mod replay;
 mod rigid;
 mod robustness;
 mod sanity;
+mod scale;
 mod sensing;
 mod theory;

@@ -1,0 +1,105 @@
+//! Swarm scale (issue 16): what a run keeps in memory stays bounded as the
+//! number of robots grows, without changing what is computed.
+
+use crate::common::scenario;
+use dronesim::record::{figure_rows, Recorder, MAX_FIGURE_ROBOT_ROWS};
+
+/// A 4096-robot run streamed to disk keeps only the figures' rows — at most
+/// `MAX_FIGURE_ROBOT_ROWS` robot-rows plus the last row — while the CSV
+/// holds every row and the hash covers every row: the same hash and rows as
+/// the in-memory run, and the same rows the figures thin that one to.
+#[test]
+fn a_swarm_keeps_a_bounded_number_of_rows_for_its_figures() {
+    let n = 4096;
+    let s = scenario(&format!(
+        r#"(name: "swarm", duration: 3.0, dt: 0.01, formation: Ring(radius: 30.0, count: {n}),
+            target: Static((0.0, 0.0, 0.0)), robots: Random(count: {n}, seed: 5, center: (0.0, 0.0, 0.0), half_extent: (40.0, 40.0, 5.0)))"#
+    ));
+    let dir = tempfile::tempdir().unwrap();
+    let csv = std::fs::File::create(dir.path().join("trajectory.csv")).unwrap();
+    let streamed = dronesim::simulate_into(&s, Recorder::streaming(csv, 301, n));
+    let full = dronesim::simulate_into(&s, Recorder::keep_all());
+    assert_eq!(full.trajectory.rows.len(), 301);
+    assert_eq!(streamed.summary.trajectory_hash, full.summary.trajectory_hash);
+    let kept = &streamed.trajectory.rows;
+    assert!(streamed.thinned);
+    assert!(kept.len() <= figure_rows(n) + 1, "{} rows kept", kept.len());
+    assert!(
+        (kept.len() - 1) * n <= MAX_FIGURE_ROBOT_ROWS,
+        "{} robot-rows",
+        kept.len() * n
+    );
+    assert!(kept.len() >= 64, "the figures still get rows: {}", kept.len());
+    let stride = 301usize.div_ceil(figure_rows(n));
+    for (k, row) in kept.iter().enumerate() {
+        let want = &full.trajectory.rows[if k + 1 == kept.len() { 300 } else { k * stride }];
+        assert_eq!(row.t, want.t);
+        assert_eq!(row.robots, want.robots);
+    }
+    let lines = std::fs::read_to_string(dir.path().join("trajectory.csv"))
+        .unwrap()
+        .lines()
+        .count();
+    assert_eq!(lines, 302, "header + every row on disk");
+    // A few robots keep every row up to the 2,000-row cap.
+    assert_eq!(figure_rows(6), dronesim::record::MAX_FIGURE_ROWS);
+}
+
+/// 512 rigid Crazyflies (two chunks of the parallel inner loops), with and
+/// without downwash: the run on a 1-thread pool and on 2- and 3-thread
+/// pools gives the same bits — every recorded row, attitude included, and
+/// the summary.
+#[test]
+fn rigid_swarm_bits_do_not_depend_on_the_thread_count() {
+    let n = dronesim::physics::rigid_world::PARALLEL_CHUNK * 2;
+    for extra in ["", ", aero: (downwash: true)"] {
+        let s = scenario(&format!(
+            r#"(name: "swarm_rigid", duration: 0.3, dt: 0.001, dynamics: Rigid(vehicle: "vehicles/crazyflie.ron"),
+                formation: Ring(radius: 12.0, count: {n}), target: Static((0.0, 0.0, 0.0)),
+                robots: Random(count: {n}, seed: 9, center: (0.0, 0.0, 0.0), half_extent: (8.0, 8.0, 2.0)),
+                record: (attitude: true){extra})"#
+        ));
+        let on = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+            pool.install(|| dronesim::simulate(&s))
+        };
+        let serial = on(1);
+        for threads in [2, 3] {
+            let parallel = on(threads);
+            assert_eq!(parallel.trajectory, serial.trajectory, "{threads} threads{extra}");
+            assert_eq!(
+                serde_json::to_string(&parallel.summary).unwrap(),
+                serde_json::to_string(&serial.summary).unwrap(),
+            );
+        }
+        assert!(serial.trajectory.rows.len() > 20);
+    }
+}
+
+/// `--threads`: any count gives the same files; 0 is refused before any
+/// output is made, with the range in the message.
+#[test]
+fn threads_flag_is_checked_and_does_not_change_outputs() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = |threads: &str, out: &str| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_dronesim"))
+            .args(["worlds/octahedron_rigid.ron", "--quiet", "--no-replay"])
+            .args(["--threads", threads, "--out"])
+            .arg(dir.path().join(out))
+            .current_dir(crate::common::repo())
+            .output()
+            .unwrap()
+    };
+    for (threads, out) in [("1", "one"), ("2", "two")] {
+        let o = run(threads, out);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    for file in ["trajectory.csv", "summary.json"] {
+        let read = |d: &str| std::fs::read(dir.path().join(d).join(file)).unwrap();
+        assert_eq!(read("one"), read("two"), "{file}");
+    }
+    let bad = run("0", "zero");
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("--threads must be between 1 and 256, got 0"));
+    assert!(!dir.path().join("zero").exists());
+}
