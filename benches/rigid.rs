@@ -78,7 +78,7 @@ fn lattice_sides(n: usize) -> [usize; 3] {
     if side * side * side == n {
         return [side; 3];
     }
-    let side = ((n / 2) as f64).cbrt().round() as usize * 2;
+    let side = ((2 * n) as f64).cbrt().round() as usize;
     assert_eq!(side * side * (side / 2), n, "no lattice for {n}");
     [side, side, side / 2]
 }

@@ -9,7 +9,6 @@
 #   benches/scale.sh                 # N = 6 64 512 4096, D = 2 s
 #   D=10 benches/scale.sh 512 4096   # chosen sizes and duration
 #   benches/scale.sh 16384           # 32 x 32 x 16 lattice
-#   THREADS=1 benches/scale.sh       # rayon's pool size (RAYON_NUM_THREADS)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 sizes=${*:-6 64 512 4096}
@@ -25,7 +24,8 @@ if n == 6:
     formation = "Octahedron(radius: 1.0)"
 else:
     side = round(n ** (1 / 3))
-    sides = [side] * 3 if side ** 3 == n else [round((n / 2) ** (1 / 3)) * 2] * 2 + [round((n / 2) ** (1 / 3))]
+    s2 = round((2 * n) ** (1 / 3))
+    sides = [side] * 3 if side ** 3 == n else [s2, s2, s2 // 2]
     a, b, c = sides
     assert a * b * c == n, f"no lattice for {n}"
     pts = [f"({i - (a - 1) / 2}, {j - (b - 1) / 2}, {k - (c - 1) / 2})"
@@ -37,7 +37,7 @@ print(f'(name: "scale{n}", duration: {duration}, dt: 0.001, '
       f'formation: {formation}, target: Static((0.0, 0.0, 0.0)), '
       f'robots: Random(count: {n}, seed: 7, center: (0.0, 0.0, 0.0), half_extent: ({half}, {half}, {half})))')
 PY
-  RAYON_NUM_THREADS=${THREADS:-0} python3 - "$n" "$duration" "$work" <<'PY'
+  python3 - "$n" "$duration" "$work" <<'PY'
 import os, resource, subprocess, sys, time
 n, duration, work = int(sys.argv[1]), float(sys.argv[2]), sys.argv[3]
 t = time.time()

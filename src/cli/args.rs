@@ -40,11 +40,6 @@ pub struct RunArgs {
     /// Print nothing but errors.
     #[arg(long, short)]
     pub quiet: bool,
-    /// Worker threads for the per-drone inner loops of swarms (512+ rigid
-    /// drones) [default: available cores]. Results are bit-identical for
-    /// every count.
-    #[arg(long)]
-    pub threads: Option<usize>,
 }
 
 #[derive(Debug, Subcommand)]

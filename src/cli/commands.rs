@@ -77,7 +77,6 @@ fn run_world(args: RunArgs) -> Result<(), Error> {
             eprintln!("warning: {w}");
         }
     }
-    let pool = worker_pool(args.threads, "--threads")?;
     let dir = args.out.unwrap_or_else(|| PathBuf::from("out").join(&scenario.name));
     let mut set = begin_outputs(&dir)?;
     // Rows stream to trajectory.csv as the run goes: memory stays flat.
@@ -87,7 +86,7 @@ fn run_world(args: RunArgs) -> Result<(), Error> {
     })?;
     let recorder =
         crate::record::Recorder::streaming(csv, crate::sim::run::expected_rows(&scenario), scenario.robot_count());
-    let report = pool.install(|| crate::simulate_into(&scenario, recorder));
+    let report = crate::simulate_into(&scenario, recorder);
     let written = files::finish_streamed(set, &report).map_err(|source| Error::Output { dir, source })?;
     if !args.quiet {
         print!("{}", text::format_summary(&report.summary));
@@ -180,23 +179,10 @@ fn finish(set: OutputSet, dir: &Path, meta: Meta, rows: &[TrialRow], quiet: bool
 /// Most worker threads a command starts.
 pub const MAX_JOBS: usize = 256;
 
-/// A rayon pool of `threads` workers (default: one per core).
-fn worker_pool(threads: Option<usize>, flag: &str) -> Result<rayon::ThreadPool, Error> {
-    let n = checked_count(threads, flag)?;
-    rayon::ThreadPoolBuilder::new()
-        .num_threads(n)
-        .build()
-        .map_err(|e| InputError::new(format!("cannot start {n} worker threads: {e}")).into())
-}
-
 fn jobs_or_cores(jobs: Option<usize>) -> Result<usize, Error> {
-    checked_count(jobs, "--jobs")
-}
-
-fn checked_count(jobs: Option<usize>, flag: &str) -> Result<usize, Error> {
     match jobs {
         Some(j) if j == 0 || j > MAX_JOBS => Err(InputError::new(format!(
-            "{flag} must be between 1 and {MAX_JOBS}, got {j}"
+            "--jobs must be between 1 and {MAX_JOBS}, got {j}"
         ))
         .hint("one job per core is fastest")
         .into()),

@@ -28,11 +28,6 @@ pub const DEFAULT_PREDICTION_DISTANCE: f64 = 0.02;
 /// `user_data` of the target's collider; robots use their index.
 const TARGET_TAG: u128 = u128::MAX;
 
-/// Drones per rayon task in [`RigidWorld::step`]'s inner loops (≈ 25 µs
-/// of work, so task overhead stays ~1 %); fewer than two chunks run on the
-/// calling thread.
-pub const PARALLEL_CHUNK: usize = 256;
-
 /// Attitude and actuator snapshot of one robot, for recording.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AttitudeSample {
@@ -109,8 +104,6 @@ pub struct RigidWorld {
     tilt_limited_steps: u64,
     dt: f64,
     aero: Option<Aero>,
-    /// This step's wrench of every robot (reused buffer).
-    wrenches: Vec<inner_loop::Wrench>,
 }
 
 /// The controller's view of a rapier body.
@@ -195,7 +188,6 @@ impl RigidWorld {
                 forces: vec![AeroSample::default(); robots.len()],
                 scratch: Vec::with_capacity(robots.len()),
             }),
-            wrenches: Vec::with_capacity(robots.len()),
         }
     }
 
@@ -367,42 +359,17 @@ impl RigidWorld {
     /// One physics step: inner loops for every robot from its velocity
     /// command (missing commands mean hover), apply the wrench plus any
     /// downwash and wind, move the kinematic target to `target_next`, step
-    /// rapier.
-    ///
-    /// The inner loops run on rayon's current pool in chunks of
-    /// [`PARALLEL_CHUNK`] drones (each drone's wrench depends only on its
-    /// own body and state, so the bits do not depend on the thread count);
-    /// the wrenches are then applied to rapier in robot order.
+    /// rapier. Serial on purpose: spreading the inner loops over rayon's
+    /// threads was measured slower on 2 cores (README, Performance).
     pub fn step(&mut self, vel_cmds: &[Vector3<f64>], target_next: Option<Vector3<f64>>) {
-        use rayon::prelude::*;
         self.update_aero();
-        let bodies = &self.world.bodies;
-        let (params, k) = (&self.params, &self.loop_constants);
-        let wrench_of = |(i, (h, state)): (usize, (&RigidBodyHandle, &mut VehicleState))| {
-            let body = state_of(&bodies[*h]);
-            let cmd = vel_cmds.get(i).copied().unwrap_or_else(Vector3::zeros);
-            inner_loop::wrench_with(params, k, state, &body, cmd)
-        };
-        if self.robots.len() >= 2 * PARALLEL_CHUNK && rayon::current_num_threads() > 1 {
-            self.robots
-                .par_iter()
-                .zip(self.states.par_iter_mut())
-                .enumerate()
-                .with_min_len(PARALLEL_CHUNK)
-                .map(wrench_of)
-                .collect_into_vec(&mut self.wrenches);
-        } else {
-            self.wrenches.clear();
-            let serial = self
-                .robots
-                .iter()
-                .zip(self.states.iter_mut())
-                .enumerate()
-                .map(wrench_of);
-            self.wrenches.extend(serial);
-        }
-        for (i, (h, w)) in self.robots.iter().zip(&self.wrenches).enumerate() {
+        let (mut rotor, mut tilt) = (false, false);
+        for (i, (h, state)) in self.robots.iter().zip(&mut self.states).enumerate() {
+            // One body lookup per drone: read its state, then set its wrench.
             let rb = &mut self.world.bodies[*h];
+            let body = state_of(rb);
+            let cmd = vel_cmds.get(i).copied().unwrap_or_else(Vector3::zeros);
+            let w = inner_loop::wrench_with(&self.params, &self.loop_constants, state, &body, cmd);
             // User forces persist across rapier steps: clear, then set.
             rb.reset_forces(false);
             rb.reset_torques(false);
@@ -413,9 +380,9 @@ impl RigidWorld {
             };
             rb.add_force(to_glam(&force), false);
             rb.add_torque(to_glam(&w.torque_w), false);
+            rotor |= state.rotor_saturated;
+            tilt |= state.tilt_limited;
         }
-        let rotor = self.states.iter().any(|s| s.rotor_saturated);
-        let tilt = self.states.iter().any(|s| s.tilt_limited);
         self.steps += 1;
         self.rotor_saturated_steps += u64::from(rotor);
         self.tilt_limited_steps += u64::from(tilt);
