@@ -253,9 +253,11 @@ pub fn project(u_hat: &Vector3<f64>, all: &[(Vector3<f64>, f64)]) -> (Vector3<f6
     // Cutting planes: solve on the most violated constraints, add any the
     // result violates, repeat. The subset's region contains the full one,
     // so a subset optimum that satisfies every constraint is the projection.
-    let mut by_violation: Vec<usize> = (0..cons.len()).collect();
-    by_violation.sort_by(|&x, &y| signed_distance(&cons[y], u_hat).total_cmp(&signed_distance(&cons[x], u_hat)));
-    let mut chosen: Vec<usize> = by_violation[..WORKING_SET].to_vec();
+    // The WORKING_SET most violated (ties to the lower index): a selection
+    // on precomputed distances, O(m), the same set a full sort would take.
+    let mut by_violation: Vec<(f64, usize)> = cons.iter().map(|c| signed_distance(c, u_hat)).zip(0..).collect();
+    by_violation.select_nth_unstable_by(WORKING_SET - 1, |x, y| y.0.total_cmp(&x.0).then(x.1.cmp(&y.1)));
+    let mut chosen: Vec<usize> = by_violation[..WORKING_SET].iter().map(|&(_, k)| k).collect();
     loop {
         chosen.sort_unstable();
         let subset: Vec<_> = chosen.iter().map(|&k| cons[k]).collect();
@@ -266,12 +268,35 @@ pub fn project(u_hat: &Vector3<f64>, all: &[(Vector3<f64>, f64)]) -> (Vector3<f6
         if ok && violated.is_empty() {
             return (u, true);
         }
-        if !ok || chosen.len() + violated.len() > 3 * WORKING_SET {
+        if chosen.len() + violated.len() <= 3 * WORKING_SET && ok {
+            chosen.extend(violated);
+            continue;
+        }
+        if cons.len() <= EXACT_FALLBACK {
             return enumerate(u_hat, cons);
         }
-        chosen.extend(violated);
+        // A swarm's robot can keep hundreds of constraints, where the exact
+        // O(m⁴) enumeration would take minutes per step. An infeasible
+        // working set makes the whole set infeasible: return its
+        // least-violating candidate. Otherwise add the few constraints the
+        // working set's optimum violates most; each round adds at least one
+        // new constraint, and the optimum has at most three active, so this
+        // ends, with the exact projection.
+        if !ok {
+            return (u, false);
+        }
+        let mut worst = violated;
+        worst.sort_by(|&x, &y| signed_distance(&cons[y], &u).total_cmp(&signed_distance(&cons[x], &u)));
+        chosen.extend(worst.into_iter().take(GROWTH));
     }
 }
+
+/// Constraints the exact enumeration still takes when the cutting planes
+/// give up (O(m⁴): ≈ 5·10⁴ candidate checks at 24).
+const EXACT_FALLBACK: usize = 3 * WORKING_SET;
+
+/// Constraints a large problem's working set gains per round.
+const GROWTH: usize = 3;
 
 /// Constraints the cutting-plane loop starts from.
 const WORKING_SET: usize = 8;
@@ -475,6 +500,46 @@ mod tests {
             .map(|(a, b)| (a.dot(&u) - b) / a.norm())
             .fold(f64::NEG_INFINITY, f64::max);
         assert!((worst - 1.0).abs() < 1e-9, "{u}: worst violation {worst}");
+    }
+
+    /// A swarm's robot: 40–200 constraints, most of them violated by û, so
+    /// the cutting planes pass the exact enumeration's 24-constraint limit
+    /// and grow the working set instead. The answer is still the projection
+    /// (feasible, no farther from û than Dykstra's point, within 1e-4 of
+    /// it), and the 512-robot case that took minutes per step
+    /// with the O(m⁴) fallback is one call here.
+    #[test]
+    fn many_constraints_still_give_the_projection() {
+        let mut rng = ChaCha8Rng::seed_from_u64(43);
+        for case in 0..30 {
+            let m = rng.random_range(40..200);
+            let cons: Vec<(Vector3<f64>, f64)> = (0..m)
+                .map(|_| {
+                    let a = Vector3::from_fn(|_, _| rng.random_range(-1.0..1.0)) + Vector3::new(0.0, 0.0, 1.5);
+                    (a, rng.random_range(0.0..0.3))
+                })
+                .collect();
+            let u_hat = Vector3::new(
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+                rng.random_range(2.0..4.0),
+            );
+            let violated = cons.iter().filter(|(a, b)| a.dot(&u_hat) > *b).count();
+            assert!(violated > 3 * WORKING_SET, "case {case}: only {violated} violated");
+            let (u, ok) = project(&u_hat, &cons);
+            assert!(ok, "case {case}");
+            // Near a vertex where many planes nearly meet Dykstra converges
+            // slowly: ours must be feasible, no farther from û than
+            // Dykstra's point, and next to it.
+            let reference = dykstra(&u_hat, &cons);
+            let worst = cons
+                .iter()
+                .map(|(a, b)| (a.dot(&u) - b) / a.norm())
+                .fold(f64::NEG_INFINITY, f64::max);
+            assert!(worst <= 1e-12, "case {case}: violates by {worst}");
+            assert!((u - u_hat).norm() <= (reference - u_hat).norm() + 1e-9, "case {case}");
+            assert!((u - reference).norm() < 1e-4, "case {case}: {u} vs Dykstra {reference}");
+        }
     }
 
     /// Two robots 1 m apart closing head-on at 1 m/s each, with the default
