@@ -221,6 +221,44 @@ fn candidate_pairs(boxes: &[(Vector3<f64>, Vector3<f64>)], contact: f64) -> Vec<
     candidates
 }
 
+/// Pairs of sampled paths (one time grid) that may come within `contact`
+/// of each other at the same time: for every segment of the grid, a
+/// sort-and-sweep of the robots' segment boxes (inflated by `contact` plus
+/// a 1e-9 rounding allowance), pairs merged and sorted. Two robots can only
+/// be within `contact` on segment k if their segment-k boxes overlap, so no
+/// possible contact is lost; where whole-path boxes would pair every robot
+/// of a swarm that crosses itself, robots that pass the same place at
+/// different times are not paired.
+fn candidate_pairs_in_time(paths: &[Vec<Vector3<f64>>], contact: f64) -> Vec<(usize, usize)> {
+    let reach = contact * (1.0 + 1e-9) + 1e-12;
+    let segments = paths.iter().map(|p| p.len().saturating_sub(1)).min().unwrap_or(0);
+    let mut boxes = vec![(Vector3::zeros(), Vector3::zeros()); paths.len()];
+    let mut order: Vec<usize> = (0..paths.len()).collect();
+    let mut candidates = Vec::new();
+    for k in 0..segments {
+        for (b, p) in boxes.iter_mut().zip(paths) {
+            *b = (p[k].inf(&p[k + 1]), p[k].sup(&p[k + 1]));
+        }
+        // The previous segment's order is nearly sorted already.
+        order.sort_by(|&a, &b| boxes[a].0.x.total_cmp(&boxes[b].0.x).then(a.cmp(&b)));
+        for (m, &i) in order.iter().enumerate() {
+            for &j in &order[m + 1..] {
+                if boxes[j].0.x > boxes[i].1.x + reach {
+                    break;
+                }
+                let near = (1..3)
+                    .all(|ax| boxes[j].0[ax] <= boxes[i].1[ax] + reach && boxes[i].0[ax] <= boxes[j].1[ax] + reach);
+                if near {
+                    candidates.push((i.min(j), i.max(j)));
+                }
+            }
+        }
+    }
+    candidates.sort_unstable();
+    candidates.dedup();
+    candidates
+}
+
 /// The rigid model: every robot's sampled path relative to the anchor (the
 /// target, or for law (23) the point the offsets hang from), on one time
 /// grid over the longest of the robots' horizons; then, per candidate pair,
@@ -266,7 +304,6 @@ fn predict_all_rigid(inp: &PredictInput, velocity_gain: f64, lag: f64, out: &mut
     // One propagator per distinct rate (gains are few distinct values).
     let mut props: Vec<(f64, RigidPropagator)> = Vec::new();
     let mut paths: Vec<Vec<Vector3<f64>>> = Vec::with_capacity(n);
-    let mut boxes = Vec::with_capacity(n);
     for i in 0..n {
         let k = kappa(i);
         let prop = match props.iter().find(|(x, _)| *x == k) {
@@ -287,19 +324,21 @@ fn predict_all_rigid(inp: &PredictInput, velocity_gain: f64, lag: f64, out: &mut
             &a,
             &mut path,
         );
-        let lo = path.iter().fold(Vector3::repeat(f64::INFINITY), |m, p| m.inf(p));
-        let hi = path.iter().fold(Vector3::repeat(f64::NEG_INFINITY), |m, p| m.sup(p));
-        boxes.push((lo, hi));
         paths.push(path);
     }
     let robot_contact = 2.0 * inp.robot_radius + inp.margin;
-    let candidates = candidate_pairs(&boxes, robot_contact);
+    let candidates = candidate_pairs_in_time(&paths, robot_contact);
     let mut next = candidates.iter().peekable();
     let mut rel = Vec::with_capacity(RIGID_SEGMENTS + 1);
     for i in 0..n {
         while let Some(&(_, j)) = next.next_if(|(a, _)| *a == i) {
             rel.clear();
             rel.extend(paths[i].iter().zip(&paths[j]).map(|(a, b)| a - b));
+            // Only predicted contacts are acted on or audited, so a pair that
+            // provably stays apart is left out (the rest keep their order).
+            if !polyline_may_touch(&rel, robot_contact) {
+                continue;
+            }
             let path = predict_polyline(&rel, robot_contact);
             out.push(Prediction {
                 a: Agent::Robot(i),
@@ -327,6 +366,23 @@ fn predict_all_rigid(inp: &PredictInput, velocity_gain: f64, lag: f64, out: &mut
             });
         }
     }
+}
+
+/// Whether any segment of the polyline may come within `contact` of the
+/// origin. A point of the segment [a, b] is at least
+/// max(|a| − sL, |b| − (1 − s)L) ≥ (|a| + |b| − L)/2 from it (L = |b − a|),
+/// so a path whose every segment has that bound above `contact` (with a
+/// 1e-9 relative allowance for rounding) cannot touch: a few dozen square
+/// roots, where [`predict_polyline`]'s parry queries cost ten times more —
+/// in a swarm most candidate pairs are of this kind.
+pub fn polyline_may_touch(points: &[Vector3<f64>], contact: f64) -> bool {
+    let limit = contact * (1.0 + 1e-9) + 1e-12;
+    if points.len() < 2 {
+        return points.first().is_none_or(|p| p.norm() <= limit);
+    }
+    points
+        .windows(2)
+        .any(|w| 0.5 * (w[0].norm() + w[1].norm() - (w[1] - w[0]).norm()) <= limit)
 }
 
 /// A sampled relative path (equal time steps) against the contact
@@ -390,6 +446,60 @@ mod tests {
     use approx::assert_relative_eq;
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
+
+    /// The swarm culling loses no contact: on random crossing swarms (paths
+    /// of 33 samples through a shared region, at several speeds), every
+    /// pair whose relative polyline touches is a time-sliced candidate and
+    /// passes the segment bound, and the candidates are a subset of the
+    /// whole-path-box pairs (fewer of them: the point of it).
+    #[test]
+    fn swarm_culling_keeps_every_touching_pair() {
+        let mut rng = ChaCha8Rng::seed_from_u64(77);
+        let contact = 0.3;
+        let (mut touching, mut sliced, mut whole) = (0, 0, 0);
+        for _ in 0..20 {
+            let n = 60;
+            let speed = rng.random_range(0.5..6.0);
+            let paths: Vec<Vec<Vector3<f64>>> = (0..n)
+                .map(|_| {
+                    let start = Vector3::from_fn(|_, _| rng.random_range(-3.0..3.0));
+                    let dir = Vector3::from_fn(|_, _| rng.random_range(-1.0..1.0)) * speed;
+                    let bend = Vector3::from_fn(|_, _| rng.random_range(-1.0..1.0));
+                    (0..=32)
+                        .map(|k| {
+                            let s = k as f64 / 32.0;
+                            start + dir * s + bend * (s * s)
+                        })
+                        .collect()
+                })
+                .collect();
+            let candidates = candidate_pairs_in_time(&paths, contact);
+            let boxes: Vec<_> = paths
+                .iter()
+                .map(|p| {
+                    let lo = p.iter().fold(Vector3::repeat(f64::INFINITY), |m, q| m.inf(q));
+                    let hi = p.iter().fold(Vector3::repeat(f64::NEG_INFINITY), |m, q| m.sup(q));
+                    (lo, hi)
+                })
+                .collect();
+            let by_box = candidate_pairs(&boxes, contact);
+            assert!(candidates.iter().all(|c| by_box.binary_search(c).is_ok()));
+            for i in 0..n {
+                for j in i + 1..n {
+                    let rel: Vec<_> = paths[i].iter().zip(&paths[j]).map(|(a, b)| a - b).collect();
+                    if predict_polyline(&rel, contact).collision {
+                        touching += 1;
+                        assert!(candidates.binary_search(&(i, j)).is_ok(), "({i}, {j}) touches");
+                        assert!(polyline_may_touch(&rel, contact), "({i}, {j}) touches");
+                    }
+                }
+            }
+            sliced += candidates.len();
+            whole += by_box.len();
+        }
+        assert!(touching > 50, "the swarms must cross: {touching}");
+        assert!(sliced * 2 < whole, "time slicing pairs {sliced} of {whole}");
+    }
 
     /// The paper's exact head-on condition: the segment crosses zero at
     /// s₀ = |q|/(|q|+|Rc|), i.e. t₀ + ln((|q|+|Rc|)/|Rc|)/K, which is
