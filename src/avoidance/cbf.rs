@@ -450,6 +450,24 @@ mod tests {
         x
     }
 
+    /// A feasible QP (w = 0 satisfies all): `m` planes a·w ≤ b with a near
+    /// +z, b ∈ [0, 0.3), and û above them at height ≥ `z_min`, so several
+    /// planes cut it.
+    fn cone_qp(rng: &mut ChaCha8Rng, m: usize, z_min: f64) -> (Vec<(Vector3<f64>, f64)>, Vector3<f64>) {
+        let cons = (0..m)
+            .map(|_| {
+                let a = Vector3::from_fn(|_, _| rng.random_range(-1.0..1.0)) + Vector3::new(0.0, 0.0, 1.5);
+                (a, rng.random_range(0.0..0.3))
+            })
+            .collect();
+        let u_hat = Vector3::new(
+            rng.random_range(-1.0..1.0),
+            rng.random_range(-1.0..1.0),
+            rng.random_range(z_min..4.0),
+        );
+        (cons, u_hat)
+    }
+
     /// Against Dykstra's algorithm on 600 seeded feasible QPs with 2–6
     /// constraints, built so that the optimum has one, two or three active
     /// constraints (û far outside a cone of planes through points near the
@@ -462,17 +480,7 @@ mod tests {
         let mut active = [0usize; 4];
         for case in 0..600 {
             let m = rng.random_range(2..7);
-            let cons: Vec<(Vector3<f64>, f64)> = (0..m)
-                .map(|_| {
-                    let a = Vector3::from_fn(|_, _| rng.random_range(-1.0..1.0)) + Vector3::new(0.0, 0.0, 1.5);
-                    (a, rng.random_range(0.0..0.3))
-                })
-                .collect();
-            let u_hat = Vector3::new(
-                rng.random_range(-1.0..1.0),
-                rng.random_range(-1.0..1.0),
-                rng.random_range(1.0..4.0),
-            );
+            let (cons, u_hat) = cone_qp(&mut rng, m, 1.0);
             let (u, ok) = project(&u_hat, &cons);
             assert!(ok, "case {case}");
             let reference = dykstra(&u_hat, &cons);
@@ -513,17 +521,7 @@ mod tests {
         let mut rng = ChaCha8Rng::seed_from_u64(43);
         for case in 0..30 {
             let m = rng.random_range(40..200);
-            let cons: Vec<(Vector3<f64>, f64)> = (0..m)
-                .map(|_| {
-                    let a = Vector3::from_fn(|_, _| rng.random_range(-1.0..1.0)) + Vector3::new(0.0, 0.0, 1.5);
-                    (a, rng.random_range(0.0..0.3))
-                })
-                .collect();
-            let u_hat = Vector3::new(
-                rng.random_range(-1.0..1.0),
-                rng.random_range(-1.0..1.0),
-                rng.random_range(2.0..4.0),
-            );
+            let (cons, u_hat) = cone_qp(&mut rng, m, 2.0);
             let violated = cons.iter().filter(|(a, b)| a.dot(&u_hat) > *b).count();
             assert!(violated > 3 * WORKING_SET, "case {case}: only {violated} violated");
             let (u, ok) = project(&u_hat, &cons);

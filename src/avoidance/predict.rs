@@ -203,22 +203,33 @@ pub fn predict_all(inp: &PredictInput, out: &mut Vec<Prediction>) {
 /// sort-and-sweep on x, then the y and z intervals.
 fn candidate_pairs(boxes: &[(Vector3<f64>, Vector3<f64>)], contact: f64) -> Vec<(usize, usize)> {
     let mut order: Vec<usize> = (0..boxes.len()).collect();
-    order.sort_by(|&a, &b| boxes[a].0.x.total_cmp(&boxes[b].0.x).then(a.cmp(&b)));
     let mut candidates = Vec::new();
+    sweep_pairs(boxes, contact, &mut order, &mut candidates);
+    candidates.sort_unstable();
+    candidates
+}
+
+/// Appends every pair (i < j) of `boxes` that overlap when inflated by
+/// `reach`: sort `order` by the boxes' lower x (ties by index), sweep.
+fn sweep_pairs(
+    boxes: &[(Vector3<f64>, Vector3<f64>)],
+    reach: f64,
+    order: &mut [usize],
+    pairs: &mut Vec<(usize, usize)>,
+) {
+    order.sort_by(|&a, &b| boxes[a].0.x.total_cmp(&boxes[b].0.x).then(a.cmp(&b)));
     for (k, &i) in order.iter().enumerate() {
         for &j in &order[k + 1..] {
-            if boxes[j].0.x > boxes[i].1.x + contact {
+            if boxes[j].0.x > boxes[i].1.x + reach {
                 break;
             }
-            let near = (1..3)
-                .all(|ax| boxes[j].0[ax] <= boxes[i].1[ax] + contact && boxes[i].0[ax] <= boxes[j].1[ax] + contact);
+            let near =
+                (1..3).all(|ax| boxes[j].0[ax] <= boxes[i].1[ax] + reach && boxes[i].0[ax] <= boxes[j].1[ax] + reach);
             if near {
-                candidates.push((i.min(j), i.max(j)));
+                pairs.push((i.min(j), i.max(j)));
             }
         }
     }
-    candidates.sort_unstable();
-    candidates
 }
 
 /// Pairs of sampled paths (one time grid) that may come within `contact`
@@ -240,19 +251,7 @@ fn candidate_pairs_in_time(paths: &[Vec<Vector3<f64>>], contact: f64) -> Vec<(us
             *b = (p[k].inf(&p[k + 1]), p[k].sup(&p[k + 1]));
         }
         // The previous segment's order is nearly sorted already.
-        order.sort_by(|&a, &b| boxes[a].0.x.total_cmp(&boxes[b].0.x).then(a.cmp(&b)));
-        for (m, &i) in order.iter().enumerate() {
-            for &j in &order[m + 1..] {
-                if boxes[j].0.x > boxes[i].1.x + reach {
-                    break;
-                }
-                let near = (1..3)
-                    .all(|ax| boxes[j].0[ax] <= boxes[i].1[ax] + reach && boxes[i].0[ax] <= boxes[j].1[ax] + reach);
-                if near {
-                    candidates.push((i.min(j), i.max(j)));
-                }
-            }
-        }
+        sweep_pairs(&boxes, reach, &mut order, &mut candidates);
     }
     candidates.sort_unstable();
     candidates.dedup();
