@@ -534,4 +534,247 @@ mod tests {
         assert_relative_eq!(u1[0] - u0[0], 0.7 * (robots[1] - robots[0]), epsilon = 1e-12);
         assert_relative_eq!(u1[1] - u0[1], 0.7 * (robots[0] - robots[1]), epsilon = 1e-12);
     }
+    fn command(c: &mut Controller, m: &Measurement, gains: &GainSchedule) -> Vec<Vector3<f64>> {
+        let mut u = vec![Vector3::zeros(); m.robots.len()];
+        c.solve_and_command(m, gains, &mut u);
+        u
+    }
+
+    /// Law (23) is K Σ_j (q_ji − R c_ji) over the robots only: checked
+    /// against the literal sum, with a target in the measurement that the
+    /// law must ignore (also in its R and its cost γ, the double sum over
+    /// robots), and in local frames.
+    #[test]
+    fn formation_only_follows_law_23_and_ignores_the_target() {
+        let robots = start();
+        let offsets: Vec<_> = octahedron().iter().map(|c| c + Vector3::new(0.4, -0.2, 0.1)).collect();
+        let with_target = Measurement {
+            robots: &robots,
+            target: Some(Vector3::new(9.0, -4.0, 2.0)),
+            target_velocity: None,
+        };
+        let without = Measurement {
+            target: None,
+            ..with_target
+        };
+        let mut c = Controller::new(params(Frames::Global), Law::FormationOnly, offsets.clone());
+        let gains = c.nominal_gains();
+        let mut u = vec![Vector3::zeros(); 6];
+        let r = c.solve_and_command(&with_target, &gains, &mut u).rotation.rotation;
+        assert_eq!(r, c.rotation(&robots, None).rotation);
+        for i in 0..6 {
+            let sum: Vector3<f64> = (0..6)
+                .map(|j| (robots[j] - robots[i]) - r * (offsets[j] - offsets[i]))
+                .sum();
+            assert_relative_eq!(u[i], 1.5 * sum, epsilon = 1e-12);
+        }
+        assert_eq!(command(&mut c, &without, &gains), u);
+        let mut literal = 0.0;
+        for i in 0..6 {
+            for j in 0..6 {
+                literal += ((robots[i] - robots[j]) - r * (offsets[i] - offsets[j])).norm_squared();
+            }
+        }
+        let gamma = c.cost(&robots, Some(Vector3::new(9.0, -4.0, 2.0)), &r);
+        assert_relative_eq!(gamma, literal, max_relative = 1e-12);
+        let mut local = Controller::new(params(Frames::Local { seed: 3 }), Law::FormationOnly, offsets);
+        let ul = command(&mut local, &with_target, &gains);
+        for i in 0..6 {
+            assert_relative_eq!(ul[i], u[i], epsilon = 1e-12);
+        }
+        assert_eq!(local.law(), Law::FormationOnly);
+    }
+
+    /// The skewed law K (I + [ω]×) e with e = q_N − q_i + R c_i: the skew
+    /// adds K ω × e, which is perpendicular to e, so the component along e
+    /// (the decay rate K) is unchanged. Local frames rotate ω with the
+    /// robot's frame and give the same command.
+    #[test]
+    fn skew_adds_omega_cross_the_error_and_keeps_its_component() {
+        let robots = start();
+        let target = Vector3::new(2.0, 1.0, 0.0);
+        let m = Measurement {
+            robots: &robots,
+            target: Some(target),
+            target_velocity: None,
+        };
+        let mut c = Controller::new(params(Frames::Global), Law::Enclosing, octahedron());
+        let mut gains = c.nominal_gains();
+        gains.gains[2] = 0.8;
+        gains.skews[2] = Vector3::new(0.0, 0.0, 0.9);
+        gains.skews[4] = Vector3::new(-0.3, 0.5, 0.2);
+        let r = c.solve(&m).rotation.rotation;
+        let u = command(&mut c, &m, &gains);
+        for i in 0..6 {
+            let e = target - robots[i] + r * octahedron()[i];
+            let k = gains.gains[i];
+            assert_relative_eq!(u[i].dot(&e), k * e.norm_squared(), max_relative = 1e-12);
+            assert_relative_eq!(u[i] - k * e, k * gains.skews[i].cross(&e), epsilon = 1e-12);
+        }
+        assert!((u[2] - 0.8 * (target - robots[2] + r * octahedron()[2])).norm() > 0.1);
+        let mut local = Controller::new(params(Frames::Local { seed: 11 }), Law::Enclosing, octahedron());
+        let ul = command(&mut local, &m, &gains);
+        for i in 0..6 {
+            assert_relative_eq!(ul[i], u[i], epsilon = 1e-12);
+        }
+    }
+
+    /// A pursuit order is a cycle over the robots: with order (0, 2, 1)
+    /// robot 0 pursues 2, 2 pursues 1 and 1 pursues 0 (the last the first);
+    /// the index order of three robots is 0 → 1 → 2 → 0.
+    #[test]
+    fn pursuit_order_is_a_cycle() {
+        let offsets = vec![Vector3::x(), Vector3::y(), -Vector3::x()];
+        let robots = [
+            Vector3::new(0.3, 2.0, -1.0),
+            Vector3::new(-1.5, 0.5, 0.7),
+            Vector3::new(1.0, -1.0, 0.2),
+        ];
+        let m = Measurement {
+            robots: &robots,
+            target: Some(Vector3::zeros()),
+            target_velocity: None,
+        };
+        let mut p = params(Frames::Global);
+        p.cyclic_pursuit = 0.4;
+        let index = Controller::new(p.clone(), Law::Enclosing, offsets.clone());
+        assert_eq!(index.pursuit_next(), &[1, 2, 0]);
+        p.pursuit_order = vec![0, 2, 1];
+        let mut ordered = Controller::new(p, Law::Enclosing, offsets.clone());
+        assert_eq!(ordered.pursuit_next(), &[2, 0, 1]);
+        let mut plain = Controller::new(params(Frames::Global), Law::Enclosing, offsets);
+        let gains = plain.nominal_gains();
+        let (u0, u1) = (command(&mut plain, &m, &gains), command(&mut ordered, &m, &gains));
+        assert_relative_eq!(u1[0] - u0[0], 0.4 * (robots[2] - robots[0]), epsilon = 1e-12);
+        assert_relative_eq!(u1[2] - u0[2], 0.4 * (robots[1] - robots[2]), epsilon = 1e-12);
+        assert_relative_eq!(u1[1] - u0[1], 0.4 * (robots[0] - robots[1]), epsilon = 1e-12);
+    }
+
+    /// The tangent pursuit term is the chase with its component along R c_i
+    /// removed: perpendicular to R c_i (it turns the formation about the
+    /// target without pulling robots in or out), and it differs from the
+    /// full term by a multiple of R c_i. A robot with c_i = 0 has no
+    /// tangent direction and keeps the full term.
+    #[test]
+    fn tangent_pursuit_is_perpendicular_to_the_desired_offset() {
+        let offsets = vec![
+            Vector3::new(1.0, 0.5, 0.0),
+            Vector3::new(-1.0, 0.2, 0.3),
+            Vector3::zeros(),
+        ];
+        let robots = [
+            Vector3::new(0.3, 2.0, -1.0),
+            Vector3::new(-1.5, 0.5, 0.7),
+            Vector3::new(1.0, -1.0, 0.2),
+        ];
+        let m = Measurement {
+            robots: &robots,
+            target: Some(Vector3::new(0.1, 0.1, 0.1)),
+            target_velocity: None,
+        };
+        let mut p = params(Frames::Global);
+        p.cyclic_pursuit = 0.6;
+        let mut full = Controller::new(p.clone(), Law::Enclosing, offsets.clone());
+        p.pursuit_tangent = true;
+        let mut tangent = Controller::new(p, Law::Enclosing, offsets.clone());
+        let mut plain = Controller::new(params(Frames::Global), Law::Enclosing, offsets.clone());
+        let gains = plain.nominal_gains();
+        let r = plain.solve(&m).rotation.rotation;
+        let u0 = command(&mut plain, &m, &gains);
+        let uf = command(&mut full, &m, &gains);
+        let ut = command(&mut tangent, &m, &gains);
+        for i in 0..2 {
+            let d = r * offsets[i];
+            let term = ut[i] - u0[i];
+            assert!(term.dot(&d).abs() < 1e-12, "robot {i}: {}", term.dot(&d));
+            assert!((uf[i] - ut[i]).cross(&d).norm() < 1e-12);
+            assert!(term.norm() > 0.1);
+        }
+        assert_relative_eq!(ut[2], uf[2], epsilon = 1e-12);
+        assert_relative_eq!(ut[2] - u0[2], 0.6 * (robots[0] - robots[2]), epsilon = 1e-12);
+    }
+
+    /// With the friendly target's velocity fed forward every command gains
+    /// exactly v_N (in local frames too, once rotated back); without the
+    /// option the broadcast velocity is ignored.
+    #[test]
+    fn target_feedforward_adds_the_target_velocity() {
+        let robots = start();
+        let v = Vector3::new(0.3, -0.2, 0.1);
+        let m = Measurement {
+            robots: &robots,
+            target: Some(Vector3::new(2.0, 1.0, 0.0)),
+            target_velocity: Some(v),
+        };
+        let still = Measurement {
+            target_velocity: None,
+            ..m
+        };
+        let mut plain = Controller::new(params(Frames::Global), Law::Enclosing, octahedron());
+        let gains = plain.nominal_gains();
+        let u0 = command(&mut plain, &still, &gains);
+        assert_eq!(command(&mut plain, &m, &gains), u0);
+        for frames in [Frames::Global, Frames::Local { seed: 5 }] {
+            let mut p = params(frames);
+            p.target_feedforward = true;
+            let mut ff = Controller::new(p, Law::Enclosing, octahedron());
+            let u = command(&mut ff, &m, &gains);
+            for i in 0..6 {
+                assert_relative_eq!(u[i] - u0[i], v, epsilon = 1e-12);
+            }
+            assert!(ff.params().target_feedforward);
+        }
+    }
+
+    /// The speed limit only shortens commands above it.
+    #[test]
+    fn saturation_leaves_slow_commands_alone() {
+        let robots = start();
+        let m = Measurement {
+            robots: &robots,
+            target: Some(Vector3::new(2.0, 1.0, 0.0)),
+            target_velocity: None,
+        };
+        let mut plain = Controller::new(params(Frames::Global), Law::Enclosing, octahedron());
+        let gains = plain.nominal_gains();
+        let u0 = command(&mut plain, &m, &gains);
+        let fastest = u0.iter().map(|u| u.norm()).fold(0.0, f64::max);
+        let slowest = u0.iter().map(|u| u.norm()).fold(f64::INFINITY, f64::min);
+        let mut p = params(Frames::Global);
+        p.max_speed = Some(0.5 * (fastest + slowest));
+        let mut capped = Controller::new(p, Law::Enclosing, octahedron());
+        let u = command(&mut capped, &m, &gains);
+        for i in 0..6 {
+            if u0[i].norm() <= 0.5 * (fastest + slowest) {
+                assert_eq!(u[i], u0[i]);
+            } else {
+                assert_relative_eq!(u[i].norm(), 0.5 * (fastest + slowest), epsilon = 1e-12);
+            }
+        }
+    }
+
+    /// Frames are proper rotations, reproducible per seed, and uniform on
+    /// SO(3): under the Haar measure E[R] = 0, so the mean of 4,000 draws
+    /// has entries of size ≈ 1/√(3·4000) ≈ 0.009 (0.05 allowed; a
+    /// non-uniform draw, e.g. quaternions not normalised from a Gaussian,
+    /// is far off).
+    #[test]
+    fn random_rotations_are_uniform_proper_rotations() {
+        let rs = random_rotations(4000, 42);
+        assert_eq!(rs.len(), 4000);
+        assert_eq!(random_rotations(3, 42), rs[..3].to_vec());
+        assert_ne!(random_rotations(3, 43), rs[..3].to_vec());
+        let mut mean = Matrix3::zeros();
+        for r in &rs {
+            assert_relative_eq!(r.transpose() * r, Matrix3::identity(), epsilon = 1e-12);
+            assert_relative_eq!(r.determinant(), 1.0, epsilon = 1e-12);
+            mean += r / rs.len() as f64;
+        }
+        assert!(mean.abs().max() < 0.05, "{mean}");
+        let c = Controller::new(params(Frames::Local { seed: 9 }), Law::Enclosing, octahedron());
+        assert_eq!(c.frame_rotations(), &random_rotations(6, 9)[..]);
+        assert!(Controller::new(params(Frames::Global), Law::Enclosing, octahedron())
+            .frame_rotations()
+            .is_empty());
+    }
 }
