@@ -404,4 +404,225 @@ mod tests {
             assert_relative_eq!(act, f0 + frac * (cmd - f0), max_relative = 1e-12);
         }
     }
+    fn at_rest(rot_wb: UnitQuaternion<f64>, vel_w: Vector3<f64>) -> BodyState {
+        BodyState {
+            pos_w: Vector3::zeros(),
+            vel_w,
+            rot_wb,
+            omega_b: Vector3::zeros(),
+        }
+    }
+
+    /// Level, at rest, commanded to stay: each rotor asks for m g / 4, the
+    /// force is the weight's opposite and there is no torque; the tilt
+    /// limit is not engaged and the thrust axis asked for is up.
+    #[test]
+    fn hover_is_an_equilibrium() {
+        let p = crazyflie();
+        let level = UnitQuaternion::identity();
+        let mut state = VehicleState::hover(&p, &level);
+        let w = wrench(
+            &p,
+            &mut state,
+            &at_rest(level, Vector3::zeros()),
+            Vector3::zeros(),
+            1e-3,
+        );
+        for f in state.rotors.commanded {
+            assert_relative_eq!(f, p.mass * GRAVITY / 4.0, max_relative = 1e-12);
+        }
+        assert_relative_eq!(w.force_w, Vector3::new(0.0, 0.0, p.mass * GRAVITY), epsilon = 1e-12);
+        assert!(w.torque_w.norm() < 1e-15, "{}", w.torque_w);
+        assert!(!state.tilt_limited && !state.rotor_saturated);
+        assert_eq!(state.thrust_axis_cmd, Vector3::z());
+    }
+
+    /// Cruising level at the commanded velocity v, the loop asks for
+    /// exactly the drag force's opposite, (c_d / m) v, besides g; the
+    /// wrench carries the drag −c_d v itself (the rotors still give m g).
+    #[test]
+    fn drag_is_compensated_at_cruise() {
+        let p = crazyflie();
+        let v = Vector3::new(1.0, -0.5, 0.2);
+        let a = desired_accel(&p, &v, &v);
+        assert_relative_eq!(
+            a,
+            Vector3::new(0.0, 0.0, GRAVITY) + v * (p.drag_coefficient / p.mass),
+            epsilon = 1e-12
+        );
+        let level = UnitQuaternion::identity();
+        let mut state = VehicleState::hover(&p, &level);
+        let k = LoopConstants::new(&p, 1e-3);
+        let w = wrench_with(&p, &k, &mut state, &at_rest(level, v), v);
+        let thrust: f64 = state.rotors.actual.iter().sum();
+        assert_relative_eq!(
+            w.force_w,
+            Vector3::new(0.0, 0.0, thrust) - p.drag_coefficient * v,
+            epsilon = 1e-12
+        );
+        assert!((w.force_w.x + p.drag_coefficient * v.x).abs() < 1e-12);
+    }
+
+    /// The collective thrust is m a · z_b: a body tilted by φ asked to hover
+    /// asks for m g cos φ (and, by the mixer, the rotors sum to it).
+    #[test]
+    fn thrust_is_projected_on_the_body_axis() {
+        let p = crazyflie();
+        let phi = 0.2;
+        let tilted = UnitQuaternion::from_scaled_axis(Vector3::new(phi, 0.0, 0.0));
+        let mut state = VehicleState::hover(&p, &tilted);
+        let k = LoopConstants::new(&p, 1e-3);
+        wrench_with(&p, &k, &mut state, &at_rest(tilted, Vector3::zeros()), Vector3::zeros());
+        assert!(!state.rotor_saturated);
+        let total: f64 = state.rotors.commanded.iter().sum();
+        assert_relative_eq!(total, p.mass * GRAVITY * phi.cos(), max_relative = 1e-12);
+    }
+
+    /// A steep climb asks for more than the rotors give: the collective is
+    /// clamped to 4 f_max, shared equally by a level body (so no single
+    /// rotor is clamped); a large roll error saturates single rotors.
+    #[test]
+    fn thrust_and_rotors_are_clamped_to_their_range() {
+        let p = crazyflie();
+        let level = UnitQuaternion::identity();
+        let k = LoopConstants::new(&p, 1e-3);
+        let mut state = VehicleState::hover(&p, &level);
+        let climb = Vector3::new(0.0, 0.0, 10.0);
+        assert!(p.mass * (GRAVITY + p.velocity_gain * 10.0) > 4.0 * p.rotor_thrust_max);
+        wrench_with(&p, &k, &mut state, &at_rest(level, Vector3::zeros()), climb);
+        for f in state.rotors.commanded {
+            assert_relative_eq!(f, p.rotor_thrust_max, max_relative = 1e-12);
+        }
+        assert!(!state.rotor_saturated);
+        let rolled = UnitQuaternion::from_scaled_axis(Vector3::new(1.0, 0.0, 0.0));
+        let mut state = VehicleState::hover(&p, &rolled);
+        wrench_with(&p, &k, &mut state, &at_rest(rolled, Vector3::zeros()), Vector3::zeros());
+        assert!(state.rotor_saturated);
+        assert!(state.rotors.commanded.contains(&p.rotor_thrust_min));
+        assert!(state
+            .rotors
+            .commanded
+            .iter()
+            .all(|f| (p.rotor_thrust_min..=p.rotor_thrust_max).contains(f)));
+    }
+
+    /// With ω = 0 the attitude loop is proportional per axis: a small roll
+    /// φ and a small yaw ψ from the held attitude give ω̇ = −Kp sin φ and
+    /// −Kp,yaw sin ψ (|e| = sin θ), read from the rotor torques and J.
+    #[test]
+    fn attitude_error_drives_each_axis_at_its_gain() {
+        let p = crazyflie();
+        let k = LoopConstants::new(&p, 1e-3);
+        let j = Vector3::new(p.inertia.0, p.inertia.1, p.inertia.2);
+        let accel = |rot: UnitQuaternion<f64>| {
+            let mut state = VehicleState::hover(&p, &UnitQuaternion::identity());
+            wrench_with(&p, &k, &mut state, &at_rest(rot, Vector3::zeros()), Vector3::zeros());
+            assert!(!state.rotor_saturated);
+            let (_, tau_b) = mixer::wrench_of(&state.rotors.commanded, p.arm_length, p.rotor_torque_coefficient);
+            tau_b.component_div(&j)
+        };
+        let roll = accel(UnitQuaternion::from_scaled_axis(Vector3::new(0.05, 0.0, 0.0)));
+        assert_relative_eq!(
+            roll,
+            Vector3::new(-p.attitude_gain * 0.05f64.sin(), 0.0, 0.0),
+            epsilon = 1e-9
+        );
+        let pitch = accel(UnitQuaternion::from_scaled_axis(Vector3::new(0.0, -0.04, 0.0)));
+        assert_relative_eq!(
+            pitch,
+            Vector3::new(0.0, p.attitude_gain * 0.04f64.sin(), 0.0),
+            epsilon = 1e-9
+        );
+        let yaw = accel(UnitQuaternion::from_scaled_axis(Vector3::new(0.0, 0.0, 0.05)));
+        assert_relative_eq!(yaw, Vector3::new(0.0, 0.0, -p.yaw_gain * 0.05f64.sin()), epsilon = 1e-9);
+    }
+
+    /// The torque is returned in the world frame, and comes from the lagged
+    /// rotors: a body yawed by 90° (heading held there) rolling at ω about
+    /// its own x gets, after one step from hover, the damping torque
+    /// −J_x Kd ω about world y, times 1 − e^{−dt/τ}.
+    #[test]
+    fn torque_is_the_lagged_body_torque_in_the_world_frame() {
+        let p = crazyflie();
+        let dt = 1e-3;
+        let yawed = UnitQuaternion::from_scaled_axis(Vector3::new(0.0, 0.0, std::f64::consts::FRAC_PI_2));
+        let mut state = VehicleState::hover(&p, &yawed);
+        assert_relative_eq!(state.yaw_hold, std::f64::consts::FRAC_PI_2, epsilon = 1e-12);
+        assert_relative_eq!(state.heading_w, Vector3::y(), epsilon = 1e-12);
+        let body = BodyState {
+            omega_b: Vector3::new(0.5, 0.0, 0.0),
+            ..at_rest(yawed, Vector3::zeros())
+        };
+        let w = wrench(&p, &mut state, &body, Vector3::zeros(), dt);
+        let lag = 1.0 - (-dt / p.rotor_time_constant).exp();
+        let expected = Vector3::new(0.0, -lag * p.inertia.0 * p.rate_gain * 0.5, 0.0);
+        assert_relative_eq!(w.torque_w, expected, epsilon = 1e-12);
+        assert!(expected.norm() > 1e-5);
+    }
+
+    /// The velocity loop's tilt limit shrinks the horizontal request along
+    /// its own direction (a diagonal step keeps its 3 : 4 ratio) and flags
+    /// the step; a small step passes unchanged and unflagged.
+    #[test]
+    fn the_tilt_limit_keeps_the_horizontal_direction_and_is_flagged() {
+        let p = crazyflie();
+        let a = desired_accel(&p, &Vector3::zeros(), &Vector3::new(3.0, 4.0, 0.0));
+        assert_relative_eq!(a.x.hypot(a.y), GRAVITY * p.max_tilt.tan(), max_relative = 1e-12);
+        assert_relative_eq!(a.x / a.y, 0.75, max_relative = 1e-12);
+        let small = desired_accel(&p, &Vector3::zeros(), &Vector3::new(0.3, 0.4, 0.0));
+        assert_relative_eq!(
+            small,
+            Vector3::new(0.3, 0.4, 0.0) * p.velocity_gain + Vector3::new(0.0, 0.0, GRAVITY)
+        );
+        let level = UnitQuaternion::identity();
+        let k = LoopConstants::new(&p, 1e-3);
+        let mut state = VehicleState::hover(&p, &level);
+        wrench_with(
+            &p,
+            &k,
+            &mut state,
+            &at_rest(level, Vector3::zeros()),
+            Vector3::new(3.0, 4.0, 0.0),
+        );
+        assert!(state.tilt_limited);
+        assert_relative_eq!(state.thrust_axis_cmd.z.acos(), p.max_tilt, epsilon = 1e-12);
+        wrench_with(
+            &p,
+            &k,
+            &mut state,
+            &at_rest(level, Vector3::zeros()),
+            Vector3::new(0.3, 0.4, 0.0),
+        );
+        assert!(!state.tilt_limited);
+    }
+
+    /// The desired attitude is a proper rotation with body z along z_des
+    /// and body x in the plane of z_des and the heading x_c (y_b ⟂ x_c),
+    /// ahead; for a tilt toward the heading yaw_of reads the heading back,
+    /// and it is 0 when body x is vertical.
+    #[test]
+    fn desired_attitude_has_the_asked_axis_and_heading() {
+        let z = Vector3::new(0.2, -0.3, 1.0).normalize();
+        let x_c = heading(0.8);
+        let m = attitude_matrix(&z, &x_c);
+        assert_relative_eq!(m.transpose() * m, Matrix3::identity(), epsilon = 1e-12);
+        assert_relative_eq!(m.determinant(), 1.0, epsilon = 1e-12);
+        assert_relative_eq!(Vector3::from(m.column(2)), z, epsilon = 1e-15);
+        assert!(m.column(1).dot(&x_c).abs() < 1e-12);
+        assert!(m.column(0).dot(&x_c) > 0.9);
+        let q = attitude_from_z_yaw(
+            &(Vector3::new(0.3 * 0.8f64.cos(), 0.3 * 0.8f64.sin(), 1.0).normalize()),
+            0.8,
+        );
+        assert_relative_eq!(yaw_of(&q), 0.8, epsilon = 1e-12);
+        let nose_up = UnitQuaternion::from_scaled_axis(Vector3::new(0.0, -std::f64::consts::FRAC_PI_2, 0.0));
+        assert!((nose_up * Vector3::x() - Vector3::z()).norm() < 1e-12);
+        assert_eq!(yaw_of(&nose_up), 0.0);
+        let turned = UnitQuaternion::from_scaled_axis(Vector3::new(0.0, 0.0, -2.5));
+        assert_relative_eq!(
+            yaw_of(&(turned * UnitQuaternion::from_scaled_axis(Vector3::new(0.0, 0.3, 0.0)))),
+            -2.5,
+            epsilon = 1e-12
+        );
+    }
 }
