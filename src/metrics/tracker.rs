@@ -521,5 +521,326 @@ mod tests {
     fn connectivity_of_small_graphs() {
         assert!(is_connected(3, &[(0, 1), (1, 2)]));
         assert!(!is_connected(3, &[(0, 1)]));
+        // Robot 2 reached only through an edge listed as (2, 1).
+        assert!(is_connected(3, &[(0, 1), (2, 1)]));
+        assert!(!is_connected(4, &[(0, 1), (2, 3)]));
+        assert!(is_connected(1, &[]));
+    }
+
+    fn kabsch(rotation: nalgebra::Matrix3<f64>) -> Kabsch {
+        Kabsch {
+            rotation,
+            singular_values: Vector3::zeros(),
+            d: 1.0,
+        }
+    }
+
+    fn rot(axis: Vector3<f64>, angle: f64) -> Kabsch {
+        kabsch(*Rotation3::from_axis_angle(&nalgebra::Unit::new_normalize(axis), angle).matrix())
+    }
+
+    /// Observes `robots` at time t with rotation `k`, γ and peak speed.
+    fn see(tr: &mut Tracker, t: f64, robots: &[Vector3<f64>], target: Option<Vector3<f64>>, gamma: f64, k: &Kabsch) {
+        tr.observe(&Instant {
+            t,
+            robots,
+            target,
+            gamma,
+            rotation: k,
+            speed_max: 0.0,
+        });
+    }
+
+    fn x(v: f64) -> Vector3<f64> {
+        Vector3::new(v, 0.0, 0.0)
+    }
+
+    /// The drift is the largest angle θ between R(t) and R(0): for
+    /// R(t) = R(0)·Rot(a, θ) it is θ exactly (‖R − R₀‖_F = 2√2 sin(θ/2)),
+    /// it keeps the maximum when R turns back, and it does not depend on R₀.
+    #[test]
+    fn rotation_drift_is_the_largest_angle_from_the_first_rotation() {
+        let triangle = [x(1.0), Vector3::new(0.0, 1.0, 0.0), Vector3::new(0.0, 0.0, 1.0)];
+        let robots = triangle;
+        let r0 = rot(Vector3::new(0.3, -1.0, 0.2), 1.1);
+        let axis = Vector3::new(1.0, 2.0, -0.5);
+        let mut tr = Tracker::new(&triangle, true, None);
+        see(&mut tr, 0.0, &robots, None, 1.0, &r0);
+        for (t, theta) in [(1.0, 0.2), (2.0, 0.7), (3.0, 0.1)] {
+            let r = kabsch(r0.rotation * rot(axis, theta).rotation);
+            see(&mut tr, t, &robots, None, 1.0, &r);
+        }
+        let m = tr.finish(true);
+        assert!(
+            (m.rotation_drift_deg - 0.7f64.to_degrees()).abs() < 1e-9,
+            "{}",
+            m.rotation_drift_deg
+        );
+        assert!((m.rotation_initial.angle_rad - 1.1).abs() < 1e-12);
+    }
+
+    /// Remark 1: for a collinear layout only R applied to its axis is
+    /// unique, so a turn about the axis is no drift and a turn by θ about
+    /// a perpendicular axis is θ. Two offsets are collinear by themselves
+    /// but not with the target at the origin as a third agent; the axis is
+    /// that of the centred layout (here along x, off the origin).
+    #[test]
+    fn a_collinear_layout_measures_drift_on_its_axis_only() {
+        let drift = |offsets: &[Vector3<f64>], with_target: bool, axis: Vector3<f64>| {
+            let mut tr = Tracker::new(offsets, with_target, None);
+            see(&mut tr, 0.0, offsets, None, 1.0, &kabsch(nalgebra::Matrix3::identity()));
+            see(&mut tr, 1.0, offsets, None, 1.0, &rot(axis, 0.4));
+            tr.finish(true).rotation_drift_deg.to_radians()
+        };
+        let line = [
+            Vector3::new(1.0, 1.0, 0.0),
+            Vector3::new(2.0, 1.0, 0.0),
+            Vector3::new(3.0, 1.0, 0.0),
+        ];
+        assert!(drift(&line, false, Vector3::x()).abs() < 1e-12);
+        assert!((drift(&line, false, Vector3::z()) - 0.4).abs() < 1e-12);
+        // With the target at the origin the same offsets span a plane.
+        assert!((drift(&line, true, Vector3::x()) - 0.4).abs() < 1e-12);
+        let pair = [x(1.0), Vector3::new(0.0, 1.0, 0.0)];
+        let diagonal = Vector3::new(1.0, -1.0, 0.0);
+        assert!(drift(&pair, false, diagonal).abs() < 1e-12);
+        assert!((drift(&pair, true, diagonal) - 0.4).abs() < 1e-12);
+        // A point layout (one robot, no target) has no axis: every turn counts.
+        assert!((drift(&[x(1.0)], false, Vector3::x()) - 0.4).abs() < 1e-12);
+        assert!(collinear_axis(&line, false).is_some_and(|a| (a.x.abs() - 1.0).abs() < 1e-12));
+        assert!(collinear_axis(&[x(1.0)], false).is_none());
+    }
+
+    /// Distances and speeds are minima and maxima over every instant, with
+    /// the closest pair named (lower index first).
+    #[test]
+    fn extremes_are_taken_over_all_instants() {
+        let mut tr = Tracker::new(&[x(0.0), x(1.0), x(2.0)], true, None);
+        let id = kabsch(nalgebra::Matrix3::identity());
+        let speeds = [0.5, 2.5, 1.0, 0.0];
+        let frames = [
+            [x(0.0), x(3.0), x(7.0)], // closest pair (0, 1) at 3, target 2 from robot 0
+            [x(0.0), x(5.0), x(6.5)], // (1, 2) at 1.5, target 2
+            [x(0.0), x(4.0), x(9.0)], // (0, 1) at 4, target 0.5 from robot 1
+            [x(0.0), x(1.5), x(9.0)], // (0, 1) at 1.5: a tie keeps the first pair
+        ];
+        let targets = [x(-2.0), x(-2.0), x(4.5), x(20.0)];
+        for (k, robots) in frames.iter().enumerate() {
+            tr.observe(&Instant {
+                t: k as f64,
+                robots,
+                target: Some(targets[k]),
+                gamma: 10.0 - k as f64,
+                rotation: &id,
+                speed_max: speeds[k],
+            });
+        }
+        let m = tr.finish(true);
+        assert_eq!(m.min_inter_robot_distance, Some(1.5));
+        assert_eq!(m.min_inter_robot_pair, Some((1, 2)));
+        assert_eq!(m.min_robot_target_distance, Some(0.5));
+        assert_eq!(m.peak_speed, 2.5);
+        assert_eq!((m.gamma_initial, m.gamma_final), (10.0, 7.0));
+        assert_eq!(m.time_to_converge, None);
+    }
+
+    /// §V-B bookkeeping: desired edges are the offset pairs closer than
+    /// the radius (a pair at exactly the radius is not one), an edge absent
+    /// at t = 0 is "missing" and never "lost", and an edge present at t = 0
+    /// is lost once its length reaches the radius.
+    #[test]
+    fn desired_edges_missing_and_lost() {
+        let offsets = [x(0.0), x(1.0), x(2.5), x(3.5)];
+        let mut tr = Tracker::new(&offsets, false, Some(1.5));
+        let id = kabsch(nalgebra::Matrix3::identity());
+        // Edges (0, 1) and (2, 3); (1, 2) is exactly 1.5 long: no edge.
+        see(&mut tr, 0.0, &[x(0.0), x(1.0), x(10.0), x(20.0)], None, 1.0, &id);
+        see(&mut tr, 1.0, &[x(0.0), x(1.4), x(10.0), x(20.0)], None, 1.0, &id);
+        let still = tr.finish(true).connectivity.unwrap();
+        assert_eq!(still.desired_edges, 2);
+        assert!(!still.desired_graph_connected);
+        assert!(!still.desired_subgraph_of_initial);
+        assert_eq!(still.initially_missing_desired_edges, vec![(2, 3)]);
+        assert!(still.lost_desired_edges.is_empty());
+        assert_eq!(still.comm_radius, 1.5);
+
+        let mut tr = Tracker::new(&offsets, false, Some(1.6));
+        see(&mut tr, 0.0, &[x(0.0), x(1.0), x(2.0), x(3.0)], None, 1.0, &id);
+        see(&mut tr, 1.0, &[x(0.0), x(1.6), x(2.0), x(3.0)], None, 1.0, &id);
+        see(&mut tr, 2.0, &[x(0.0), x(1.0), x(2.0), x(3.0)], None, 1.0, &id);
+        let lost = tr.finish(true).connectivity.unwrap();
+        assert_eq!(lost.desired_edges, 3);
+        assert!(lost.desired_graph_connected);
+        assert!(lost.desired_subgraph_of_initial);
+        assert!(lost.initially_missing_desired_edges.is_empty());
+        assert_eq!(lost.lost_desired_edges, vec![(0, 1)]);
+        assert!(Tracker::new(&offsets, false, None).finish(true).connectivity.is_none());
+    }
+
+    /// (21): ‖q_ij(t)‖ ≤ max(‖q_ij(0)‖, ‖c_ij‖). Pair (0, 1) starts 1 apart
+    /// with ‖c_01‖ = 2, so it may grow to 2; pair (1, 2) starts 3 apart
+    /// (‖c_12‖ = 1). The largest excess, its pair and time are reported.
+    #[test]
+    fn inequality_21_reports_the_largest_excess_over_the_pair_bound() {
+        let offsets = [x(0.0), x(2.0), x(3.0)];
+        let mut tr = Tracker::new(&offsets, false, None);
+        tr.observe_row(0.0, &[x(0.0), x(1.0), x(4.0)], None, 1.0);
+        tr.observe_row(1.0, &[x(0.0), x(1.5), x(4.0)], None, 1.0); // within every bound
+        tr.observe_row(2.0, &[x(0.0), x(2.25), x(5.5)], None, 1.0); // 0.25; 0.25; (0, 2): 5.5 − 4 = 1.5
+        tr.observe_row(3.0, &[x(0.0), x(2.5), x(5.0)], None, 1.0); // 0.5; 0; 1.0
+        let q = tr.finish(true).inequality_21;
+        assert_eq!(q.max_violation, Some(1.5));
+        assert_eq!(q.worst_pair, Some((0, 2)));
+        assert_eq!(q.worst_time, Some(2.0));
+        assert_eq!(q.note, "checked at every recorded row against t = 0");
+
+        // Inside the bounds, (0, 1) exactly on its bound ‖c_01‖: no violation, no pair.
+        let mut tr = Tracker::new(&offsets, false, None);
+        tr.observe_row(0.0, &[x(0.0), x(1.0), x(4.0)], None, 1.0);
+        tr.observe_row(1.0, &[x(0.0), x(2.0), x(3.5)], None, 1.0);
+        let q = tr.finish(true).inequality_21;
+        assert_eq!((q.max_violation, q.worst_pair, q.worst_time), (Some(0.0), None, None));
+    }
+
+    /// Beyond 64 robots (2,016 pairs) every k-th row is checked, k =
+    /// ⌈pairs / 2016⌉ (3 for 100 robots: the 3rd, 6th, … row after the
+    /// t = 0 row), and the bound is recomputed from the first row. Beyond
+    /// 512 robots (21) is not evaluated.
+    #[test]
+    fn inequality_21_strides_for_large_swarms() {
+        let n = 100;
+        let offsets: Vec<_> = (0..n).map(|i| x(i as f64)).collect();
+        let mut tr = Tracker::new(&offsets, false, None);
+        let stretched = |s: f64| -> Vec<_> { offsets.iter().map(|c| c * s).collect() };
+        tr.observe_row(0.0, &offsets, None, 1.0);
+        tr.observe_row(1.0, &stretched(3.0), None, 1.0); // skipped
+        tr.observe_row(2.0, &stretched(3.0), None, 1.0); // skipped
+        tr.observe_row(3.0, &stretched(1.5), None, 1.0); // checked: (0, 99) 99 · 0.5 too long
+        tr.observe_row(4.0, &stretched(3.0), None, 1.0); // skipped
+        tr.observe_row(5.0, &stretched(3.0), None, 1.0); // skipped
+        tr.observe_row(6.0, &stretched(1.2), None, 1.0); // checked: smaller
+        let q = tr.finish(true).inequality_21;
+        assert!((q.max_violation.unwrap() - 49.5).abs() < 1e-9, "{q:?}");
+        assert_eq!((q.worst_pair, q.worst_time), (Some((0, 99)), Some(3.0)));
+        assert_eq!(
+            q.note,
+            "checked at every 3th recorded row against t = 0 (O(N²) per check)"
+        );
+
+        let big: Vec<_> = (0..=MAX_ROBOTS_FOR_21).map(|i| x(i as f64)).collect();
+        let mut tr = Tracker::new(&big, false, None);
+        tr.observe_row(0.0, &big, None, 1.0);
+        let q = tr.finish(true).inequality_21;
+        assert_eq!(q.max_violation, None);
+        assert_eq!(q.note, "not evaluated for more than 512 robots (O(N²) per row)");
+        let just: Vec<_> = (0..MAX_ROBOTS_FOR_21).map(|i| x(i as f64)).collect();
+        assert!(Tracker::new(&just, false, None)
+            .finish(true)
+            .inequality_21
+            .max_violation
+            .is_some());
+    }
+
+    /// The hull check reports the first recorded row at or after T with the
+    /// target outside; the last-third mean averages the rows from 2/3 of
+    /// the planned end on.
+    #[test]
+    fn hull_check_and_last_third_mean() {
+        let cube = crate::formation::Shape::Cube { edge: 2.0 }.offsets();
+        let mut tr = Tracker::new(&cube, true, None).with_row_checks(Some(1.0), 3.0);
+        let outside = Some(x(5.0));
+        tr.observe_row(0.5, &cube, outside, 100.0); // before T
+        tr.observe_row(1.0, &cube, Some(x(0.5)), 7.0); // inside
+        tr.observe_row(1.5, &cube, outside, 7.0); // first outside
+        tr.observe_row(2.0, &cube, outside, 4.0); // last third from t = 2
+        tr.observe_row(2.5, &cube, outside, 2.0);
+        let m = tr.finish(true);
+        assert_eq!(m.hull_first_outside, Some(1.5));
+        assert_eq!(m.gamma_mean_last_third, Some(3.0));
+
+        let mut tr = Tracker::new(&cube, true, None).with_row_checks(Some(1.0), 3.0);
+        tr.observe_row(1.0, &cube, outside, 1.0); // at T exactly
+        tr.observe_row(1.9, &cube, None, 1.0);
+        let m = tr.finish(true);
+        assert_eq!(m.hull_first_outside, Some(1.0));
+        assert_eq!(m.gamma_mean_last_third, None);
+        let mut tr = Tracker::new(&cube, true, None).with_row_checks(None, 3.0);
+        tr.observe_row(2.0, &cube, outside, 1.0);
+        assert_eq!(tr.finish(true).hull_first_outside, None);
+    }
+
+    /// The fit of γ = γ₀ e^{−λt} recovers λ, stops for good at the first
+    /// sample below 1e-12 γ₀ (or at γ = 0) and reports its window.
+    #[test]
+    fn fit_stops_at_the_floor_and_reports_its_window() {
+        let mut tr = Tracker::new(&[x(0.0), x(1.0)], false, None);
+        let id = kabsch(nalgebra::Matrix3::identity());
+        see(&mut tr, 0.0, &[x(0.0), x(1.0)], None, 2.0, &id);
+        let lambda = 3.0;
+        for k in 0..=10 {
+            let t = k as f64;
+            tr.sample_for_fit(t, 2.0 * (-lambda * t).exp()); // e^{−27} ≈ 1.9e-12 γ₀ at t = 9, e^{−30} ≈ 9e-14 γ₀ at t = 10
+        }
+        tr.sample_for_fit(11.0, 1.0); // after the floor: ignored
+        let m = tr.finish(true);
+        assert!((m.fitted_gamma_rate.unwrap() - lambda).abs() < 1e-12);
+        assert_eq!(
+            m.fit_window,
+            Some(FitWindow {
+                t_first: 0.0,
+                t_last: 9.0,
+                samples: 10
+            })
+        );
+
+        let mut tr = Tracker::new(&[x(0.0), x(1.0)], false, None);
+        tr.sample_for_fit(0.0, 1.0);
+        tr.sample_for_fit(1.0, 0.5);
+        tr.sample_for_fit(2.0, 0.0);
+        tr.sample_for_fit(3.0, 0.25);
+        let m = tr.finish(true);
+        assert!((m.fitted_gamma_rate.unwrap() - 2f64.ln()).abs() < 1e-12);
+        assert_eq!(m.fit_window.unwrap().samples, 2);
+        // One sample, or samples at one time: no rate.
+        let mut tr = Tracker::new(&[x(0.0), x(1.0)], false, None);
+        tr.sample_for_fit(0.0, 1.0);
+        assert_eq!(tr.finish(true).fit_window, None);
+        assert_eq!(fit_rate(&[(1.0, 0.0), (1.0, 1.0)]), None);
+    }
+
+    /// Past MAX_FIT_SAMPLES every other sample is dropped and the stride
+    /// doubles: 150,001 evenly spaced samples leave 50,000 (stride 2, from
+    /// the first 100,000) plus 25,001 (every second of the rest), evenly
+    /// spaced, first and last kept, and the rate is unchanged.
+    #[test]
+    fn fit_thins_evenly_past_its_cap() {
+        let mut tr = Tracker::new(&[x(0.0), x(1.0)], false, None);
+        let dt = 1e-4;
+        for k in 0..=150_000usize {
+            let t = k as f64 * dt;
+            tr.sample_for_fit(t, (-0.5 * t).exp());
+        }
+        assert_eq!(tr.fit.len(), 75_001);
+        assert!(tr.fit.windows(2).all(|w| ((w[1].0 - w[0].0) - 2.0 * dt).abs() < 1e-9));
+        let m = tr.finish(true);
+        let w = m.fit_window.unwrap();
+        assert_eq!((w.t_first, w.samples), (0.0, 75_001));
+        assert!((w.t_last - 15.0).abs() < 1e-12);
+        assert!((m.fitted_gamma_rate.unwrap() - 0.5).abs() < 1e-9);
+    }
+
+    #[test]
+    fn rotation_summary_is_row_major_with_a_unit_axis() {
+        let s = RotationSummary::from_kabsch(&rot(Vector3::new(0.0, 0.0, 2.0), 0.3));
+        assert!((s.angle_rad - 0.3).abs() < 1e-12);
+        let axis = s.axis.unwrap();
+        assert!((axis[2] - 1.0).abs() < 1e-12 && axis[0].abs() < 1e-12);
+        assert!((s.matrix[0][1] + 0.3f64.sin()).abs() < 1e-12);
+        assert!((s.matrix[1][0] - 0.3f64.sin()).abs() < 1e-12);
+        assert!((s.matrix[2][2] - 1.0).abs() < 1e-12 && s.matrix[2][0].abs() < 1e-12);
+        assert_eq!(
+            RotationSummary::from_kabsch(&kabsch(nalgebra::Matrix3::identity())).axis,
+            None
+        );
     }
 }
