@@ -160,4 +160,60 @@ mod tests {
         assert!(out[1].x > 0.0 && out[1].x < v.x * p.dt + 1e-12, "{}", out[1]);
         assert!(out.last().unwrap().norm() < 0.05, "decays over the horizon");
     }
+    /// τ s³ + s² + K_v s + K_v κ with roots −1, −2, −7: τ = 1/10,
+    /// K_v = τ·(2 + 14 + 7) = 2.3, K_v κ = τ·14. From any (e, ė, ë) the
+    /// path is Σ c_i e^{−r_i t}, the c_i solving the Vandermonde system
+    /// of the initial values; the sampled path (goal added back) matches it
+    /// to round-off, and the horizon is ln(100)/1 (slowest root −1).
+    #[test]
+    fn the_lagged_loop_matches_its_modal_closed_form() {
+        let tau = 0.1;
+        let kv = 2.3;
+        let kappa = 1.4 / kv;
+        let roots: [f64; 3] = [1.0, 2.0, 7.0];
+        let p = RigidPropagator::new(kv, tau, kappa).unwrap();
+        assert!((p.horizon - 100f64.ln()).abs() < 1e-9, "{}", p.horizon);
+        assert!((p.dt - p.horizon / 32.0).abs() < 1e-15);
+        let goal = Vector3::new(1.0, 2.0, -1.0);
+        let q = Vector3::new(1.5, 1.0, 0.0);
+        let v = Vector3::new(0.2, -0.3, 0.4);
+        let acc = Vector3::new(-1.0, 0.5, 0.0);
+        let mut out = Vec::new();
+        p.path(&goal, &q, &v, &acc, &mut out);
+        assert_eq!(out.len(), RIGID_SEGMENTS + 1);
+        assert_eq!(out[0], q);
+        let vander = Matrix3::from_fn(|row, col| (-roots[col]).powi(row as i32));
+        let inv = vander.try_inverse().unwrap();
+        for axis in 0..3 {
+            let c = inv * Vector3::new(q[axis] - goal[axis], v[axis], acc[axis]);
+            for (k, x) in out.iter().enumerate() {
+                let t = k as f64 * p.dt;
+                let e: f64 = (0..3).map(|i| c[i] * (-roots[i] * t).exp()).sum();
+                assert!(
+                    (x[axis] - goal[axis] - e).abs() < 1e-9,
+                    "axis {axis}, t {t}: {} vs {e}",
+                    x[axis] - goal[axis]
+                );
+            }
+        }
+    }
+
+    /// The horizon is ln(100)/σ_slowest within [0.5, 20] s, and there is
+    /// none for an unstable loop (Routh–Hurwitz: κ < 1/τ is needed) or a
+    /// parameter out of range; τ = 0 is allowed.
+    #[test]
+    fn the_horizon_is_clamped_and_needs_a_stable_loop() {
+        // Lag-free K_v = 100, κ = 50: roots −50 ± 50i, ln 100 / 50 < 0.5.
+        assert_eq!(rigid_horizon(100.0, 0.0, 50.0), Some(RIGID_HORIZON_MIN));
+        // κ = 0.01: slowest root ≈ −0.01, ln 100 / 0.01 ≫ 20.
+        assert_eq!(rigid_horizon(8.0, 0.0, 0.01), Some(RIGID_HORIZON_MAX));
+        assert!(rigid_horizon(5.0, 0.1, 9.0).is_some());
+        assert_eq!(rigid_horizon(5.0, 0.1, 11.0), None);
+        assert_eq!(RigidPropagator::new(5.0, 0.1, 11.0), None);
+        assert_eq!(rigid_horizon(0.0, 0.1, 1.0), None);
+        assert_eq!(rigid_horizon(5.0, 0.1, 0.0), None);
+        assert_eq!(rigid_horizon(5.0, -0.1, 1.0), None);
+        let h = RigidPropagator::with_horizon(5.0, 0.1, 1.0, 3.2);
+        assert_eq!((h.horizon, h.dt), (3.2, 0.1));
+    }
 }
