@@ -583,6 +583,13 @@ mod tests {
             assert_relative_eq!(ul[i], u[i], epsilon = 1e-12);
         }
         assert_eq!(local.law(), Law::FormationOnly);
+        assert_eq!(
+            local.offsets(),
+            &octahedron()
+                .iter()
+                .map(|c| c + Vector3::new(0.4, -0.2, 0.1))
+                .collect::<Vec<_>>()[..]
+        );
     }
 
     /// The skewed law K (I + [ω]×) e with e = q_N − q_i + R c_i: the skew

@@ -605,6 +605,12 @@ mod tests {
         let diagonal = Vector3::new(1.0, -1.0, 0.0);
         assert!(drift(&pair, false, diagonal).abs() < 1e-12);
         assert!((drift(&pair, true, diagonal) - 0.4).abs() < 1e-12);
+        // Collinear is a property of the shape, not of its units: a layout
+        // bent by 1e-4 of its length spans a plane at 1 mm as at 1 m.
+        for scale in [1.0, 1e-3] {
+            let bent = [x(scale), Vector3::new(2.0, 1e-4, 0.0) * scale, x(3.0 * scale)];
+            assert!((drift(&bent, false, Vector3::x()) - 0.4).abs() < 1e-12, "scale {scale}");
+        }
         // A point layout (one robot, no target) has no axis: every turn counts.
         assert!((drift(&[x(1.0)], false, Vector3::x()) - 0.4).abs() < 1e-12);
         assert!(collinear_axis(&line, false).is_some_and(|a| (a.x.abs() - 1.0).abs() < 1e-12));
@@ -682,12 +688,15 @@ mod tests {
     /// (‖c_12‖ = 1). The largest excess, its pair and time are reported.
     #[test]
     fn inequality_21_reports_the_largest_excess_over_the_pair_bound() {
-        let offsets = [x(0.0), x(2.0), x(3.0)];
+        // Only differences count: the layout and the swarm sit off the origin.
+        let (cs, qs) = (Vector3::new(-1.0, 4.0, 0.5), Vector3::new(5.0, -3.0, 2.0));
+        let offsets = [x(0.0) + cs, x(2.0) + cs, x(3.0) + cs];
+        let row = |a: f64, b: f64, c: f64| [x(a) + qs, x(b) + qs, x(c) + qs];
         let mut tr = Tracker::new(&offsets, false, None);
-        tr.observe_row(0.0, &[x(0.0), x(1.0), x(4.0)], None, 1.0);
-        tr.observe_row(1.0, &[x(0.0), x(1.5), x(4.0)], None, 1.0); // within every bound
-        tr.observe_row(2.0, &[x(0.0), x(2.25), x(5.5)], None, 1.0); // 0.25; 0.25; (0, 2): 5.5 − 4 = 1.5
-        tr.observe_row(3.0, &[x(0.0), x(2.5), x(5.0)], None, 1.0); // 0.5; 0; 1.0
+        tr.observe_row(0.0, &row(0.0, 1.0, 4.0), None, 1.0);
+        tr.observe_row(1.0, &row(0.0, 1.5, 4.0), None, 1.0); // within every bound
+        tr.observe_row(2.0, &row(0.0, 2.25, 5.5), None, 1.0); // 0.25; 0.25; (0, 2): 5.5 − 4 = 1.5
+        tr.observe_row(3.0, &row(0.0, 2.5, 5.0), None, 1.0); // 0.5; 0; 1.0
         let q = tr.finish(true).inequality_21;
         assert_eq!(q.max_violation, Some(1.5));
         assert_eq!(q.worst_pair, Some((0, 2)));
@@ -696,10 +705,16 @@ mod tests {
 
         // Inside the bounds, (0, 1) exactly on its bound ‖c_01‖: no violation, no pair.
         let mut tr = Tracker::new(&offsets, false, None);
-        tr.observe_row(0.0, &[x(0.0), x(1.0), x(4.0)], None, 1.0);
-        tr.observe_row(1.0, &[x(0.0), x(2.0), x(3.5)], None, 1.0);
+        tr.observe_row(0.0, &row(0.0, 1.0, 4.0), None, 1.0);
+        tr.observe_row(1.0, &row(0.0, 2.0, 3.5), None, 1.0);
         let q = tr.finish(true).inequality_21;
         assert_eq!((q.max_violation, q.worst_pair, q.worst_time), (Some(0.0), None, None));
+        // (1, 2) may grow to its start, 3 m, not more: 3.25 m is 0.25 too long.
+        let mut tr = Tracker::new(&offsets, false, None);
+        tr.observe_row(0.0, &row(0.0, 1.0, 4.0), None, 1.0);
+        tr.observe_row(1.0, &row(0.0, 0.75, 4.0), None, 1.0);
+        let q = tr.finish(true).inequality_21;
+        assert_eq!((q.max_violation, q.worst_pair), (Some(0.25), Some((1, 2))));
     }
 
     /// Beyond 64 robots (2,016 pairs) every k-th row is checked, k =
@@ -709,10 +724,12 @@ mod tests {
     #[test]
     fn inequality_21_strides_for_large_swarms() {
         let n = 100;
-        let offsets: Vec<_> = (0..n).map(|i| x(i as f64)).collect();
+        // Layout and swarm off the origin: only differences may count.
+        let offsets: Vec<_> = (0..n).map(|i| x(i as f64) + Vector3::new(-1.0, 4.0, 0.5)).collect();
         let mut tr = Tracker::new(&offsets, false, None);
-        let stretched = |s: f64| -> Vec<_> { offsets.iter().map(|c| c * s).collect() };
-        tr.observe_row(0.0, &offsets, None, 1.0);
+        let shift = Vector3::new(5.0, -3.0, 2.0);
+        let stretched = |s: f64| -> Vec<_> { (0..n).map(|i| x(i as f64) * s + shift).collect() };
+        tr.observe_row(0.0, &stretched(1.0), None, 1.0);
         tr.observe_row(1.0, &stretched(3.0), None, 1.0); // skipped
         tr.observe_row(2.0, &stretched(3.0), None, 1.0); // skipped
         tr.observe_row(3.0, &stretched(1.5), None, 1.0); // checked: (0, 99) 99 · 0.5 too long
@@ -775,11 +792,11 @@ mod tests {
     fn fit_stops_at_the_floor_and_reports_its_window() {
         let mut tr = Tracker::new(&[x(0.0), x(1.0)], false, None);
         let id = kabsch(nalgebra::Matrix3::identity());
-        see(&mut tr, 0.0, &[x(0.0), x(1.0)], None, 2.0, &id);
+        see(&mut tr, 0.0, &[x(0.0), x(1.0)], None, 100.0, &id);
         let lambda = 3.0;
         for k in 0..=10 {
             let t = k as f64;
-            tr.sample_for_fit(t, 2.0 * (-lambda * t).exp()); // e^{−27} ≈ 1.9e-12 γ₀ at t = 9, e^{−30} ≈ 9e-14 γ₀ at t = 10
+            tr.sample_for_fit(t, 100.0 * (-lambda * t).exp()); // e^{−27} ≈ 1.9e-12 γ₀ at t = 9, e^{−30} ≈ 9e-14 γ₀ at t = 10
         }
         tr.sample_for_fit(11.0, 1.0); // after the floor: ignored
         let m = tr.finish(true);

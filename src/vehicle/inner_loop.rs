@@ -615,8 +615,12 @@ mod tests {
             0.8,
         );
         assert_relative_eq!(yaw_of(&q), 0.8, epsilon = 1e-12);
-        let nose_up = UnitQuaternion::from_scaled_axis(Vector3::new(0.0, -std::f64::consts::FRAC_PI_2, 0.0));
-        assert!((nose_up * Vector3::x() - Vector3::z()).norm() < 1e-12);
+        // Nose straight up after a turn of 1 rad: body x keeps a round-off
+        // horizontal part (≈ 1e-16) pointing at 1 rad, which must not count.
+        let nose_up = UnitQuaternion::from_scaled_axis(Vector3::new(0.0, 0.0, 1.0))
+            * UnitQuaternion::from_scaled_axis(Vector3::new(0.0, -std::f64::consts::FRAC_PI_2, 0.0));
+        let x_b = nose_up * Vector3::x();
+        assert!((x_b - Vector3::z()).norm() < 1e-12 && x_b.x != 0.0 && x_b.y != 0.0);
         assert_eq!(yaw_of(&nose_up), 0.0);
         let turned = UnitQuaternion::from_scaled_axis(Vector3::new(0.0, 0.0, -2.5));
         assert_relative_eq!(
