@@ -323,3 +323,257 @@ impl Avoidance {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::control::enclosing::{ControllerParams, Frames};
+    use nalgebra::Matrix3;
+
+    const R: f64 = 0.1;
+
+    fn controller(law: Law) -> Controller {
+        let params = ControllerParams {
+            gain: 1.0,
+            cyclic_pursuit: 0.0,
+            pursuit_order: Vec::new(),
+            pursuit_tangent: false,
+            target_feedforward: false,
+            max_speed: None,
+            frames: Frames::Global,
+        };
+        Controller::new(params, law, vec![Vector3::x(), -Vector3::x()])
+    }
+
+    fn identity() -> Kabsch {
+        Kabsch {
+            rotation: Matrix3::identity(),
+            singular_values: Vector3::zeros(),
+            d: 1.0,
+        }
+    }
+
+    /// Robots 2 m apart on x, each with its offset on the other side: (20)
+    /// runs the pair head-on through zero.
+    const HEAD_ON: [Vector3<f64>; 2] = [Vector3::new(-1.0, 0.0, 0.0), Vector3::new(1.0, 0.0, 0.0)];
+    /// Already at the offsets: nothing to predict.
+    const PLACED: [Vector3<f64>; 2] = [Vector3::new(1.0, 0.0, 0.0), Vector3::new(-1.0, 0.0, 0.0)];
+    /// A target well off the robots' paths.
+    const AWAY: Option<Vector3<f64>> = Some(Vector3::new(0.0, 5.0, 0.0));
+
+    fn update(
+        av: &mut Avoidance,
+        ctl: &Controller,
+        t: f64,
+        robots: &[Vector3<f64>],
+        target: Option<Vector3<f64>>,
+    ) -> GainSchedule {
+        let mut gains = ctl.nominal_gains();
+        av.before_commands(t, ctl, &identity(), robots, target, Motion::default(), &mut gains);
+        gains
+    }
+
+    /// The head-on pair's first contact: |q(s)| = |−2 + 4s| = D at
+    /// s* = (2 − D)/4, t* = t₀ − ln(1 − s*)/(K·rate) with D = 2r + margin.
+    fn head_on_contact(margin: f64, rate: f64) -> f64 {
+        -(1.0 - (2.0 - (2.0 * R + margin)) / 4.0).ln() / rate
+    }
+
+    /// An encounter counts once while it stays predicted, again after a
+    /// gap; the updates with a prediction are counted each time; the first
+    /// prediction is kept, with the pair's t* from (20).
+    #[test]
+    fn encounters_count_once_per_predicted_stretch() {
+        let ctl = controller(Law::Enclosing);
+        let mut av = Avoidance::new(Strategy::None, PathModel::Straight, 2, 1.0, R, 0.05);
+        update(&mut av, &ctl, 0.0, &HEAD_ON, AWAY);
+        assert_eq!(av.fresh_predictions().len(), 1);
+        update(&mut av, &ctl, 0.1, &HEAD_ON, AWAY);
+        assert!(av.fresh_predictions().is_empty());
+        update(&mut av, &ctl, 0.2, &PLACED, AWAY);
+        update(&mut av, &ctl, 0.3, &HEAD_ON, AWAY);
+        let fresh = av.fresh_predictions();
+        assert_eq!(fresh.len(), 1);
+        assert_eq!(
+            (fresh[0].t, fresh[0].a, fresh[0].b),
+            (0.3, Agent::Robot(0), Agent::Robot(1))
+        );
+        let s = av.summary();
+        assert_eq!((s.predicted_collisions, s.updates_with_prediction), (2, 3));
+        assert_eq!((s.strategy, s.margin), ("none", 0.0));
+        let first = s.first_prediction.unwrap();
+        assert_eq!(first.t, 0.0);
+        assert!(first.min_distance.abs() < 1e-12);
+        assert!((first.time_of_contact.unwrap() - head_on_contact(0.0, 1.0)).abs() < 1e-12);
+        assert_eq!(av.model(), PathModel::Straight);
+        assert_eq!(s.modulated_robot_updates + s.filtered_robot_updates, 0);
+    }
+
+    /// Law (23) has no target agent: a target between the robots (which
+    /// law (6) would predict both robots to hit) is ignored, and the pair's
+    /// relative rate is K (N − 1), here 2K for the N − 1 = 2 robots.
+    #[test]
+    fn formation_only_ignores_the_target_and_scales_the_rate() {
+        let between = Some(Vector3::zeros());
+        let mut enclosing = Avoidance::new(Strategy::None, PathModel::Straight, 2, 1.0, R, 0.05);
+        update(&mut enclosing, &controller(Law::Enclosing), 0.0, &HEAD_ON, between);
+        assert_eq!(enclosing.fresh_predictions().len(), 3);
+        let mut av = Avoidance::new(Strategy::None, PathModel::Straight, 2, 1.0, R, 0.05);
+        update(&mut av, &controller(Law::FormationOnly), 0.0, &HEAD_ON, between);
+        let fresh = av.fresh_predictions();
+        assert_eq!(fresh.len(), 1);
+        assert_eq!(fresh[0].b, Agent::Robot(1));
+        assert!((fresh[0].time_of_contact.unwrap() - head_on_contact(0.0, 2.0)).abs() < 1e-12);
+    }
+
+    /// Each strategy predicts with its own margin (a larger contact
+    /// distance, an earlier t*) and reports its label.
+    #[test]
+    fn strategies_predict_with_their_margin() {
+        let ctl = controller(Law::Enclosing);
+        let gm = GainModulation::default();
+        let cbf = CbfParams::default();
+        for (strategy, label, margin) in [
+            (Strategy::GainModulation(gm), "gain_modulation", gm.margin),
+            (Strategy::Cbf(cbf), "cbf", cbf.margin),
+        ] {
+            assert!(margin > 0.0);
+            let mut av = Avoidance::new(strategy, PathModel::Straight, 2, 1.0, R, 0.05);
+            update(&mut av, &ctl, 0.0, &HEAD_ON, AWAY);
+            let s = av.summary();
+            assert_eq!((s.strategy, s.margin), (label, margin));
+            let t = s.first_prediction.unwrap().time_of_contact.unwrap();
+            assert!((t - head_on_contact(margin, 1.0)).abs() < 1e-12, "{label}: {t}");
+        }
+    }
+
+    /// Gain modulation schedules the predicted pair's gains and counts the
+    /// robots running a modulated gain; with nothing predicted the gains
+    /// stay nominal.
+    #[test]
+    fn gain_modulation_schedules_and_counts() {
+        let ctl = controller(Law::Enclosing);
+        let gm = GainModulation::default();
+        let mut av = Avoidance::new(Strategy::GainModulation(gm), PathModel::Straight, 2, 1.0, R, 0.05);
+        let gains = update(&mut av, &ctl, 0.0, &HEAD_ON, AWAY);
+        let modulated = gains.gains.iter().filter(|&&k| k != 1.0).count();
+        assert!(modulated >= 1);
+        assert!(gains.gains.iter().all(|&k| k == 1.0 || (k - gm.factor).abs() < 1e-12));
+        assert_eq!(av.summary().modulated_robot_updates, modulated);
+        let mut quiet = Avoidance::new(Strategy::GainModulation(gm), PathModel::Straight, 2, 1.0, R, 0.05);
+        let gains = update(&mut quiet, &ctl, 0.0, &PLACED, AWAY);
+        assert_eq!(gains, ctl.nominal_gains());
+        assert_eq!(quiet.summary().modulated_robot_updates, 0);
+    }
+
+    /// The CBF runs after the commands: its first-order form unless the
+    /// order is `Auto` on rigid robots (then through the velocity loop),
+    /// and the summary adds up what each call changed.
+    #[test]
+    fn the_cbf_filter_follows_its_order_and_is_counted() {
+        let closing = [Vector3::new(1.0, 0.0, 0.0), Vector3::new(-1.0, 0.0, 0.0)];
+        let near = [Vector3::new(-0.3, 0.0, 0.0), Vector3::new(0.3, 0.0, 0.0)];
+        let v = [Vector3::new(0.5, 0.0, 0.0), Vector3::new(-0.5, 0.0, 0.0)];
+        let motion = Motion {
+            velocities: &v,
+            accelerations: &[],
+            target_velocity: None,
+        };
+        let rigid = PathModel::Rigid {
+            velocity_gain: 4.0,
+            lag: 0.05,
+        };
+        let first = CbfParams::default();
+        let auto = CbfParams {
+            order: cbf::CbfOrder::Auto,
+            ..first
+        };
+        let mut expect_first = closing;
+        cbf::filter(&first, &near, None, None, R, 0.05, &mut expect_first, &mut Vec::new());
+        let mut expect_second = closing;
+        cbf::filter_second_order(
+            &auto,
+            4.0,
+            &near,
+            &v,
+            None,
+            None,
+            R,
+            0.05,
+            &mut expect_second,
+            &mut Vec::new(),
+        );
+        assert!((expect_first[0] - expect_second[0]).norm() > 1e-3);
+        for (p, model, expect) in [
+            (first, rigid, expect_first),
+            (auto, rigid, expect_second),
+            (auto, PathModel::Straight, expect_first),
+        ] {
+            let mut av = Avoidance::new(Strategy::Cbf(p), model, 2, 1.0, R, 0.05);
+            for _ in 0..2 {
+                let mut cmds = closing;
+                av.after_commands(&near, None, motion, &mut cmds);
+                assert_eq!(cmds, expect, "{p:?} {model:?}");
+            }
+            let changed = expect.iter().zip(&closing).filter(|(a, b)| a != b).count();
+            assert!(changed >= 1);
+            assert_eq!(av.summary().filtered_robot_updates, 2 * changed);
+            assert_eq!(av.summary().infeasible_robot_updates, 0);
+        }
+        // Overlapping robots: the infeasible QPs are counted.
+        let squeezed = [
+            Vector3::new(-0.05, 0.0, 0.0),
+            Vector3::zeros(),
+            Vector3::new(0.05, 0.0, 0.0),
+        ];
+        let mut cmds = [Vector3::zeros(); 3];
+        let stats = cbf::filter(
+            &first,
+            &squeezed,
+            None,
+            None,
+            R,
+            0.05,
+            &mut cmds.clone(),
+            &mut Vec::new(),
+        );
+        assert!(stats.infeasible >= 1);
+        let mut av = Avoidance::new(Strategy::Cbf(first), PathModel::Straight, 3, 1.0, R, 0.05);
+        av.after_commands(&squeezed, None, Motion::default(), &mut cmds);
+        assert_eq!(av.summary().infeasible_robot_updates, stats.infeasible);
+        // Other strategies leave the commands alone.
+        let mut av = Avoidance::new(Strategy::None, PathModel::Straight, 2, 1.0, R, 0.05);
+        let mut cmds = closing;
+        av.after_commands(&near, None, motion, &mut cmds);
+        assert_eq!(cmds, closing);
+    }
+
+    /// With the audit on, each predicted collision is followed: predicted
+    /// closest approach 0 m at ln 2 / K (s_min = ½ of the head-on segment)
+    /// against the flown 2 m at t = 0 gives errors −2 m and ln 2 s; rigid
+    /// robots audit both predictors; without the audit there is none.
+    #[test]
+    fn the_audit_follows_the_predictions() {
+        let ctl = controller(Law::Enclosing);
+        let mut av = Avoidance::new(Strategy::None, PathModel::Straight, 2, 1.0, R, 0.05).with_audit();
+        update(&mut av, &ctl, 0.0, &HEAD_ON, AWAY);
+        av.observe(0.0, &HEAD_ON, AWAY);
+        let audit = av.into_summary().prediction_audit.unwrap();
+        assert_eq!(audit.len(), 1);
+        assert_eq!((audit[0].predictor, audit[0].predictions), ("straight", 1));
+        assert!((audit[0].distance_bias.unwrap() + 2.0).abs() < 1e-12);
+        assert!((audit[0].time_bias.unwrap() - 2f64.ln()).abs() < 1e-12);
+        let rigid = PathModel::Rigid {
+            velocity_gain: 4.0,
+            lag: 0.05,
+        };
+        let mut av = Avoidance::new(Strategy::None, rigid, 2, 1.0, R, 0.05).with_audit();
+        update(&mut av, &ctl, 0.0, &HEAD_ON, AWAY);
+        av.observe(0.0, &HEAD_ON, AWAY);
+        let audit = av.into_summary().prediction_audit.unwrap();
+        let labels: Vec<_> = audit.iter().map(|a| (a.predictor, a.predictions)).collect();
+        assert_eq!(labels, vec![("rigid", 1), ("straight", 1)]);
+        let plain = Avoidance::new(Strategy::None, PathModel::Straight, 2, 1.0, R, 0.05);
+        assert_eq!(plain.into_summary().prediction_audit, None);
+    }
+}
