@@ -207,4 +207,52 @@ mod tests {
             "{s:?}"
         );
     }
+    /// One robot–target forecast of 0.4 m at 2.5 s (window to 3 s) against
+    /// a flown closest approach of 0.25 m at 3 s: biases +0.15 m and
+    /// −0.5 s (predicted − flown), no sd from one sample. The observation
+    /// at the window's end counts, a later closer one does not; each
+    /// predictor keeps its own sums, and a window that never saw both
+    /// agents is not counted.
+    #[test]
+    fn bias_has_the_sign_of_predicted_minus_flown_per_predictor() {
+        let mut a = Audit::new(&["rigid", "straight"]);
+        let mut p = predicted(0.4, 2.5, 3.0);
+        p.b = Agent::Target;
+        a.open(1, &[p]);
+        let robot = |d: f64| [Vector3::new(d, 0.0, 0.0)];
+        a.observe(0.0, &robot(1.0), Some(Vector3::zeros()));
+        a.observe(1.0, &robot(0.5), Some(Vector3::new(0.2, 0.0, 0.0)));
+        a.observe(2.0, &robot(0.9), Some(Vector3::zeros()));
+        a.observe(3.0, &robot(0.25), Some(Vector3::zeros())); // at the end: counts
+        a.observe(3.5, &robot(0.0), Some(Vector3::zeros())); // after: closed already
+        let blind = predicted(0.1, 4.0, 5.0);
+        a.open(1, &[blind]);
+        a.observe(4.0, &[], Some(Vector3::zeros())); // robots 0 and 1 unseen
+        let s = a.finish();
+        assert_eq!(s[0].predictions, 0);
+        assert_eq!((s[0].distance_bias, s[0].time_sd), (None, None));
+        assert_eq!(s[1].predictor, "straight");
+        assert_eq!(s[1].predictions, 1);
+        assert!((s[1].distance_bias.unwrap() - 0.15).abs() < 1e-12, "{:?}", s[1]);
+        assert!((s[1].time_bias.unwrap() + 0.5).abs() < 1e-12, "{:?}", s[1]);
+        assert_eq!((s[1].distance_sd, s[1].time_sd), (None, None));
+    }
+
+    /// Past MAX_OPEN windows the oldest is closed at what it has seen: it
+    /// keeps the 1 m of the first observation while the others see 0.5 m.
+    #[test]
+    fn the_oldest_window_is_closed_at_the_cap() {
+        let mut a = Audit::new(&["straight"]);
+        let two = |d: f64| [Vector3::zeros(), Vector3::new(d, 0.0, 0.0)];
+        a.open(0, &vec![predicted(0.0, 1.0, 10.0); MAX_OPEN]);
+        a.observe(0.0, &two(1.0), None);
+        a.open(0, &[predicted(0.0, 1.0, 10.0)]);
+        a.observe(1.0, &two(0.5), None);
+        let s = &a.finish()[0];
+        let n = MAX_OPEN + 1;
+        assert_eq!(s.predictions, n);
+        let mean = -(1.0 + 0.5 * MAX_OPEN as f64) / n as f64;
+        assert!((s.distance_bias.unwrap() - mean).abs() < 1e-12, "{:?}", s);
+        assert!(s.distance_sd.unwrap() > 1e-3);
+    }
 }
