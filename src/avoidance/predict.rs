@@ -538,4 +538,276 @@ mod tests {
         }
         assert!(collisions > 500, "only {collisions} colliding cases");
     }
+    /// The sort-and-sweep culling drops only pairs that cannot collide: on
+    /// a crowded random swarm (40 robots, unequal gains, a rotated layout,
+    /// a target, law (23)'s rate factor) the predicted collisions are
+    /// exactly those of the full double loop over (20), in its order, each
+    /// with t* = t₀ − ln(1 − s*)/K̄ at the pair's mean gain (the robot's
+    /// own gain against the target), the closest approach at s_min (at most
+    /// s = 0.99) and the window's end at ln 100 / K̄; every robot has its
+    /// target entry.
+    #[test]
+    fn culling_keeps_every_pair_the_double_loop_predicts() {
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        let n = 40;
+        let mut v = |s: f64| Vector3::from_fn(|_, _| rng.random_range(-s..s));
+        let robots: Vec<_> = (0..n).map(|_| v(2.0)).collect();
+        let offsets: Vec<_> = (0..n).map(|_| v(2.0)).collect();
+        let target = Some(v(0.5));
+        let rotation = *nalgebra::Rotation3::from_axis_angle(&Vector3::y_axis(), 0.7).matrix();
+        let gains: Vec<_> = (0..n).map(|k| 0.5 + 0.05 * k as f64).collect();
+        let (r, r_n, margin, rf, t0) = (0.1, 0.2, 0.05, 3.0, 1.5);
+        let mut out = Vec::new();
+        predict_all(
+            &PredictInput {
+                t0,
+                robots: &robots,
+                target,
+                rotation: &rotation,
+                offsets: &offsets,
+                gains: &gains,
+                rate_factor: rf,
+                robot_radius: r,
+                target_radius: r_n,
+                margin,
+                model: PathModel::Straight,
+                velocities: &[],
+                accelerations: &[],
+                target_velocity: None,
+            },
+            &mut out,
+        );
+        let mut expected = Vec::new();
+        for i in 0..n {
+            for j in i + 1..n {
+                let (start, end) = (robots[i] - robots[j], rotation * (offsets[i] - offsets[j]));
+                let p = predict_path(&start, &end, 2.0 * r + margin);
+                expected.push((Agent::Robot(i), Agent::Robot(j), p, 0.5 * (gains[i] + gains[j]) * rf));
+            }
+            let p = predict_path(
+                &(robots[i] - target.unwrap()),
+                &(rotation * offsets[i]),
+                r + r_n + margin,
+            );
+            expected.push((Agent::Robot(i), Agent::Target, p, gains[i] * rf));
+        }
+        let hits: Vec<_> = out.iter().filter(|p| p.collision()).collect();
+        let expected_hits: Vec<_> = expected.iter().filter(|e| e.2.collision).collect();
+        assert!(expected_hits.len() >= 10, "only {} collisions", expected_hits.len());
+        assert!(out.len() < expected.len(), "the culling must drop pairs");
+        assert_eq!(hits.len(), expected_hits.len());
+        for (p, (a, b, path, rate)) in hits.iter().zip(expected_hits) {
+            assert_eq!((p.a, p.b), (*a, *b));
+            assert_eq!(p.path, *path);
+            let s = path.s_contact.unwrap();
+            assert_relative_eq!(
+                p.time_of_contact.unwrap(),
+                t0 - (1.0 - s).ln() / rate,
+                max_relative = 1e-12
+            );
+            let s_closest = path.s_min.min(0.99);
+            assert_relative_eq!(
+                p.time_of_closest,
+                t0 - (1.0 - s_closest).ln() / rate,
+                max_relative = 1e-12
+            );
+            assert_relative_eq!(p.horizon_end, t0 + 100f64.ln() / rate, max_relative = 1e-12);
+        }
+        assert_eq!(out.iter().filter(|p| p.b == Agent::Target).count(), n);
+        // The full double loop's order: by i, robot pairs by j, then the target.
+        let key = |p: &Prediction| (p.a, p.b);
+        assert!(out.windows(2).all(|w| key(&w[0]) < key(&w[1])));
+    }
+
+    /// t* = t₀ − ln(1 − s*)/K only for s* < 1 and K > 0.
+    #[test]
+    fn time_of_s_needs_a_finite_future_and_a_positive_rate() {
+        assert_relative_eq!(
+            time_of_s(2.0, 0.75, 0.5).unwrap(),
+            2.0 + 4f64.ln() / 0.5,
+            epsilon = 1e-12
+        );
+        assert_eq!(time_of_s(2.0, 1.0, 0.5), None);
+        assert_eq!(time_of_s(2.0, 0.5, 0.0), None);
+        assert_eq!(time_of_s(2.0, 0.0, 0.5), Some(2.0));
+    }
+
+    /// A sampled path's s is the fraction of the whole polyline: the
+    /// closest point of [(−2, 1), (2, 1), (2, −3)] is (0, 1) at s = ¼, the
+    /// first contact at distance 1.5 is where (−2 + 4σ)² + 1 = 1.5² on the
+    /// first segment; a contact first reached on the second segment of
+    /// [(3, 1), (2, 1), (−2, 1)] at distance 1.2 is at (1 + σ)/2 with
+    /// (2 − 4σ)² + 1 = 1.2². A single point is its own closest approach.
+    #[test]
+    fn polyline_fractions_are_of_the_whole_path() {
+        let p = |x: f64, y: f64| Vector3::new(x, y, 0.0);
+        let a = predict_polyline(&[p(-2.0, 1.0), p(2.0, 1.0), p(2.0, -3.0)], 1.5);
+        assert_relative_eq!(a.min_distance, 1.0, epsilon = 1e-12);
+        assert_relative_eq!(a.s_min, 0.25, epsilon = 1e-12);
+        let sigma = (2.0 - 1.25f64.sqrt()) / 4.0;
+        assert!(a.collision);
+        assert_relative_eq!(a.s_contact.unwrap(), sigma / 2.0, epsilon = 1e-9);
+        let b = predict_polyline(&[p(3.0, 1.0), p(2.0, 1.0), p(-2.0, 1.0)], 1.2);
+        let sigma = (2.0 - 0.44f64.sqrt()) / 4.0;
+        assert_relative_eq!(b.s_contact.unwrap(), (1.0 + sigma) / 2.0, epsilon = 1e-9);
+        assert_relative_eq!(b.s_min, 0.75, epsilon = 1e-12);
+        let far = predict_polyline(&[p(3.0, 1.0), p(2.0, 1.0), p(-2.0, 1.0)], 0.9);
+        assert!(!far.collision && far.s_contact.is_none());
+        let point = predict_polyline(&[p(0.3, 0.4)], 0.6);
+        assert_eq!((point.min_distance, point.s_contact), (0.5, Some(0.0)));
+        assert!(!predict_polyline(&[p(0.3, 0.4)], 0.4).collision);
+    }
+
+    fn rigid_input<'a>(
+        robots: &'a [Vector3<f64>],
+        target: Option<Vector3<f64>>,
+        offsets: &'a [Vector3<f64>],
+        gains: &'a [f64],
+        velocities: &'a [Vector3<f64>],
+        target_velocity: Option<Vector3<f64>>,
+        t0: f64,
+    ) -> PredictInput<'a> {
+        const I: Matrix3<f64> = Matrix3::new(1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0);
+        PredictInput {
+            t0,
+            robots,
+            target,
+            rotation: &I,
+            offsets,
+            gains,
+            rate_factor: 1.0,
+            robot_radius: 0.1,
+            target_radius: 0.05,
+            margin: 0.0,
+            model: PathModel::Rigid {
+                velocity_gain: 8.0,
+                lag: 0.0,
+            },
+            velocities,
+            accelerations: &[],
+            target_velocity,
+        }
+    }
+
+    /// Rigid head-on pair from rest, K_v = 8, κ = 1, no lag: the relative
+    /// path is x(t) = −2 + 4(1 − φ(t)) with the lag-free step response
+    /// φ = (r₂e^{r₁t} − r₁e^{r₂t})/(r₂ − r₁). It crosses zero (closest
+    /// approach) where φ = ½ and first touches D = 0.2 where φ = 0.55;
+    /// the predicted times match those to a sample step H/32, counted from
+    /// t₀, and the window ends at t₀ + H.
+    #[test]
+    fn rigid_times_are_the_fraction_of_the_horizon_from_t0() {
+        let robots = [Vector3::new(-1.0, 0.0, 0.0), Vector3::new(1.0, 0.0, 0.0)];
+        let offsets = [Vector3::new(1.0, 0.0, 0.0), Vector3::new(-1.0, 0.0, 0.0)];
+        let zeros = [Vector3::zeros(); 2];
+        let t0 = 2.0;
+        let mut out = Vec::new();
+        predict_all(
+            &rigid_input(&robots, None, &offsets, &[1.0, 1.0], &zeros, None, t0),
+            &mut out,
+        );
+        assert_eq!(out.len(), 1);
+        let p = out[0];
+        let h = rigid_horizon(8.0, 0.0, 1.0).unwrap();
+        assert_relative_eq!(p.horizon_end, t0 + h, epsilon = 1e-12);
+        let (r1, r2) = (-4.0 + 8f64.sqrt(), -4.0 - 8f64.sqrt());
+        let phi = |t: f64| (r2 * (r1 * t).exp() - r1 * (r2 * t).exp()) / (r2 - r1);
+        let when = |level: f64| {
+            let (mut lo, mut hi) = (0.0, h);
+            for _ in 0..100 {
+                let mid = 0.5 * (lo + hi);
+                if phi(mid) > level {
+                    lo = mid;
+                } else {
+                    hi = mid;
+                }
+            }
+            lo
+        };
+        assert!(p.collision());
+        assert!(
+            (p.time_of_closest - t0 - when(0.5)).abs() < h / 32.0,
+            "{} vs {}",
+            p.time_of_closest,
+            t0 + when(0.5)
+        );
+        let contact = p.time_of_contact.unwrap();
+        assert!(
+            (contact - t0 - when(0.55)).abs() < h / 32.0,
+            "{contact} vs {}",
+            t0 + when(0.55)
+        );
+        assert!(contact < p.time_of_closest);
+        assert_eq!((p.start, p.end), (robots[0] - robots[1], offsets[0] - offsets[1]));
+    }
+
+    /// Only relative motion matters: a target moving at v_N with robots at
+    /// velocities v_i predicts as a static target with robots at v_i − v_N;
+    /// without a target (law (23)) a velocity common to all robots changes
+    /// nothing, and the anchor is the point the offsets hang from,
+    /// q̄ − R c̄: a static target placed there predicts the same robot pairs.
+    /// Unequal gains make each robot's own path matter.
+    #[test]
+    fn rigid_predictions_depend_on_relative_motion_only() {
+        let robots = [
+            Vector3::new(-0.6, 0.1, 0.0),
+            Vector3::new(0.6, -0.1, 0.2),
+            Vector3::new(0.0, 0.8, -0.1),
+        ];
+        let offsets = [
+            Vector3::new(0.5, 0.0, 0.0),
+            Vector3::new(-0.5, 0.0, 0.0),
+            Vector3::new(0.0, -0.4, 0.3),
+        ];
+        let gains = [1.0, 2.5, 1.5];
+        let v = [
+            Vector3::new(0.3, 0.0, 0.1),
+            Vector3::new(-0.2, 0.1, 0.0),
+            Vector3::new(0.0, 0.4, 0.0),
+        ];
+        let vn = Vector3::new(0.5, -0.3, 0.2);
+        let target = Some(Vector3::new(0.1, 0.1, 0.1));
+        let run = |inp: PredictInput| {
+            let mut out = Vec::new();
+            predict_all(&inp, &mut out);
+            out
+        };
+        let moving = run(rigid_input(&robots, target, &offsets, &gains, &v, Some(vn), 0.0));
+        let relative: Vec<_> = v.iter().map(|x| x - vn).collect();
+        let still = run(rigid_input(&robots, target, &offsets, &gains, &relative, None, 0.0));
+        assert!(moving.iter().any(|p| p.collision()), "the case must predict something");
+        assert_eq!(moving.len(), still.len());
+        for (a, b) in moving.iter().zip(&still) {
+            assert_eq!((a.a, a.b), (b.a, b.b));
+            assert!((a.path.min_distance - b.path.min_distance).abs() < 1e-12);
+            assert!((a.time_of_closest - b.time_of_closest).abs() < 1e-12);
+        }
+        let formation = run(rigid_input(&robots, None, &offsets, &gains, &v, None, 0.0));
+        let shifted: Vec<_> = v.iter().map(|x| x + vn).collect();
+        let common = run(rigid_input(&robots, None, &offsets, &gains, &shifted, None, 0.0));
+        let q_mean = robots.iter().sum::<Vector3<f64>>() / 3.0;
+        let c_mean = offsets.iter().sum::<Vector3<f64>>() / 3.0;
+        let v_mean = v.iter().sum::<Vector3<f64>>() / 3.0;
+        let centred: Vec<_> = v.iter().map(|x| x - v_mean).collect();
+        let anchored = run(rigid_input(
+            &robots,
+            Some(q_mean - c_mean),
+            &offsets,
+            &gains,
+            &centred,
+            None,
+            0.0,
+        ));
+        let anchored: Vec<_> = anchored.into_iter().filter(|p| p.b != Agent::Target).collect();
+        assert!(formation.iter().all(|p| p.b != Agent::Target));
+        for other in [&common, &anchored] {
+            assert_eq!(formation.len(), other.len());
+            for (a, b) in formation.iter().zip(other.iter()) {
+                assert_eq!((a.a, a.b), (b.a, b.b));
+                assert!((a.path.min_distance - b.path.min_distance).abs() < 1e-12);
+                assert!((a.time_of_closest - b.time_of_closest).abs() < 1e-12);
+            }
+        }
+        assert!(!formation.is_empty());
+    }
 }
