@@ -730,4 +730,84 @@ mod tests {
         assert!(s.infeasible >= 1, "{s:?}");
         assert!(cmds.iter().all(|c| c.iter().all(|x| x.is_finite())));
     }
+    /// Forward invariance against the target, for the model the
+    /// second-order filter is written for (v̇ = K_v (u − v), Euler at 1 ms):
+    /// a robot commanded straight through a target moving at v_N keeps
+    /// h = ‖q_iN‖² − (r + r_N + margin)² ≥ 0, whether the target is still
+    /// or moving (its constraint carries 2K_v q_iNᵀv_N, and the robot's
+    /// velocity enters relative to v_N); the unfiltered robot would hit it.
+    #[test]
+    fn the_second_order_filter_keeps_a_robot_off_a_moving_target() {
+        let p = params();
+        let (kv, dt, r, rn) = (4.0, 1e-3, 0.1, 0.05);
+        let d = r + rn + p.margin;
+        for vn in [Vector3::zeros(), Vector3::new(0.6, 0.2, 0.0)] {
+            let run = |filtered: bool| {
+                let mut q = Vector3::new(-1.5, 0.0, 0.0);
+                let mut qn = Vector3::zeros();
+                let mut v = vn;
+                let mut min_h = f64::INFINITY;
+                for _ in 0..4000 {
+                    let mut u = [vn + (qn - q).normalize()];
+                    if filtered {
+                        let s =
+                            filter_second_order(&p, kv, &[q], &[v], Some(qn), Some(vn), r, rn, &mut u, &mut Vec::new());
+                        assert_eq!(s.infeasible, 0);
+                    }
+                    v += kv * (u[0] - v) * dt;
+                    q += v * dt;
+                    qn += vn * dt;
+                    min_h = min_h.min((q - qn).norm_squared() - d * d);
+                }
+                min_h
+            };
+            let (safe, free) = (run(true), run(false));
+            assert!(safe >= -1e-6, "v_N {vn}: min h {safe}");
+            assert!(
+                free < -0.01,
+                "v_N {vn}: the unfiltered robot must reach the target ({free})"
+            );
+        }
+    }
+
+    /// First order against a moving target: the robot takes the whole
+    /// constraint on w = u − v_N, so a robot at rest relative to the target
+    /// (u = v_N) is left alone, and one closing on it is cut to
+    /// w_x = −γ h / 2 (q = (1, 0, 0)), its command to v_N + w.
+    #[test]
+    fn the_target_constraint_is_on_the_velocity_relative_to_the_target() {
+        let robots = [Vector3::new(1.0, 0.0, 0.0)];
+        let (target, vn) = (Some(Vector3::zeros()), Vector3::new(0.0, 0.8, -0.3));
+        let mut along = [vn];
+        let s = filter(
+            &params(),
+            &robots,
+            target,
+            Some(vn),
+            0.1,
+            0.2,
+            &mut along,
+            &mut Vec::new(),
+        );
+        assert_eq!((along[0], s.modified), (vn, 0));
+        let mut closing = [vn + Vector3::new(-5.0, 0.0, 0.0)];
+        let s = filter(
+            &params(),
+            &robots,
+            target,
+            Some(vn),
+            0.1,
+            0.2,
+            &mut closing,
+            &mut Vec::new(),
+        );
+        let h = 1.0 - (0.1f64 + 0.2 + 0.05).powi(2);
+        let expected = vn + Vector3::new(-params().gamma * h / 2.0, 0.0, 0.0);
+        assert!((closing[0] - expected).norm() < 1e-12, "{} vs {expected}", closing[0]);
+        assert_eq!(s.modified, 1);
+        // The target's velocity counts only with a target.
+        let mut free = [vn];
+        filter(&params(), &robots, None, Some(vn), 0.1, 0.2, &mut free, &mut Vec::new());
+        assert_eq!(free[0], vn);
+    }
 }
