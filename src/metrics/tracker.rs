@@ -726,23 +726,27 @@ mod tests {
         let n = 100;
         // Layout and swarm off the origin: only differences may count.
         let offsets: Vec<_> = (0..n).map(|i| x(i as f64) + Vector3::new(-1.0, 4.0, 0.5)).collect();
-        let mut tr = Tracker::new(&offsets, false, None);
         let shift = Vector3::new(5.0, -3.0, 2.0);
         let stretched = |s: f64| -> Vec<_> { (0..n).map(|i| x(i as f64) * s + shift).collect() };
-        tr.observe_row(0.0, &stretched(1.0), None, 1.0);
-        tr.observe_row(1.0, &stretched(3.0), None, 1.0); // skipped
-        tr.observe_row(2.0, &stretched(3.0), None, 1.0); // skipped
-        tr.observe_row(3.0, &stretched(1.5), None, 1.0); // checked: (0, 99) 99 · 0.5 too long
-        tr.observe_row(4.0, &stretched(3.0), None, 1.0); // skipped
-        tr.observe_row(5.0, &stretched(3.0), None, 1.0); // skipped
-        tr.observe_row(6.0, &stretched(1.2), None, 1.0); // checked: smaller
-        let q = tr.finish(true).inequality_21;
-        assert!((q.max_violation.unwrap() - 49.5).abs() < 1e-9, "{q:?}");
-        assert_eq!((q.worst_pair, q.worst_time), (Some((0, 99)), Some(3.0)));
-        assert_eq!(
-            q.note,
-            "checked at every 3th recorded row against t = 0 (O(N²) per check)"
-        );
+        // Bound from the start (start as wide as the layout) or from the
+        // layout (start half as wide): the same bound |i − j| either way.
+        for start in [1.0, 0.5] {
+            let mut tr = Tracker::new(&offsets, false, None);
+            tr.observe_row(0.0, &stretched(start), None, 1.0);
+            tr.observe_row(1.0, &stretched(3.0), None, 1.0); // skipped
+            tr.observe_row(2.0, &stretched(3.0), None, 1.0); // skipped
+            tr.observe_row(3.0, &stretched(1.5), None, 1.0); // checked: (0, 99) 99 · 0.5 too long
+            tr.observe_row(4.0, &stretched(3.0), None, 1.0); // skipped
+            tr.observe_row(5.0, &stretched(3.0), None, 1.0); // skipped
+            tr.observe_row(6.0, &stretched(1.2), None, 1.0); // checked: smaller
+            let q = tr.finish(true).inequality_21;
+            assert!((q.max_violation.unwrap() - 49.5).abs() < 1e-9, "start {start}: {q:?}");
+            assert_eq!((q.worst_pair, q.worst_time), (Some((0, 99)), Some(3.0)));
+            assert_eq!(
+                q.note,
+                "checked at every 3th recorded row against t = 0 (O(N²) per check)"
+            );
+        }
 
         let big: Vec<_> = (0..=MAX_ROBOTS_FOR_21).map(|i| x(i as f64)).collect();
         let mut tr = Tracker::new(&big, false, None);
