@@ -429,8 +429,7 @@ mod tests {
     /// constraints, built so that the optimum has one, two or three active
     /// constraints (û far outside a cone of planes through points near the
     /// origin): the enumeration's answer is the projection to 1e-6 (Dykstra's
-    /// own convergence), and an infeasible QP returns the candidate with the
-    /// least worst violation.
+    /// own convergence).
     #[test]
     fn projection_matches_dykstra_with_several_active_constraints() {
         let mut rng = ChaCha8Rng::seed_from_u64(41);
@@ -462,10 +461,14 @@ mod tests {
             active[1] > 20 && active[2] > 20 && active[3] > 20,
             "active-set sizes seen: {active:?}"
         );
-        // Infeasible: a·u ≤ −1 and −a·u ≤ −1 cannot both hold. The
-        // candidates on either plane violate the other by 1 (signed
-        // distance), the one on the plane z = 10 by 5.5: the least worst
-        // violation, 1, is returned.
+    }
+
+    /// An infeasible QP returns the candidate with the least worst
+    /// violation: a·u ≤ −1 and −a·u ≤ −1 cannot both hold. The candidates
+    /// on either plane violate the other by 1 (signed distance), the one on
+    /// the plane z = 10 by 5.5: the least worst violation, 1, is returned.
+    #[test]
+    fn an_infeasible_projection_returns_the_least_violation() {
         let a = Vector3::new(0.0, 2.0, 0.0);
         let cons = [(a, -1.0), (-a, -1.0), (Vector3::z(), 10.0)];
         let (u, ok) = project(&Vector3::new(0.3, 5.0, -0.2), &cons);
@@ -475,6 +478,69 @@ mod tests {
             .map(|(a, b)| (a.dot(&u) - b) / a.norm())
             .fold(f64::NEG_INFINITY, f64::max);
         assert!((worst - 1.0).abs() < 1e-9, "{u}: worst violation {worst}");
+    }
+
+    /// The KKT certificate of a projection, independent of how it was
+    /// found: u is the Euclidean projection of û onto {aᵀu ≤ b} iff u is
+    /// feasible and û − u = Σ λ_k a_k with every λ_k ≥ 0 over the
+    /// constraints active at u. On 300 seeded QPs, half with at most
+    /// WORKING_SET constraints (enumeration) and half with more (cutting
+    /// planes), feasible by construction around a random point so that
+    /// many have some b < 0 (no pruning) and many all b ≥ 0 (pruned).
+    #[test]
+    fn projection_satisfies_the_kkt_conditions() {
+        let mut rng = ChaCha8Rng::seed_from_u64(17);
+        let (mut pruned, mut unpruned, mut cut) = (0, 0, 0);
+        for case in 0..300 {
+            let m = if case % 2 == 0 {
+                rng.random_range(1..=WORKING_SET)
+            } else {
+                rng.random_range(WORKING_SET + 1..40)
+            };
+            let p = Vector3::from_fn(|_, _| rng.random_range(-0.5..0.5));
+            let cons: Vec<(Vector3<f64>, f64)> = (0..m)
+                .map(|_| {
+                    let a = Vector3::from_fn(|_, _| rng.random_range(-1.0..1.0));
+                    (a, a.dot(&p) + rng.random_range(0.01..0.5))
+                })
+                .collect();
+            let u_hat = Vector3::from_fn(|_, _| rng.random_range(-4.0..4.0));
+            let (u, ok) = project(&u_hat, &cons);
+            assert!(ok, "case {case}");
+            let scale = 1.0 + u_hat.norm();
+            let mut active = Vec::new();
+            for (a, b) in &cons {
+                let s = (a.dot(&u) - b) / a.norm();
+                assert!(s <= 1e-8 * scale, "case {case}: violated by {s}");
+                if s > -1e-8 * scale {
+                    active.push(*a);
+                }
+            }
+            let r = u_hat - u;
+            if active.is_empty() {
+                assert!(r.norm() < 1e-12, "case {case}: moved with nothing active");
+                continue;
+            }
+            if cons.iter().all(|(_, b)| *b >= 0.0) {
+                pruned += 1;
+            } else {
+                unpruned += 1;
+            }
+            cut += usize::from(m > WORKING_SET);
+            let n = nalgebra::DMatrix::from_fn(3, active.len(), |i, k| active[k][i]);
+            let rv = nalgebra::DVector::from_column_slice(r.as_slice());
+            let lambda = n.clone().svd(true, true).solve(&rv, 1e-12).unwrap();
+            let resid = (&n * &lambda - &rv).norm();
+            assert!(
+                resid < 1e-7 * scale,
+                "case {case}: û − u off the active normals' span ({resid})"
+            );
+            assert!(
+                lambda.iter().all(|&l| l > -1e-7 * scale),
+                "case {case}: a negative multiplier {lambda}"
+            );
+        }
+        assert!(pruned > 20 && unpruned > 20 && cut > 50, "{pruned} {unpruned} {cut}");
     }
 
     /// Two robots 1 m apart closing head-on at 1 m/s each, with the default
