@@ -876,4 +876,82 @@ mod tests {
         filter(&params(), &robots, None, Some(vn), 0.1, 0.2, &mut free, &mut Vec::new());
         assert_eq!(free[0], vn);
     }
+    /// The second-order barrier in closed form: with a_i = K_v (u_i − v_i)
+    /// and the target unaccelerated, ψ̇ + γψ = ḧ + 2γḣ + γ²h where
+    /// ḣ = 2 (Eq)ᵀv and ḧ = 2 vᵀEv + 2 (Eq)ᵀ(a_i − a_j) (q, v relative).
+    /// Commands that violate it are cut to exactly ψ̇ + γψ = 0: for a robot
+    /// pair with unequal velocities (each robot meets its half, so the
+    /// halves add up to the equality), in both metrics, and for one robot
+    /// closing on a moving target.
+    #[test]
+    fn the_second_order_filter_cuts_to_equality_in_the_barrier_condition() {
+        let (kv, g) = (4.0, params().gamma);
+        let psi = |metric: Vector3<f64>, c: f64, q: Vector3<f64>, v: Vector3<f64>, da: Vector3<f64>| {
+            let eq = metric.component_mul(&q);
+            let h = q.dot(&eq) - c;
+            let hd = 2.0 * eq.dot(&v);
+            let hdd = 2.0 * v.dot(&metric.component_mul(&v)) + 2.0 * eq.dot(&da);
+            hdd + 2.0 * g * hd + g * g * h
+        };
+        let robots = [Vector3::new(-0.3, 0.05, 0.0), Vector3::new(0.3, -0.05, 0.02)];
+        let v = [Vector3::new(0.6, 0.1, 0.0), Vector3::new(-0.2, 0.0, 0.1)];
+        let nominal = [Vector3::new(2.0, 0.3, 0.0), Vector3::new(-1.5, 0.0, -0.2)];
+        // The metrics by hand: spheres E = I, c = D² (D = 2r + margin); the
+        // tall ellipsoid E = diag(1/a², 1/a², 1/c²), c = 1, margin on a and c.
+        let m = params().margin;
+        let (a, c) = (0.125 + m, 0.375 + m);
+        for (ellipsoid, metric, c) in [
+            (None, Vector3::repeat(1.0), (0.2 + m).powi(2)),
+            (
+                Some((0.125, 0.375)),
+                Vector3::new(1.0 / (a * a), 1.0 / (a * a), 1.0 / (c * c)),
+                1.0,
+            ),
+        ] {
+            let p = CbfParams { ellipsoid, ..params() };
+            let condition = |u: &[Vector3<f64>; 2]| {
+                let da = kv * (u[0] - v[0]) - kv * (u[1] - v[1]);
+                psi(metric, c, robots[0] - robots[1], v[0] - v[1], da)
+            };
+            assert!(condition(&nominal) < -1.0, "{ellipsoid:?}: the nominal must violate");
+            let mut u = nominal;
+            let s = filter_second_order(&p, kv, &robots, &v, None, None, 0.1, 0.05, &mut u, &mut Vec::new());
+            assert_eq!((s.modified, s.infeasible), (2, 0));
+            assert!(condition(&u).abs() < 1e-9, "{ellipsoid:?}: ψ̇ + γψ = {}", condition(&u));
+            // First order, same metric: cut to ḣ + γh = 2 (Eq)ᵀ(u₀ − u₁) + γh = 0.
+            let q = robots[0] - robots[1];
+            let eq = metric.component_mul(&q);
+            let h = q.dot(&eq) - c;
+            let mut u = nominal;
+            filter(&p, &robots, None, None, 0.1, 0.05, &mut u, &mut Vec::new());
+            assert!(2.0 * eq.dot(&(nominal[0] - nominal[1])) + g * h < -1.0);
+            let first = 2.0 * eq.dot(&(u[0] - u[1])) + g * h;
+            assert!(first.abs() < 1e-9, "{ellipsoid:?}: ḣ + γh = {first}");
+        }
+        // One robot and a target moving at v_N: the robot takes it whole.
+        let (q, vi, qn, vn) = (
+            Vector3::new(0.8, 0.2, -0.1),
+            Vector3::new(-0.5, 0.3, 0.0),
+            Vector3::new(0.1, 0.0, 0.0),
+            Vector3::new(0.2, 0.4, -0.1),
+        );
+        let d = 0.1 + 0.05 + params().margin;
+        let condition = |u: Vector3<f64>| psi(Vector3::repeat(1.0), d * d, q - qn, vi - vn, kv * (u - vi));
+        let mut u = [Vector3::new(-3.0, 0.0, 0.0)];
+        assert!(condition(u[0]) < -1.0);
+        let s = filter_second_order(
+            &params(),
+            kv,
+            &[q],
+            &[vi],
+            Some(qn),
+            Some(vn),
+            0.1,
+            0.05,
+            &mut u,
+            &mut Vec::new(),
+        );
+        assert_eq!(s.modified, 1);
+        assert!(condition(u[0]).abs() < 1e-9, "ψ̇ + γψ = {}", condition(u[0]));
+    }
 }
