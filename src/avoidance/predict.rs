@@ -614,6 +614,28 @@ mod tests {
             assert_relative_eq!(p.horizon_end, t0 + 100f64.ln() / rate, max_relative = 1e-12);
         }
         assert_eq!(out.iter().filter(|p| p.b == Agent::Target).count(), n);
+        // The robot pairs kept are exactly those whose segments' boxes,
+        // inflated by the contact distance, overlap on every axis (brute force).
+        let boxes: Vec<_> = (0..n)
+            .map(|i| {
+                let (a, b) = (robots[i], rotation * offsets[i]);
+                (a.inf(&b), a.sup(&b))
+            })
+            .collect();
+        let d = 2.0 * r + margin;
+        let overlapping: Vec<_> = (0..n)
+            .flat_map(|i| (i + 1..n).map(move |j| (i, j)))
+            .filter(|&(i, j)| {
+                (0..3).all(|ax| boxes[j].0[ax] <= boxes[i].1[ax] + d && boxes[i].0[ax] <= boxes[j].1[ax] + d)
+            })
+            .map(|(i, j)| (Agent::Robot(i), Agent::Robot(j)))
+            .collect();
+        let kept: Vec<_> = out
+            .iter()
+            .filter(|p| p.b != Agent::Target)
+            .map(|p| (p.a, p.b))
+            .collect();
+        assert_eq!(kept, overlapping);
         // The full double loop's order: by i, robot pairs by j, then the target.
         let key = |p: &Prediction| (p.a, p.b);
         assert!(out.windows(2).all(|w| key(&w[0]) < key(&w[1])));
@@ -678,7 +700,7 @@ mod tests {
             rate_factor: 1.0,
             robot_radius: 0.1,
             target_radius: 0.05,
-            margin: 0.0,
+            margin: 0.05,
             model: PathModel::Rigid {
                 velocity_gain: 8.0,
                 lag: 0.0,
@@ -692,9 +714,11 @@ mod tests {
     /// Rigid head-on pair from rest, K_v = 8, κ = 1, no lag: the relative
     /// path is x(t) = −2 + 4(1 − φ(t)) with the lag-free step response
     /// φ = (r₂e^{r₁t} − r₁e^{r₂t})/(r₂ − r₁). It crosses zero (closest
-    /// approach) where φ = ½ and first touches D = 0.2 where φ = 0.55;
-    /// the predicted times match those to a sample step H/32, counted from
-    /// t₀, and the window ends at t₀ + H.
+    /// approach) where φ = ½ and first touches D = 2·0.1 + 0.05 where
+    /// φ = 0.5625; the predicted times match those to a sample step H/32,
+    /// counted from t₀, and the window ends at t₀ + H. A robot heading for
+    /// the target, x(t) = 1 − 2φ(t) relative to it, crosses it at φ = ½ and
+    /// first touches D = 0.1 + 0.05 + 0.05 at φ = 0.6.
     #[test]
     fn rigid_times_are_the_fraction_of_the_horizon_from_t0() {
         let robots = [Vector3::new(-1.0, 0.0, 0.0), Vector3::new(1.0, 0.0, 0.0)];
@@ -733,12 +757,33 @@ mod tests {
         );
         let contact = p.time_of_contact.unwrap();
         assert!(
-            (contact - t0 - when(0.55)).abs() < h / 32.0,
+            (contact - t0 - when(0.5625)).abs() < h / 32.0,
             "{contact} vs {}",
-            t0 + when(0.55)
+            t0 + when(0.5625)
         );
         assert!(contact < p.time_of_closest);
         assert_eq!((p.start, p.end), (robots[0] - robots[1], offsets[0] - offsets[1]));
+        let qn = Vector3::new(3.0, -2.0, 1.0);
+        let one = [qn + Vector3::new(-1.0, 0.0, 0.0)];
+        predict_all(
+            &rigid_input(&one, Some(qn), &offsets[..1], &[1.0], &zeros[..1], None, t0),
+            &mut out,
+        );
+        assert_eq!(out.len(), 1);
+        let p = out[0];
+        assert!(p.collision() && p.b == Agent::Target);
+        assert!(
+            (p.time_of_closest - t0 - when(0.5)).abs() < h / 32.0,
+            "{}",
+            p.time_of_closest
+        );
+        let contact = p.time_of_contact.unwrap();
+        assert!(
+            (contact - t0 - when(0.6)).abs() < h / 32.0,
+            "{contact} vs {}",
+            t0 + when(0.6)
+        );
+        assert_relative_eq!(p.horizon_end, t0 + h, epsilon = 1e-12);
     }
 
     /// Only relative motion matters: a target moving at v_N with robots at
@@ -809,5 +854,103 @@ mod tests {
             }
         }
         assert!(!formation.is_empty());
+    }
+
+    /// Robots at rest at their goals (the target off the origin) stay
+    /// there: every rigid path is constant, so each robot–target distance
+    /// is ‖c_i‖ and each pair's ‖c_ij‖, from s = 0 on.
+    #[test]
+    fn rigid_robots_at_rest_at_their_goals_stay_there() {
+        let qn = Vector3::new(3.0, -2.0, 1.0);
+        let offsets = [Vector3::new(0.4, 0.0, 0.0), Vector3::new(-0.2, 0.3, 0.0)];
+        let robots = [qn + offsets[0], qn + offsets[1]];
+        let zeros = [Vector3::zeros(); 2];
+        let mut out = Vec::new();
+        predict_all(
+            &rigid_input(&robots, Some(qn), &offsets, &[1.0, 2.0], &zeros, None, 0.0),
+            &mut out,
+        );
+        let target: Vec<_> = out.iter().filter(|p| p.b == Agent::Target).collect();
+        assert_eq!(target.len(), 2);
+        for (p, c) in target.iter().zip(&offsets) {
+            assert!(
+                (p.path.min_distance - c.norm()).abs() < 1e-12,
+                "{}",
+                p.path.min_distance
+            );
+            assert!(!p.collision());
+        }
+        let pair = out.iter().find(|p| p.b == Agent::Robot(1)).unwrap();
+        assert!((pair.path.min_distance - (offsets[0] - offsets[1]).norm()).abs() < 1e-12);
+    }
+
+    /// κ_i = K_i · rate factor: gains 2 at factor 1 predict as gains 1 at
+    /// factor 2 (law (23) with two robots), unlike gains 1 at factor 1.
+    /// With unequal gains each robot follows its own κ: the pair's
+    /// relative path is the difference of the two robots' own paths
+    /// (the model is linear), on the grid of the longest horizon.
+    #[test]
+    fn rigid_rates_are_per_robot_gain_times_the_rate_factor() {
+        let robots = [Vector3::new(-1.0, 0.2, 0.0), Vector3::new(1.0, 0.0, 0.1)];
+        let offsets = [Vector3::new(1.0, 0.0, 0.0), Vector3::new(-1.0, 0.0, 0.0)];
+        let zeros = [Vector3::zeros(); 2];
+        let run = |gains: &[f64], rf: f64| {
+            let mut inp = rigid_input(&robots, None, &offsets, gains, &zeros, None, 0.0);
+            inp.rate_factor = rf;
+            let mut out = Vec::new();
+            predict_all(&inp, &mut out);
+            out
+        };
+        let (two, doubled, one) = (run(&[2.0, 2.0], 1.0), run(&[1.0, 1.0], 2.0), run(&[1.0, 1.0], 1.0));
+        assert_eq!(two, doubled);
+        assert!((two[0].horizon_end - one[0].horizon_end).abs() > 1e-3);
+        let unequal = run(&[1.0, 3.0], 1.0);
+        let (k0, k1) = (1.0, 3.0);
+        let h = rigid_horizon(8.0, 0.0, k0)
+            .unwrap()
+            .max(rigid_horizon(8.0, 0.0, k1).unwrap());
+        let (mut p0, mut p1) = (Vec::new(), Vec::new());
+        let anchor = Vector3::new(0.0, 0.1, 0.05); // q̄ − c̄
+        let z = Vector3::zeros();
+        RigidPropagator::with_horizon(8.0, 0.0, k0, h).path(&offsets[0], &(robots[0] - anchor), &z, &z, &mut p0);
+        RigidPropagator::with_horizon(8.0, 0.0, k1, h).path(&offsets[1], &(robots[1] - anchor), &z, &z, &mut p1);
+        let rel: Vec<_> = p0.iter().zip(&p1).map(|(a, b)| a - b).collect();
+        let expected = predict_polyline(&rel, 2.0 * 0.1 + 0.05);
+        assert_eq!(unequal.len(), 1);
+        assert!((unequal[0].path.min_distance - expected.min_distance).abs() < 1e-12);
+        assert!((unequal[0].time_of_closest - expected.s_min * h).abs() < 1e-12);
+        assert!((unequal[0].path.min_distance - one[0].path.min_distance).abs() > 1e-3);
+    }
+
+    /// Two robots on parallel tracks 0.15 m apart in x (less than the
+    /// contact distance 0.25 m), passing each other along y: their paths'
+    /// boxes do not overlap in x, yet they must be predicted to collide.
+    #[test]
+    fn culling_keeps_parallel_tracks_closer_than_contact() {
+        let robots = [Vector3::new(0.0, -1.0, 0.0), Vector3::new(0.15, 1.0, 0.0)];
+        let offsets = [Vector3::new(0.0, 1.0, 0.0), Vector3::new(0.15, -1.0, 0.0)];
+        let mut out = Vec::new();
+        predict_all(
+            &PredictInput {
+                t0: 0.0,
+                robots: &robots,
+                target: None,
+                rotation: &Matrix3::identity(),
+                offsets: &offsets,
+                gains: &[1.0, 1.0],
+                rate_factor: 1.0,
+                robot_radius: 0.1,
+                target_radius: 0.05,
+                margin: 0.05,
+                model: PathModel::Straight,
+                velocities: &[],
+                accelerations: &[],
+                target_velocity: None,
+            },
+            &mut out,
+        );
+        assert_eq!(out.len(), 1);
+        assert!(out[0].collision());
+        assert_relative_eq!(out[0].path.min_distance, 0.15, epsilon = 1e-12);
     }
 }
