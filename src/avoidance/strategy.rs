@@ -573,6 +573,9 @@ mod tests {
         let audit = av.into_summary().prediction_audit.unwrap();
         let labels: Vec<_> = audit.iter().map(|a| (a.predictor, a.predictions)).collect();
         assert_eq!(labels, vec![("rigid", 1), ("straight", 1)]);
+        // The second is (20)'s own prediction (closest at ln 2 / K), not the rigid one again.
+        assert!((audit[1].time_bias.unwrap() - 2f64.ln()).abs() < 1e-12);
+        assert!((audit[0].time_bias.unwrap() - 2f64.ln()).abs() > 1e-3);
         let plain = Avoidance::new(Strategy::None, PathModel::Straight, 2, 1.0, R, 0.05);
         assert_eq!(plain.into_summary().prediction_audit, None);
     }
