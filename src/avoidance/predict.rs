@@ -673,6 +673,9 @@ mod tests {
         let sigma = (2.0 - 0.44f64.sqrt()) / 4.0;
         assert_relative_eq!(b.s_contact.unwrap(), (1.0 + sigma) / 2.0, epsilon = 1e-9);
         assert_relative_eq!(b.s_min, 0.75, epsilon = 1e-12);
+        // Equally close on two segments: the first time it comes closest.
+        let tie = predict_polyline(&[p(-1.0, 1.0), p(1.0, 1.0), p(1.0, -1.0), p(-1.0, -1.0)], 0.5);
+        assert_relative_eq!(tie.s_min, 0.5 / 3.0, epsilon = 1e-12);
         let far = predict_polyline(&[p(3.0, 1.0), p(2.0, 1.0), p(-2.0, 1.0)], 0.9);
         assert!(!far.collision && far.s_contact.is_none());
         let point = predict_polyline(&[p(0.3, 0.4)], 0.6);
@@ -772,6 +775,7 @@ mod tests {
         assert_eq!(out.len(), 1);
         let p = out[0];
         assert!(p.collision() && p.b == Agent::Target);
+        assert_eq!((p.start, p.end), (one[0] - qn, offsets[0]));
         assert!(
             (p.time_of_closest - t0 - when(0.5)).abs() < h / 32.0,
             "{}",
