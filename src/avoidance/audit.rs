@@ -219,15 +219,18 @@ mod tests {
         let mut p = predicted(0.4, 2.5, 3.0);
         p.b = Agent::Target;
         a.open(1, &[p]);
-        let robot = |d: f64| [Vector3::new(d, 0.0, 0.0)];
-        a.observe(0.0, &robot(1.0), Some(Vector3::zeros()));
-        a.observe(1.0, &robot(0.5), Some(Vector3::new(0.2, 0.0, 0.0)));
-        a.observe(2.0, &robot(0.9), Some(Vector3::zeros()));
-        a.observe(3.0, &robot(0.25), Some(Vector3::zeros())); // at the end: counts
-        a.observe(3.5, &robot(0.0), Some(Vector3::zeros())); // after: closed already
+        // Everything off the origin: only the distance between the two counts.
+        let w = Vector3::new(5.0, -2.0, 1.0);
+        let robot = |d: f64| [w + Vector3::new(d, 0.0, 0.0)];
+        let at = |x: f64| Some(w + Vector3::new(x, 0.0, 0.0));
+        a.observe(0.0, &robot(1.0), at(0.0));
+        a.observe(1.0, &robot(0.5), at(0.2));
+        a.observe(2.0, &robot(0.9), at(0.0));
+        a.observe(3.0, &robot(0.25), at(0.0)); // at the end: counts
+        a.observe(3.5, &robot(0.0), at(0.0)); // after: closed already
         let blind = predicted(0.1, 4.0, 5.0);
         a.open(1, &[blind]);
-        a.observe(4.0, &[], Some(Vector3::zeros())); // robots 0 and 1 unseen
+        a.observe(4.0, &[], at(0.0)); // robots 0 and 1 unseen
         let s = a.finish();
         assert_eq!(s[0].predictions, 0);
         assert_eq!((s[0].distance_bias, s[0].time_sd), (None, None));
@@ -251,8 +254,27 @@ mod tests {
         let s = &a.finish()[0];
         let n = MAX_OPEN + 1;
         assert_eq!(s.predictions, n);
-        let mean = -(1.0 + 0.5 * MAX_OPEN as f64) / n as f64;
+        let mut errors = vec![-0.5; MAX_OPEN];
+        errors.push(-1.0);
+        let mean = errors.iter().sum::<f64>() / n as f64;
+        let sd = (errors.iter().map(|e| (e - mean).powi(2)).sum::<f64>() / (n - 1) as f64).sqrt();
         assert!((s.distance_bias.unwrap() - mean).abs() < 1e-12, "{:?}", s);
-        assert!(s.distance_sd.unwrap() > 1e-3);
+        assert!((s.distance_sd.unwrap() / sd - 1.0).abs() < 1e-6, "{:?} vs sd {sd}", s);
+    }
+
+    /// The flown closest approach is timed at its first instant: a distance
+    /// seen again later at the same value does not move it.
+    #[test]
+    fn the_closest_approach_is_timed_at_its_first_instant() {
+        let mut a = Audit::new(&["straight"]);
+        a.open(0, &[predicted(0.3, 1.0, 2.0)]);
+        let two = |d: f64| [Vector3::new(1.0, 1.0, 1.0), Vector3::new(1.0 + d, 1.0, 1.0)];
+        for (t, d) in [(0.0, 1.0), (1.0, 0.3), (1.5, 0.3), (2.5, 0.0)] {
+            a.observe(t, &two(d), None);
+        }
+        let s = &a.finish()[0];
+        assert_eq!(s.predictions, 1);
+        assert!(s.time_bias.unwrap().abs() < 1e-12, "{s:?}");
+        assert!(s.distance_bias.unwrap().abs() < 1e-12, "{s:?}");
     }
 }
