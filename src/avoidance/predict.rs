@@ -862,7 +862,7 @@ mod tests {
 
     /// Robots at rest at their goals (the target off the origin) stay
     /// there: every rigid path is constant, so each robot–target distance
-    /// is ‖c_i‖ and each pair's ‖c_ij‖, from s = 0 on.
+    /// is ‖c_i‖ from s = 0 on (the pair, 0.5 m apart, is culled).
     #[test]
     fn rigid_robots_at_rest_at_their_goals_stay_there() {
         let qn = Vector3::new(3.0, -2.0, 1.0);
@@ -884,8 +884,6 @@ mod tests {
             );
             assert!(!p.collision());
         }
-        let pair = out.iter().find(|p| p.b == Agent::Robot(1)).unwrap();
-        assert!((pair.path.min_distance - (offsets[0] - offsets[1]).norm()).abs() < 1e-12);
     }
 
     /// κ_i = K_i · rate factor: gains 2 at factor 1 predict as gains 1 at
@@ -923,7 +921,7 @@ mod tests {
         assert_eq!(unequal.len(), 1);
         assert!((unequal[0].path.min_distance - expected.min_distance).abs() < 1e-12);
         assert!((unequal[0].time_of_closest - expected.s_min * h).abs() < 1e-12);
-        assert!((unequal[0].path.min_distance - one[0].path.min_distance).abs() > 1e-3);
+        assert_eq!(unequal[0].path.s_contact, expected.s_contact);
     }
 
     /// Two robots on parallel tracks 0.15 m apart in x (less than the
