@@ -263,13 +263,14 @@ mod tests {
     }
 
     /// The flown closest approach is timed at its first instant: a distance
-    /// seen again later at the same value does not move it.
+    /// seen again later at the same value does not move it (the window
+    /// closes at its end, t = 2, before the closer observation at 2.5).
     #[test]
     fn the_closest_approach_is_timed_at_its_first_instant() {
         let mut a = Audit::new(&["straight"]);
         a.open(0, &[predicted(0.3, 1.0, 2.0)]);
         let two = |d: f64| [Vector3::new(1.0, 1.0, 1.0), Vector3::new(1.0 + d, 1.0, 1.0)];
-        for (t, d) in [(0.0, 1.0), (1.0, 0.3), (1.5, 0.3), (2.5, 0.0)] {
+        for (t, d) in [(0.0, 1.0), (1.0, 0.3), (1.5, 0.3), (2.0, 0.5), (2.5, 0.0)] {
             a.observe(t, &two(d), None);
         }
         let s = &a.finish()[0];
