@@ -955,4 +955,23 @@ mod tests {
         assert!(out[0].collision());
         assert_relative_eq!(out[0].path.min_distance, 0.15, epsilon = 1e-12);
     }
+
+    /// A rigid robot passing the target 0.18 m to the side (its path stays
+    /// on the line through its position and its goal) collides at the
+    /// contact distance r + r_N + margin = 0.2 m, and would not at a smaller one.
+    #[test]
+    fn rigid_target_contact_is_the_radii_plus_the_margin() {
+        let qn = Vector3::new(3.0, -2.0, 1.0);
+        let offsets = [Vector3::new(1.0, 0.18, 0.0)];
+        let robots = [qn + Vector3::new(-1.0, 0.18, 0.0)];
+        let zeros = [Vector3::zeros()];
+        let mut out = Vec::new();
+        predict_all(
+            &rigid_input(&robots, Some(qn), &offsets, &[1.0], &zeros, None, 0.0),
+            &mut out,
+        );
+        assert_eq!(out.len(), 1);
+        assert!(out[0].collision());
+        assert_relative_eq!(out[0].path.min_distance, 0.18, epsilon = 1e-9);
+    }
 }
