@@ -553,7 +553,8 @@ mod tests {
         let mut v = |s: f64| Vector3::from_fn(|_, _| rng.random_range(-s..s));
         let robots: Vec<_> = (0..n).map(|_| v(2.0)).collect();
         let offsets: Vec<_> = (0..n).map(|_| v(2.0)).collect();
-        let target = Some(v(0.5));
+        let qn = v(0.5);
+        let target = Some(qn);
         let rotation = *nalgebra::Rotation3::from_axis_angle(&Vector3::y_axis(), 0.7).matrix();
         let gains: Vec<_> = (0..n).map(|k| 0.5 + 0.05 * k as f64).collect();
         let (r, r_n, margin, rf, t0) = (0.1, 0.2, 0.05, 3.0, 1.5);
@@ -584,11 +585,7 @@ mod tests {
                 let p = predict_path(&start, &end, 2.0 * r + margin);
                 expected.push((Agent::Robot(i), Agent::Robot(j), p, 0.5 * (gains[i] + gains[j]) * rf));
             }
-            let p = predict_path(
-                &(robots[i] - target.unwrap()),
-                &(rotation * offsets[i]),
-                r + r_n + margin,
-            );
+            let p = predict_path(&(robots[i] - qn), &(rotation * offsets[i]), r + r_n + margin);
             expected.push((Agent::Robot(i), Agent::Target, p, gains[i] * rf));
         }
         let hits: Vec<_> = out.iter().filter(|p| p.collision()).collect();
