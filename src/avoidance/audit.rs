@@ -207,4 +207,75 @@ mod tests {
             "{s:?}"
         );
     }
+    /// One robot–target forecast of 0.4 m at 2.5 s (window to 3 s) against
+    /// a flown closest approach of 0.25 m at 3 s: biases +0.15 m and
+    /// −0.5 s (predicted − flown), no sd from one sample. The observation
+    /// at the window's end counts, a later closer one does not; each
+    /// predictor keeps its own sums, and a window that never saw both
+    /// agents is not counted.
+    #[test]
+    fn bias_has_the_sign_of_predicted_minus_flown_per_predictor() {
+        let mut a = Audit::new(&["rigid", "straight"]);
+        let mut p = predicted(0.4, 2.5, 3.0);
+        p.b = Agent::Target;
+        a.open(1, &[p]);
+        // Everything off the origin: only the distance between the two counts.
+        let w = Vector3::new(5.0, -2.0, 1.0);
+        let robot = |d: f64| [w + Vector3::new(d, 0.0, 0.0)];
+        let at = |x: f64| Some(w + Vector3::new(x, 0.0, 0.0));
+        a.observe(0.0, &robot(1.0), at(0.0));
+        a.observe(1.0, &robot(0.5), at(0.2));
+        a.observe(2.0, &robot(0.9), at(0.0));
+        a.observe(3.0, &robot(0.25), at(0.0)); // at the end: counts
+        a.observe(3.5, &robot(0.0), at(0.0)); // after: closed already
+        let blind = predicted(0.1, 4.0, 5.0);
+        a.open(1, &[blind]);
+        a.observe(4.0, &[], at(0.0)); // robots 0 and 1 unseen
+        let s = a.finish();
+        assert_eq!(s[0].predictions, 0);
+        assert_eq!((s[0].distance_bias, s[0].time_sd), (None, None));
+        assert_eq!(s[1].predictor, "straight");
+        assert_eq!(s[1].predictions, 1);
+        assert!((s[1].distance_bias.unwrap() - 0.15).abs() < 1e-12, "{:?}", s[1]);
+        assert!((s[1].time_bias.unwrap() + 0.5).abs() < 1e-12, "{:?}", s[1]);
+        assert_eq!((s[1].distance_sd, s[1].time_sd), (None, None));
+    }
+
+    /// Past MAX_OPEN windows the oldest is closed at what it has seen: it
+    /// keeps the 1 m of the first observation while the others see 0.5 m.
+    #[test]
+    fn the_oldest_window_is_closed_at_the_cap() {
+        let mut a = Audit::new(&["straight"]);
+        let two = |d: f64| [Vector3::zeros(), Vector3::new(d, 0.0, 0.0)];
+        a.open(0, &vec![predicted(0.0, 1.0, 10.0); MAX_OPEN]);
+        a.observe(0.0, &two(1.0), None);
+        a.open(0, &[predicted(0.0, 1.0, 10.0)]);
+        a.observe(1.0, &two(0.5), None);
+        let s = &a.finish()[0];
+        let n = MAX_OPEN + 1;
+        assert_eq!(s.predictions, n);
+        let mut errors = vec![-0.5; MAX_OPEN];
+        errors.push(-1.0);
+        let mean = errors.iter().sum::<f64>() / n as f64;
+        let sd = (errors.iter().map(|e| (e - mean).powi(2)).sum::<f64>() / (n - 1) as f64).sqrt();
+        assert!((s.distance_bias.unwrap() - mean).abs() < 1e-12, "{:?}", s);
+        assert!((s.distance_sd.unwrap() / sd - 1.0).abs() < 1e-6, "{:?} vs sd {sd}", s);
+    }
+
+    /// The flown closest approach is timed at its first instant: a distance
+    /// seen again later at the same value does not move it (the window
+    /// closes at its end, t = 2, before the closer observation at 2.5).
+    #[test]
+    fn the_closest_approach_is_timed_at_its_first_instant() {
+        let mut a = Audit::new(&["straight"]);
+        a.open(0, &[predicted(0.3, 1.0, 2.0)]);
+        let two = |d: f64| [Vector3::new(1.0, 1.0, 1.0), Vector3::new(1.0 + d, 1.0, 1.0)];
+        for (t, d) in [(0.0, 1.0), (1.0, 0.3), (1.5, 0.3), (2.0, 0.5), (2.5, 0.0)] {
+            a.observe(t, &two(d), None);
+        }
+        let s = &a.finish()[0];
+        assert_eq!(s.predictions, 1);
+        assert!(s.time_bias.unwrap().abs() < 1e-12, "{s:?}");
+        assert!(s.distance_bias.unwrap().abs() < 1e-12, "{s:?}");
+    }
 }

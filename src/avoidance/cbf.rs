@@ -472,8 +472,7 @@ mod tests {
     /// constraints, built so that the optimum has one, two or three active
     /// constraints (û far outside a cone of planes through points near the
     /// origin): the enumeration's answer is the projection to 1e-6 (Dykstra's
-    /// own convergence), and an infeasible QP returns the candidate with the
-    /// least worst violation.
+    /// own convergence).
     #[test]
     fn projection_matches_dykstra_with_several_active_constraints() {
         let mut rng = ChaCha8Rng::seed_from_u64(41);
@@ -495,10 +494,14 @@ mod tests {
             active[1] > 20 && active[2] > 20 && active[3] > 20,
             "active-set sizes seen: {active:?}"
         );
-        // Infeasible: a·u ≤ −1 and −a·u ≤ −1 cannot both hold. The
-        // candidates on either plane violate the other by 1 (signed
-        // distance), the one on the plane z = 10 by 5.5: the least worst
-        // violation, 1, is returned.
+    }
+
+    /// An infeasible QP returns the candidate with the least worst
+    /// violation: a·u ≤ −1 and −a·u ≤ −1 cannot both hold. The candidates
+    /// on either plane violate the other by 1 (signed distance), the one on
+    /// the plane z = 10 by 5.5: the least worst violation, 1, is returned.
+    #[test]
+    fn an_infeasible_projection_returns_the_least_violation() {
         let a = Vector3::new(0.0, 2.0, 0.0);
         let cons = [(a, -1.0), (-a, -1.0), (Vector3::z(), 10.0)];
         let (u, ok) = project(&Vector3::new(0.3, 5.0, -0.2), &cons);
@@ -538,6 +541,69 @@ mod tests {
             assert!((u - u_hat).norm() <= (reference - u_hat).norm() + 1e-9, "case {case}");
             assert!((u - reference).norm() < 1e-4, "case {case}: {u} vs Dykstra {reference}");
         }
+    }
+
+    /// The KKT certificate of a projection, independent of how it was
+    /// found: u is the Euclidean projection of û onto {aᵀu ≤ b} iff u is
+    /// feasible and û − u = Σ λ_k a_k with every λ_k ≥ 0 over the
+    /// constraints active at u. On 300 seeded QPs, half with at most
+    /// WORKING_SET constraints (enumeration) and half with more (cutting
+    /// planes), feasible by construction around a random point so that
+    /// many have some b < 0 (no pruning) and many all b ≥ 0 (pruned).
+    #[test]
+    fn projection_satisfies_the_kkt_conditions() {
+        let mut rng = ChaCha8Rng::seed_from_u64(17);
+        let (mut pruned, mut unpruned, mut cut) = (0, 0, 0);
+        for case in 0..300 {
+            let m = if case % 2 == 0 {
+                rng.random_range(1..=WORKING_SET)
+            } else {
+                rng.random_range(WORKING_SET + 1..40)
+            };
+            let p = Vector3::from_fn(|_, _| rng.random_range(-0.5..0.5));
+            let cons: Vec<(Vector3<f64>, f64)> = (0..m)
+                .map(|_| {
+                    let a = Vector3::from_fn(|_, _| rng.random_range(-1.0..1.0));
+                    (a, a.dot(&p) + rng.random_range(0.01..0.5))
+                })
+                .collect();
+            let u_hat = Vector3::from_fn(|_, _| rng.random_range(-4.0..4.0));
+            let (u, ok) = project(&u_hat, &cons);
+            assert!(ok, "case {case}");
+            let scale = 1.0 + u_hat.norm();
+            let mut active = Vec::new();
+            for (a, b) in &cons {
+                let s = (a.dot(&u) - b) / a.norm();
+                assert!(s <= 1e-8 * scale, "case {case}: violated by {s}");
+                if s > -1e-8 * scale {
+                    active.push(*a);
+                }
+            }
+            let r = u_hat - u;
+            if active.is_empty() {
+                assert!(r.norm() < 1e-12, "case {case}: moved with nothing active");
+                continue;
+            }
+            if cons.iter().all(|(_, b)| *b >= 0.0) {
+                pruned += 1;
+            } else {
+                unpruned += 1;
+            }
+            cut += usize::from(m > WORKING_SET);
+            let n = nalgebra::DMatrix::from_fn(3, active.len(), |i, k| active[k][i]);
+            let rv = nalgebra::DVector::from_column_slice(r.as_slice());
+            let lambda = n.clone().svd(true, true).solve(&rv, 1e-12).unwrap();
+            let resid = (&n * &lambda - &rv).norm();
+            assert!(
+                resid < 1e-7 * scale,
+                "case {case}: û − u off the active normals' span ({resid})"
+            );
+            assert!(
+                lambda.iter().all(|&l| l > -1e-7 * scale),
+                "case {case}: a negative multiplier {lambda}"
+            );
+        }
+        assert!(pruned > 20 && unpruned > 20 && cut > 50, "{pruned} {unpruned} {cut}");
     }
 
     /// Two robots 1 m apart closing head-on at 1 m/s each, with the default
@@ -792,5 +858,163 @@ mod tests {
         let s = filter(&params(), &robots, None, None, 0.1, 0.1, &mut cmds, &mut Vec::new());
         assert!(s.infeasible >= 1, "{s:?}");
         assert!(cmds.iter().all(|c| c.iter().all(|x| x.is_finite())));
+    }
+    /// Forward invariance against the target, for the model the
+    /// second-order filter is written for (v̇ = K_v (u − v), Euler at 1 ms):
+    /// a robot commanded straight through a target moving at v_N keeps
+    /// h = ‖q_iN‖² − (r + r_N + margin)² ≥ 0, whether the target is still
+    /// or moving (its constraint carries 2K_v q_iNᵀv_N, and the robot's
+    /// velocity enters relative to v_N); the unfiltered robot would hit it.
+    #[test]
+    fn the_second_order_filter_keeps_a_robot_off_a_moving_target() {
+        let p = params();
+        let (kv, dt, r, rn) = (4.0, 1e-3, 0.1, 0.05);
+        let d = r + rn + p.margin;
+        for vn in [Vector3::zeros(), Vector3::new(0.6, 0.2, 0.0)] {
+            let run = |filtered: bool| {
+                let mut q = Vector3::new(-1.5, 0.0, 0.0);
+                let mut qn = Vector3::zeros();
+                let mut v = vn;
+                let mut min_h = f64::INFINITY;
+                for _ in 0..4000 {
+                    let mut u = [vn + (qn - q).normalize()];
+                    if filtered {
+                        let s =
+                            filter_second_order(&p, kv, &[q], &[v], Some(qn), Some(vn), r, rn, &mut u, &mut Vec::new());
+                        assert_eq!(s.infeasible, 0);
+                    }
+                    v += kv * (u[0] - v) * dt;
+                    q += v * dt;
+                    qn += vn * dt;
+                    min_h = min_h.min((q - qn).norm_squared() - d * d);
+                }
+                min_h
+            };
+            let (safe, free) = (run(true), run(false));
+            assert!(safe >= -1e-6, "v_N {vn}: min h {safe}");
+            assert!(
+                free < -0.01,
+                "v_N {vn}: the unfiltered robot must reach the target ({free})"
+            );
+        }
+    }
+
+    /// First order against a moving target: the robot takes the whole
+    /// constraint on w = u − v_N, so a robot at rest relative to the target
+    /// (u = v_N) is left alone, and one closing on it is cut to
+    /// w_x = −γ h / 2 (q = (1, 0, 0)), its command to v_N + w.
+    #[test]
+    fn the_target_constraint_is_on_the_velocity_relative_to_the_target() {
+        let robots = [Vector3::new(1.0, 0.0, 0.0)];
+        let (target, vn) = (Some(Vector3::zeros()), Vector3::new(0.0, 0.8, -0.3));
+        let mut along = [vn];
+        let s = filter(
+            &params(),
+            &robots,
+            target,
+            Some(vn),
+            0.1,
+            0.2,
+            &mut along,
+            &mut Vec::new(),
+        );
+        assert_eq!((along[0], s.modified), (vn, 0));
+        let mut closing = [vn + Vector3::new(-5.0, 0.0, 0.0)];
+        let s = filter(
+            &params(),
+            &robots,
+            target,
+            Some(vn),
+            0.1,
+            0.2,
+            &mut closing,
+            &mut Vec::new(),
+        );
+        let h = 1.0 - (0.1f64 + 0.2 + 0.05).powi(2);
+        let expected = vn + Vector3::new(-params().gamma * h / 2.0, 0.0, 0.0);
+        assert!((closing[0] - expected).norm() < 1e-12, "{} vs {expected}", closing[0]);
+        assert_eq!(s.modified, 1);
+        // The target's velocity counts only with a target.
+        let mut free = [vn];
+        filter(&params(), &robots, None, Some(vn), 0.1, 0.2, &mut free, &mut Vec::new());
+        assert_eq!(free[0], vn);
+    }
+    /// The second-order barrier in closed form: with a_i = K_v (u_i − v_i)
+    /// and the target unaccelerated, ψ̇ + γψ = ḧ + 2γḣ + γ²h where
+    /// ḣ = 2 (Eq)ᵀv and ḧ = 2 vᵀEv + 2 (Eq)ᵀ(a_i − a_j) (q, v relative).
+    /// Commands that violate it are cut to exactly ψ̇ + γψ = 0: for a robot
+    /// pair with unequal velocities (each robot meets its half, so the
+    /// halves add up to the equality), in both metrics, and for one robot
+    /// closing on a moving target.
+    #[test]
+    fn the_second_order_filter_cuts_to_equality_in_the_barrier_condition() {
+        let (kv, g) = (4.0, params().gamma);
+        let psi = |metric: Vector3<f64>, c: f64, q: Vector3<f64>, v: Vector3<f64>, da: Vector3<f64>| {
+            let eq = metric.component_mul(&q);
+            let h = q.dot(&eq) - c;
+            let hd = 2.0 * eq.dot(&v);
+            let hdd = 2.0 * v.dot(&metric.component_mul(&v)) + 2.0 * eq.dot(&da);
+            hdd + 2.0 * g * hd + g * g * h
+        };
+        let robots = [Vector3::new(-0.3, 0.05, 0.0), Vector3::new(0.3, -0.05, 0.02)];
+        let v = [Vector3::new(0.6, 0.1, 0.0), Vector3::new(-0.2, 0.0, 0.1)];
+        let nominal = [Vector3::new(2.0, 0.3, 0.0), Vector3::new(-1.5, 0.0, -0.2)];
+        // The metrics by hand: spheres E = I, c = D² (D = 2r + margin); the
+        // tall ellipsoid E = diag(1/a², 1/a², 1/c²), c = 1, margin on a and c.
+        let m = params().margin;
+        let (a, c) = (0.125 + m, 0.375 + m);
+        for (ellipsoid, metric, c) in [
+            (None, Vector3::repeat(1.0), (0.2 + m).powi(2)),
+            (
+                Some((0.125, 0.375)),
+                Vector3::new(1.0 / (a * a), 1.0 / (a * a), 1.0 / (c * c)),
+                1.0,
+            ),
+        ] {
+            let p = CbfParams { ellipsoid, ..params() };
+            let condition = |u: &[Vector3<f64>; 2]| {
+                let da = kv * (u[0] - v[0]) - kv * (u[1] - v[1]);
+                psi(metric, c, robots[0] - robots[1], v[0] - v[1], da)
+            };
+            assert!(condition(&nominal) < -1.0, "{ellipsoid:?}: the nominal must violate");
+            let mut u = nominal;
+            let s = filter_second_order(&p, kv, &robots, &v, None, None, 0.1, 0.05, &mut u, &mut Vec::new());
+            assert_eq!((s.modified, s.infeasible), (2, 0));
+            assert!(condition(&u).abs() < 1e-9, "{ellipsoid:?}: ψ̇ + γψ = {}", condition(&u));
+            // First order, same metric: cut to ḣ + γh = 2 (Eq)ᵀ(u₀ − u₁) + γh = 0.
+            let q = robots[0] - robots[1];
+            let eq = metric.component_mul(&q);
+            let h = q.dot(&eq) - c;
+            let mut u = nominal;
+            filter(&p, &robots, None, None, 0.1, 0.05, &mut u, &mut Vec::new());
+            assert!(2.0 * eq.dot(&(nominal[0] - nominal[1])) + g * h < -1.0);
+            let first = 2.0 * eq.dot(&(u[0] - u[1])) + g * h;
+            assert!(first.abs() < 1e-9, "{ellipsoid:?}: ḣ + γh = {first}");
+        }
+        // One robot and a target moving at v_N: the robot takes it whole.
+        let (q, vi, qn, vn) = (
+            Vector3::new(0.8, 0.2, -0.1),
+            Vector3::new(-0.5, 0.3, 0.0),
+            Vector3::new(0.1, 0.0, 0.0),
+            Vector3::new(0.2, 0.4, -0.1),
+        );
+        let d = 0.1 + 0.05 + params().margin;
+        let condition = |u: Vector3<f64>| psi(Vector3::repeat(1.0), d * d, q - qn, vi - vn, kv * (u - vi));
+        let mut u = [Vector3::new(-3.0, 0.0, 0.0)];
+        assert!(condition(u[0]) < -1.0);
+        let s = filter_second_order(
+            &params(),
+            kv,
+            &[q],
+            &[vi],
+            Some(qn),
+            Some(vn),
+            0.1,
+            0.05,
+            &mut u,
+            &mut Vec::new(),
+        );
+        assert_eq!(s.modified, 1);
+        assert!(condition(u[0]).abs() < 1e-9, "ψ̇ + γψ = {}", condition(u[0]));
     }
 }
