@@ -2,7 +2,7 @@
 //! swarms, and the whole octahedron world. Inputs are seeded.
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
-use dronesim::control::enclosing::{Controller, ControllerParams, Frames, Law, Measurement};
+use dronesim::control::enclosing::{Controller, ControllerParams, Law, Measurement};
 use dronesim::scenario::Scenario;
 use dronesim::simulate;
 use nalgebra::Vector3;
@@ -27,15 +27,7 @@ fn controller_update(c: &mut Criterion) {
     let mut group = c.benchmark_group("controller_update");
     for n in [6usize, 64, 512, 4096] {
         let (offsets, robots) = swarm(n, n as u64);
-        let params = ControllerParams {
-            gain: 1.0,
-            cyclic_pursuit: 0.0,
-            pursuit_order: Vec::new(),
-            pursuit_tangent: false,
-            target_feedforward: false,
-            max_speed: None,
-            frames: Frames::Global,
-        };
+        let params = ControllerParams::law_only(1.0);
         let mut ctl = Controller::new(params, Law::Enclosing, offsets);
         let gains = ctl.nominal_gains();
         let mut out = vec![Vector3::zeros(); n];

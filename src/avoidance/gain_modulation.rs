@@ -257,17 +257,9 @@ mod tests {
     /// collision line, the way it already passes (away from the origin).
     #[test]
     fn the_controller_turns_a_sidestepping_robot_off_the_line() {
-        use crate::control::enclosing::{Controller, ControllerParams, Frames, Law, Measurement};
+        use crate::control::enclosing::{Controller, ControllerParams, Law, Measurement};
         let offsets = crate::formation::Shape::Octahedron { radius: 1.0 }.offsets();
-        let params = ControllerParams {
-            gain: 1.0,
-            cyclic_pursuit: 0.0,
-            pursuit_order: Vec::new(),
-            pursuit_tangent: false,
-            target_feedforward: false,
-            max_speed: None,
-            frames: Frames::Global,
-        };
+        let params = ControllerParams::law_only(1.0);
         let mut ctl = Controller::new(params, Law::Enclosing, offsets.clone());
         // Robots 0 and 1 (offsets ±x) start swapped, slightly off the x axis.
         let mut robots = offsets.clone();

@@ -327,21 +327,13 @@ impl Avoidance {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::control::enclosing::{ControllerParams, Frames};
+    use crate::control::enclosing::ControllerParams;
     use nalgebra::Matrix3;
 
     const R: f64 = 0.1;
 
     fn controller(law: Law) -> Controller {
-        let params = ControllerParams {
-            gain: 1.0,
-            cyclic_pursuit: 0.0,
-            pursuit_order: Vec::new(),
-            pursuit_tangent: false,
-            target_feedforward: false,
-            max_speed: None,
-            frames: Frames::Global,
-        };
+        let params = ControllerParams::law_only(1.0);
         Controller::new(params, law, vec![Vector3::x(), -Vector3::x()])
     }
 

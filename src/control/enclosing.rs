@@ -57,6 +57,22 @@ pub struct ControllerParams {
     pub frames: Frames,
 }
 
+impl ControllerParams {
+    /// The paper's law alone at gain `gain` (1/s): no pursuit, no target
+    /// feed-forward, no speed limit, one global frame.
+    pub fn law_only(gain: f64) -> Self {
+        Self {
+            gain,
+            cyclic_pursuit: 0.0,
+            pursuit_order: Vec::new(),
+            pursuit_tangent: false,
+            target_feedforward: false,
+            max_speed: None,
+            frames: Frames::Global,
+        }
+    }
+}
+
 /// What the robots measure at one control update. Positions may be in any
 /// common frame: only differences are used.
 #[derive(Debug, Clone, Copy)]
@@ -393,13 +409,8 @@ mod tests {
 
     fn params(frames: Frames) -> ControllerParams {
         ControllerParams {
-            gain: 1.5,
-            cyclic_pursuit: 0.0,
-            pursuit_order: Vec::new(),
-            pursuit_tangent: false,
-            target_feedforward: false,
-            max_speed: None,
             frames,
+            ..ControllerParams::law_only(1.5)
         }
     }
 
