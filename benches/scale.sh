@@ -18,7 +18,7 @@ work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 for n in $sizes; do
   python3 - "$n" "$duration" "$PWD" > "$work/scale$n.ron" <<'PY'
-import sys
+import math, sys
 n, duration, root = int(sys.argv[1]), sys.argv[2], sys.argv[3]
 if n == 6:
     formation = "Octahedron(radius: 1.0)"
@@ -31,7 +31,7 @@ else:
     pts = [f"({i - (a - 1) / 2}, {j - (b - 1) / 2}, {k - (c - 1) / 2})"
            for i in range(a) for j in range(b) for k in range(c)]
     formation = "Offsets([" + ", ".join(pts) + "])"
-half = n ** (1 / 3) * 1.5
+half = math.cbrt(n) * 1.5  # libm's cbrt, as the Rust bench: the same box to the bit
 print(f'(name: "scale{n}", duration: {duration}, dt: 0.001, '
       f'dynamics: Rigid(vehicle: "{root}/vehicles/crazyflie.ron"), '
       f'formation: {formation}, target: Static((0.0, 0.0, 0.0)), '

@@ -95,16 +95,27 @@ mod tests {
 /// ([`crate::physics::queries::distance_to_hull`]), so it is affordable at
 /// every recorded row of a 4096-drone run; the facet enumeration it
 /// replaced was O(n⁴) (kept as the reference in the tests).
+///
+/// `tol` is a Euclidean distance to the hull (the facet enumeration took it
+/// past each face plane; every caller passes 0). GJK stops at a precision
+/// relative to the hull's extent (≈ 1e-9 of it), so a point closer than
+/// that outside a large hull may count as inside. A non-finite point or
+/// robot gives `false`.
 pub fn inside_convex_hull(points: &[Vector3<f64>], p: &Vector3<f64>, tol: f64) -> bool {
-    spans_3d(points) && crate::physics::queries::distance_to_hull(points, p) <= tol + PLANE_TOL
+    let finite = |q: &Vector3<f64>| q.iter().all(|x| x.is_finite());
+    finite(p)
+        && points.iter().all(finite)
+        && spans_3d(points)
+        && crate::physics::queries::distance_to_hull(points, p) <= tol + PLANE_TOL
 }
 
 /// Points this close (m) to a plane count as on it.
 const PLANE_TOL: f64 = 1e-9;
 
-/// Whether `points` are not all within 1e-9 m of one plane: the farthest
-/// point from the first, the farthest from that line, the farthest from
-/// that plane (three O(n) passes).
+/// Whether `points` are not all within 1e-9 m of one plane, judged
+/// greedily (not a minimum-width test): the farthest point from the first,
+/// the farthest from that line, the farthest from that plane (three O(n)
+/// passes).
 fn spans_3d(points: &[Vector3<f64>]) -> bool {
     let Some(&a) = points.first() else { return false };
     let farthest = |f: &dyn Fn(&Vector3<f64>) -> f64| points.iter().map(f).fold(0.0, f64::max);
@@ -238,5 +249,10 @@ mod hull_tests {
         assert!(!inside_convex_hull(&cube, &beyond, 0.0));
         assert!(inside_convex_hull(&cube, &beyond, 2e-6));
         assert!(!inside_convex_hull(&[], &Vector3::zeros(), 1.0));
+        // Non-finite input is never inside.
+        assert!(!inside_convex_hull(&cube, &Vector3::new(f64::NAN, 0.0, 0.0), 1.0));
+        let mut broken = cube.clone();
+        broken[3].y = f64::NAN;
+        assert!(!inside_convex_hull(&broken, &Vector3::zeros(), 1.0));
     }
 }

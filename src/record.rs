@@ -206,7 +206,9 @@ pub const MAX_FIGURE_ROWS: usize = 2000;
 /// Robot-rows (one robot's position and view in one row, ≈ 136 bytes with
 /// attitude) the figures' rows hold at most: 2^19 ≈ 71 MB. A swarm keeps
 /// fewer rows (1,024 at 512 robots, 128 at 4,096), so the memory a run
-/// keeps for its figures stops growing with N once N × rows reaches it.
+/// keeps for its figures stops growing with N once N × rows reaches it, up
+/// to 8,192 robots; beyond, the 64-row floor holds (2^20 robot-rows, about
+/// 143 MB, at 16,384).
 pub const MAX_FIGURE_ROBOT_ROWS: usize = 1 << 19;
 
 /// Rows the figures of an `n`-robot run draw at most: [`MAX_FIGURE_ROWS`],

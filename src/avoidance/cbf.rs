@@ -35,7 +35,10 @@
 //! products — about 10⁴ for a 12-robot formation, microseconds. When all
 //! h ≥ 0, w = 0 is feasible, so a solution exists; robots already
 //! overlapping may make it infeasible, and then we return the candidate
-//! with the smallest worst violation, counted as `infeasible` in the stats.
+//! with the smallest worst violation, counted as `infeasible` in the stats
+//! (above 24 constraints after pruning — swarms — the smallest worst
+//! violation over the cutting planes' working set, which may violate a
+//! constraint outside it more; see [`project`]).
 
 use nalgebra::{Matrix2, Matrix3, Vector2, Vector3};
 
@@ -280,8 +283,10 @@ pub fn project(u_hat: &Vector3<f64>, all: &[(Vector3<f64>, f64)]) -> (Vector3<f6
         // working set makes the whole set infeasible: return its
         // least-violating candidate. Otherwise add the few constraints the
         // working set's optimum violates most; each round adds at least one
-        // new constraint, and the optimum has at most three active, so this
-        // ends, with the exact projection.
+        // new constraint, so this ends, with the exact projection. There is
+        // no cap: in the worst case the set grows to all m (O(m⁵) in all);
+        // the 512- and 4096-drone CBF runs of README finish (rounds were
+        // not counted).
         if !ok {
             return (u, false);
         }

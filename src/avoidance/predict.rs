@@ -242,6 +242,9 @@ fn sweep_pairs(
 /// different times are not paired.
 fn candidate_pairs_in_time(paths: &[Vec<Vector3<f64>>], contact: f64) -> Vec<(usize, usize)> {
     let reach = contact * (1.0 + 1e-9) + 1e-12;
+    // One time grid: every path has the same samples (the propagator's).
+    debug_assert!(paths.windows(2).all(|w| w[0].len() == w[1].len()));
+    debug_assert!(paths.iter().all(|p| p.len() >= 2));
     let segments = paths.iter().map(|p| p.len().saturating_sub(1)).min().unwrap_or(0);
     let mut boxes = vec![(Vector3::zeros(), Vector3::zeros()); paths.len()];
     let mut order: Vec<usize> = (0..paths.len()).collect();
