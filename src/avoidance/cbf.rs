@@ -912,29 +912,13 @@ mod tests {
     fn the_target_constraint_is_on_the_velocity_relative_to_the_target() {
         let robots = [Vector3::new(1.0, 0.0, 0.0)];
         let (target, vn) = (Some(Vector3::zeros()), Vector3::new(0.0, 0.8, -0.3));
+        let run =
+            |cmd: &mut [Vector3<f64>; 1]| filter(&params(), &robots, target, Some(vn), 0.1, 0.2, cmd, &mut Vec::new());
         let mut along = [vn];
-        let s = filter(
-            &params(),
-            &robots,
-            target,
-            Some(vn),
-            0.1,
-            0.2,
-            &mut along,
-            &mut Vec::new(),
-        );
+        let s = run(&mut along);
         assert_eq!((along[0], s.modified), (vn, 0));
         let mut closing = [vn + Vector3::new(-5.0, 0.0, 0.0)];
-        let s = filter(
-            &params(),
-            &robots,
-            target,
-            Some(vn),
-            0.1,
-            0.2,
-            &mut closing,
-            &mut Vec::new(),
-        );
+        let s = run(&mut closing);
         let h = 1.0 - (0.1f64 + 0.2 + 0.05).powi(2);
         let expected = vn + Vector3::new(-params().gamma * h / 2.0, 0.0, 0.0);
         assert!((closing[0] - expected).norm() < 1e-12, "{} vs {expected}", closing[0]);
