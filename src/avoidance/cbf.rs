@@ -704,19 +704,11 @@ mod tests {
         let robots = [Vector3::new(0.0, 0.0, 0.4), Vector3::zeros()];
         let closing = [Vector3::new(0.0, 0.0, -0.5), Vector3::new(0.0, 0.0, 0.5)];
         let still = [Vector3::zeros(); 2];
+        let run = |p: &CbfParams, cmds: &mut [Vector3<f64>; 2]| {
+            filter_second_order(p, 4.0, &robots, &still, None, None, 0.1, 0.05, cmds, &mut Vec::new())
+        };
         let mut sphere = closing;
-        filter_second_order(
-            &params(),
-            4.0,
-            &robots,
-            &still,
-            None,
-            None,
-            0.1,
-            0.05,
-            &mut sphere,
-            &mut Vec::new(),
-        );
+        run(&params(), &mut sphere);
         assert!(
             sphere[0].z < 0.0 && sphere[0].z > closing[0].z,
             "slowed, still closing: {sphere:?}"
@@ -726,18 +718,7 @@ mod tests {
             ..params()
         };
         let mut cut = closing;
-        let s = filter_second_order(
-            &ellipsoid,
-            4.0,
-            &robots,
-            &still,
-            None,
-            None,
-            0.1,
-            0.05,
-            &mut cut,
-            &mut Vec::new(),
-        );
+        let s = run(&ellipsoid, &mut cut);
         assert_eq!(s.modified, 2);
         assert!(cut[0].z > 0.0 && cut[1].z < 0.0, "pushed apart: {cut:?}");
     }

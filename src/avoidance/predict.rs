@@ -538,20 +538,31 @@ mod tests {
     fn two_robots(gains: &[f64; 2], model: PathModel) -> Vec<Prediction> {
         let robots = [Vector3::new(-1.0, 0.0, 0.0), Vector3::new(1.0, 0.0, 0.0)];
         let offsets = [Vector3::new(1.0, 0.0, 0.0), Vector3::new(-1.0, 0.0, 0.0)];
+        robot_pair(&robots, &offsets, gains, 0.0, model)
+    }
+
+    /// Predictions for two robots (radius 0.1 m) at rest, no target, R = I.
+    fn robot_pair(
+        robots: &[Vector3<f64>; 2],
+        offsets: &[Vector3<f64>; 2],
+        gains: &[f64; 2],
+        margin: f64,
+        model: PathModel,
+    ) -> Vec<Prediction> {
         let zeros = [Vector3::zeros(); 2];
         let mut out = Vec::new();
         predict_all(
             &PredictInput {
                 t0: 0.0,
-                robots: &robots,
+                robots,
                 target: None,
                 rotation: &Matrix3::identity(),
-                offsets: &offsets,
+                offsets,
                 gains,
                 rate_factor: 1.0,
                 robot_radius: 0.1,
                 target_radius: 0.05,
-                margin: 0.0,
+                margin,
                 model,
                 velocities: &zeros,
                 accelerations: &zeros,
@@ -1040,26 +1051,7 @@ mod tests {
     fn culling_keeps_parallel_tracks_closer_than_contact() {
         let robots = [Vector3::new(0.0, -1.0, 0.0), Vector3::new(0.15, 1.0, 0.0)];
         let offsets = [Vector3::new(0.0, 1.0, 0.0), Vector3::new(0.15, -1.0, 0.0)];
-        let mut out = Vec::new();
-        predict_all(
-            &PredictInput {
-                t0: 0.0,
-                robots: &robots,
-                target: None,
-                rotation: &Matrix3::identity(),
-                offsets: &offsets,
-                gains: &[1.0, 1.0],
-                rate_factor: 1.0,
-                robot_radius: 0.1,
-                target_radius: 0.05,
-                margin: 0.05,
-                model: PathModel::Straight,
-                velocities: &[],
-                accelerations: &[],
-                target_velocity: None,
-            },
-            &mut out,
-        );
+        let out = robot_pair(&robots, &offsets, &[1.0, 1.0], 0.05, PathModel::Straight);
         assert_eq!(out.len(), 1);
         assert!(out[0].collision());
         assert_relative_eq!(out[0].path.min_distance, 0.15, epsilon = 1e-12);

@@ -637,17 +637,22 @@ mod tests {
         }
     }
 
+    /// Three robots off any symmetry of the offsets used with them.
+    fn three_robots() -> [Vector3<f64>; 3] {
+        [
+            Vector3::new(0.3, 2.0, -1.0),
+            Vector3::new(-1.5, 0.5, 0.7),
+            Vector3::new(1.0, -1.0, 0.2),
+        ]
+    }
+
     /// A pursuit order is a cycle over the robots: with order (0, 2, 1)
     /// robot 0 pursues 2, 2 pursues 1 and 1 pursues 0 (the last the first);
     /// the index order of three robots is 0 → 1 → 2 → 0.
     #[test]
     fn pursuit_order_is_a_cycle() {
         let offsets = vec![Vector3::x(), Vector3::y(), -Vector3::x()];
-        let robots = [
-            Vector3::new(0.3, 2.0, -1.0),
-            Vector3::new(-1.5, 0.5, 0.7),
-            Vector3::new(1.0, -1.0, 0.2),
-        ];
+        let robots = three_robots();
         let m = Measurement {
             robots: &robots,
             target: Some(Vector3::zeros()),
@@ -680,11 +685,7 @@ mod tests {
             Vector3::new(-1.0, 0.2, 0.3),
             Vector3::zeros(),
         ];
-        let robots = [
-            Vector3::new(0.3, 2.0, -1.0),
-            Vector3::new(-1.5, 0.5, 0.7),
-            Vector3::new(1.0, -1.0, 0.2),
-        ];
+        let robots = three_robots();
         let m = Measurement {
             robots: &robots,
             target: Some(Vector3::new(0.1, 0.1, 0.1)),
