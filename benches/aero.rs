@@ -18,7 +18,7 @@
 
 use dronesim::aero::field::{AeroField, Source};
 use dronesim::control::enclosing::{Controller, Measurement};
-use dronesim::physics::rigid_world::{RigidConfig, RigidWorld};
+use dronesim::physics::rigid_world::RigidWorld;
 use dronesim::scenario::{DynamicsModel, Scenario};
 use nalgebra::Vector3;
 use std::hint::black_box;
@@ -60,12 +60,7 @@ fn time_steps(s: &Scenario) -> f64 {
     let DynamicsModel::Rigid { vehicle, .. } = &s.dynamics else {
         unreachable!()
     };
-    let cfg = RigidConfig {
-        dt: s.dt,
-        target_radius: s.target_radius,
-        prediction_distance: None,
-        aero: s.aero,
-    };
+    let cfg = dronesim::sim::models::rigid_config(s);
     let mut cmds = vec![Vector3::zeros(); N];
     let mut ctl = Controller::new(s.controller.clone(), s.law, s.offsets.clone());
     let gains = ctl.nominal_gains();

@@ -22,7 +22,7 @@
 //! acts on a neighbour every step, the pair search's busy case).
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
-use dronesim::physics::rigid_world::{RigidConfig, RigidWorld};
+use dronesim::physics::rigid_world::RigidWorld;
 use dronesim::scenario::{DynamicsModel, Scenario};
 use dronesim::simulate;
 use nalgebra::Vector3;
@@ -126,12 +126,7 @@ fn rigid(c: &mut Criterion) {
         let DynamicsModel::Rigid { vehicle, .. } = &s.dynamics else {
             unreachable!()
         };
-        let cfg = RigidConfig {
-            dt: s.dt,
-            target_radius: s.target_radius,
-            prediction_distance: None,
-            aero: None,
-        };
+        let cfg = dronesim::sim::models::rigid_config(&s);
         // The bare bodies fly at the controlled drones' velocities in the
         // middle of the window (they start at rest and speed up), so the
         // engine sees the same moving swarm — broad phase, BVH refits and

@@ -15,14 +15,24 @@ pub fn build(scenario: &Scenario) -> Box<dyn Dynamics> {
             scenario.target.position(0.0),
         )),
         DynamicsModel::Rigid { vehicle, .. } => {
-            let cfg = RigidConfig {
-                dt: scenario.dt,
-                target_radius: scenario.target_radius,
-                prediction_distance: None,
-                aero: scenario.aero,
-            };
             let target = scenario.target.position(0.0);
-            Box::new(RigidWorld::new(vehicle, &scenario.robots, target, &cfg))
+            Box::new(RigidWorld::new(
+                vehicle,
+                &scenario.robots,
+                target,
+                &rigid_config(scenario),
+            ))
         }
+    }
+}
+
+/// The rapier world's fixed numbers for this scenario (rapier's default
+/// prediction distance).
+pub fn rigid_config(scenario: &Scenario) -> RigidConfig {
+    RigidConfig {
+        dt: scenario.dt,
+        target_radius: scenario.target_radius,
+        prediction_distance: None,
+        aero: scenario.aero,
     }
 }
