@@ -217,6 +217,13 @@ pub fn figure_rows(n: usize) -> usize {
     (MAX_FIGURE_ROBOT_ROWS / n.max(1)).clamp(64, MAX_FIGURE_ROWS)
 }
 
+/// The figures keep every `figure_stride`-th of `rows` rows of `robots`
+/// robots (plus the last): the one thinning rule of the streamed and the
+/// in-memory paths.
+pub fn figure_stride(rows: usize, robots: usize) -> usize {
+    rows.div_ceil(figure_rows(robots)).max(1)
+}
+
 /// Where the rows of a run go. `All` keeps every row in memory (the
 /// library default: tests, goldens, the bench). `Streaming` writes each row
 /// to `trajectory.csv` as the run goes (buffered) and keeps only the rows
@@ -278,7 +285,7 @@ impl Recorder {
             csv: std::io::BufWriter::with_capacity(1 << 16, csv),
             line: String::new(),
             error: None,
-            stride: expected.div_ceil(figure_rows(robots)).max(1),
+            stride: figure_stride(expected, robots),
             index: 0,
             kept: Vec::new(),
             last: None,

@@ -27,10 +27,7 @@ pub fn render(name: &str, full: &Trajectory, scene: &Scene) -> Result<Vec<(&'sta
     }
     // At most `figure_rows(n)` rows (evenly thinned, last row kept), so a
     // long run or a swarm still gives small files.
-    let stride = full
-        .rows
-        .len()
-        .div_ceil(crate::record::figure_rows(full.rows[0].robots.len()));
+    let stride = crate::record::figure_stride(full.rows.len(), full.rows[0].robots.len());
     let last = full.rows.len() - 1;
     let rows = full
         .rows
