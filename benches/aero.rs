@@ -17,6 +17,7 @@
 //! `cargo bench --bench aero` (ROUNDS=n to change the 15 rounds).
 
 use dronesim::aero::field::{AeroField, Source};
+use dronesim::bench::report::median;
 use dronesim::control::enclosing::{Controller, Measurement};
 use dronesim::physics::rigid_world::RigidWorld;
 use dronesim::scenario::{DynamicsModel, Scenario};
@@ -118,16 +119,6 @@ fn time_pipeline(s: &Scenario) -> f64 {
     let t0 = Instant::now();
     black_box(dronesim::simulate(s));
     t0.elapsed().as_secs_f64()
-}
-
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        0.5 * (v[n / 2 - 1] + v[n / 2])
-    }
 }
 
 fn main() {

@@ -7,6 +7,7 @@
 //!
 //! `cargo run --release --example aero_avoidance`
 
+use dronesim::bench::report::median;
 use dronesim::bench::suite::Suite;
 use dronesim::bench::trial;
 use rayon::prelude::*;
@@ -15,16 +16,6 @@ use std::path::Path;
 
 /// (downwash impulse, peak force, fraction of steps in a wake) of one trial.
 type Exposure = (f64, f64, f64);
-
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        0.5 * (v[n / 2 - 1] + v[n / 2])
-    }
-}
 
 fn main() {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("benches/suites/downwash.ron");

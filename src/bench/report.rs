@@ -143,6 +143,19 @@ pub fn wilson(k: usize, n: usize) -> [f64; 2] {
     [(centre - half).max(0.0), (centre + half).min(1.0)]
 }
 
+/// Sample median: the middle value, or the mean of the two middle ones
+/// (NaN if empty). Not the nearest-rank `percentile(_, 0.5)` the bench
+/// report uses, which never averages; the aero bench and example print this one.
+pub fn median(mut values: Vec<f64>) -> f64 {
+    values.sort_by(f64::total_cmp);
+    let n = values.len();
+    match n {
+        0 => f64::NAN,
+        _ if n % 2 == 1 => values[n / 2],
+        _ => 0.5 * (values[n / 2 - 1] + values[n / 2]),
+    }
+}
+
 /// Nearest-rank percentile (p in (0, 1]) of sorted values; `None` if it is
 /// not finite.
 fn percentile(sorted: &[f64], p: f64) -> Option<f64> {
@@ -452,6 +465,15 @@ mod tests {
         assert!(lo == 0.0 && (hi - 0.2775).abs() < 1e-4, "{hi}");
         let [lo, hi] = wilson(5, 10);
         assert!((lo - 0.2366).abs() < 1e-4 && (hi - 0.7634).abs() < 1e-4);
+    }
+
+    #[test]
+    fn the_median_averages_the_two_middle_values() {
+        // Unsorted input; an even count averages, where nearest rank would not.
+        assert_eq!(median(vec![3.0, 1.0, 2.0]), 2.0);
+        assert_eq!(median(vec![4.0, 1.0, 3.0, 2.0]), 2.5);
+        assert_eq!(percentile(&[1.0, 2.0, 3.0, 4.0], 0.5), Some(2.0));
+        assert!(median(Vec::new()).is_nan());
     }
 
     #[test]
