@@ -16,10 +16,10 @@
 # measured: a lower bound, and minutes per file instead of hours. The
 # README numbers were measured in place (`--in-place`) in a scratch git
 # worktree with a warm target directory; never run in place in a tree you
-# are editing. Three randomised cbf tests and one predict test take
-# 10-30 s per mutant in a debug build: the README says how they were
-# staged (a first pass without them, then `--iterate` over the survivors
-# with every test).
+# are editing. The `mutants` profile (Cargo.toml: opt-level 1, no debug
+# info) runs the randomised cbf and predict tests in under a second per
+# mutant, where a debug build took 10-30 s; an incremental rebuild of one
+# mutated file takes about 2 s on a 2-core machine.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 if [ $# -gt 0 ]; then
@@ -27,12 +27,12 @@ if [ $# -gt 0 ]; then
   for f in "$@"; do args+=(-f "$f"); done
   # Unit tests (`--lib`) exercise these modules directly and keep each
   # mutant to seconds; drop `-- --lib` to let the integration tests judge too.
-  cargo mutants "${args[@]}" --timeout 300 -- --lib ${FILTER:-}
+  cargo mutants "${args[@]}" --profile mutants --timeout 120 -- --lib ${FILTER:-}
   exit
 fi
 while read -r file filter; do
   name=$(basename "$file" .rs)
-  cargo mutants -f "$file" --timeout 300 -o "out/mutants/$name" -- --lib "$filter"
+  cargo mutants -f "$file" --profile mutants --timeout 120 -o "out/mutants/$name" -- --lib "$filter"
 done <<'EOF'
 src/contacts.rs contacts::
 src/metrics/convergence.rs metrics::

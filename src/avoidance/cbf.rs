@@ -218,38 +218,40 @@ fn apply(cmd: &mut Vector3<f64>, vn: Vector3<f64>, constraints: &[(Vector3<f64>,
 /// Tolerance on constraint satisfaction, relative to the constraint's scale.
 const FEAS_TOL: f64 = 1e-9;
 
+/// Signed distance of `u` from the plane aᵀu = b, positive on the violated
+/// side (a zero normal gives ±∞ or NaN, never a finite lie).
+fn signed_distance((a, b): &(Vector3<f64>, f64), u: &Vector3<f64>) -> f64 {
+    (a.dot(u) - b) / a.norm().max(1e-300)
+}
+
+/// Largest signed distance of `u` over the constraints (−∞ for none).
+fn worst_violation(cons: &[(Vector3<f64>, f64)], u: &Vector3<f64>) -> f64 {
+    cons.iter()
+        .map(|c| signed_distance(c, u))
+        .fold(f64::NEG_INFINITY, f64::max)
+}
+
+/// How far a candidate `u` of the projection of `u_hat` may sit on a
+/// violated side and still count as feasible: FEAS_TOL relative to the
+/// velocities' scale, so that rounding never makes a QP infeasible.
+fn tolerance(u: &Vector3<f64>, u_hat: &Vector3<f64>) -> f64 {
+    FEAS_TOL * (1.0 + u.norm() + u_hat.norm())
+}
+
 /// Euclidean projection of `u_hat` onto {u : aᵀu ≤ b for all (a, b)}.
 /// Returns the point and whether it is feasible (see the module docs).
 ///
 /// The active-set enumeration is O(m³) candidates, so constraints that
-/// cannot be active are dropped first: when every b ≥ 0 the origin is
-/// feasible, so the projection lies within ρ = ‖û‖ of û, and a constraint
-/// whose plane is farther than ρ from û (on its feasible side) holds
-/// strictly in that whole ball. This keeps large swarms, where most
-/// neighbours are far away, cheap without changing the result.
+/// cannot be active are dropped first (`possibly_active`), and more than
+/// WORKING_SET constraints are solved by cutting planes. Neither changes
+/// the result: they keep large swarms, where most neighbours are far away,
+/// cheap.
 pub fn project(u_hat: &Vector3<f64>, all: &[(Vector3<f64>, f64)]) -> (Vector3<f64>, bool) {
-    let signed_distance = |(a, b): &(Vector3<f64>, f64), u: &Vector3<f64>| (a.dot(u) - b) / a.norm().max(1e-300);
-    let tol = |u: &Vector3<f64>| FEAS_TOL * (1.0 + u.norm() + u_hat.norm());
-    let violation_in = |cons: &[(Vector3<f64>, f64)], u: &Vector3<f64>| {
-        cons.iter()
-            .map(|c| signed_distance(c, u))
-            .fold(f64::NEG_INFINITY, f64::max)
-    };
-    if all.is_empty() || violation_in(all, u_hat) <= tol(u_hat) {
+    if all.is_empty() || worst_violation(all, u_hat) <= tolerance(u_hat, u_hat) {
         return (*u_hat, true);
     }
-    let pruned: Vec<(Vector3<f64>, f64)>;
-    let cons = if all.iter().all(|(_, b)| *b >= 0.0) {
-        let rho = u_hat.norm() * (1.0 + 1e-9) + tol(u_hat);
-        pruned = all
-            .iter()
-            .copied()
-            .filter(|c| signed_distance(c, u_hat) >= -rho)
-            .collect();
-        &pruned[..]
-    } else {
-        all
-    };
+    let pruned = possibly_active(u_hat, all);
+    let cons = pruned.as_deref().unwrap_or(all);
     if cons.len() <= WORKING_SET {
         return enumerate(u_hat, cons);
     }
@@ -257,16 +259,18 @@ pub fn project(u_hat: &Vector3<f64>, all: &[(Vector3<f64>, f64)]) -> (Vector3<f6
     // result violates, repeat. The subset's region contains the full one,
     // so a subset optimum that satisfies every constraint is the projection.
     // The WORKING_SET most violated (ties to the lower index): a selection
-    // on precomputed distances, O(m), the same set a full sort would take.
+    // on precomputed distances, O(m), the same set a full sort would take
+    // (the comparison is a total order, so the partition's first
+    // WORKING_SET are exactly the WORKING_SET smallest).
     let mut by_violation: Vec<(f64, usize)> = cons.iter().map(|c| signed_distance(c, u_hat)).zip(0..).collect();
-    by_violation.select_nth_unstable_by(WORKING_SET - 1, |x, y| y.0.total_cmp(&x.0).then(x.1.cmp(&y.1)));
+    by_violation.select_nth_unstable_by(WORKING_SET, |x, y| y.0.total_cmp(&x.0).then(x.1.cmp(&y.1)));
     let mut chosen: Vec<usize> = by_violation[..WORKING_SET].iter().map(|&(_, k)| k).collect();
     loop {
         chosen.sort_unstable();
         let subset: Vec<_> = chosen.iter().map(|&k| cons[k]).collect();
         let (u, ok) = enumerate(u_hat, &subset);
         let violated: Vec<usize> = (0..cons.len())
-            .filter(|&k| signed_distance(&cons[k], &u) > tol(&u))
+            .filter(|&k| signed_distance(&cons[k], &u) > tolerance(&u, u_hat))
             .collect();
         if ok && violated.is_empty() {
             return (u, true);
@@ -296,6 +300,27 @@ pub fn project(u_hat: &Vector3<f64>, all: &[(Vector3<f64>, f64)]) -> (Vector3<f6
     }
 }
 
+/// The constraints that can be active at the projection of `u_hat`, or
+/// `None` when no bound is known. When every b ≥ 0 the origin is
+/// feasible, so the projection lies within ρ = ‖û‖ of û, and a constraint
+/// whose plane is farther than ρ from û (on its feasible side) holds
+/// strictly in that whole ball: it is dropped. ρ carries a relative 1e-9
+/// and the feasibility tolerance as margins for rounding. With some b < 0
+/// nothing is dropped (and nothing could be: then every signed distance
+/// at û exceeds −ρ).
+fn possibly_active(u_hat: &Vector3<f64>, all: &[(Vector3<f64>, f64)]) -> Option<Vec<(Vector3<f64>, f64)>> {
+    if !all.iter().all(|(_, b)| *b >= 0.0) {
+        return None;
+    }
+    let rho = u_hat.norm() * (1.0 + 1e-9) + tolerance(u_hat, u_hat);
+    Some(
+        all.iter()
+            .copied()
+            .filter(|c| signed_distance(c, u_hat) >= -rho)
+            .collect(),
+    )
+}
+
 /// Constraints the exact enumeration still takes when the cutting planes
 /// give up (O(m⁴): ≈ 5·10⁴ candidate checks at 24).
 const EXACT_FALLBACK: usize = 3 * WORKING_SET;
@@ -306,20 +331,18 @@ const GROWTH: usize = 3;
 /// Constraints the cutting-plane loop starts from.
 const WORKING_SET: usize = 8;
 
-/// Exact projection by enumerating every active set of ≤ 3 constraints.
+/// Exact projection by enumerating every active set of ≤ 3 constraints:
+/// the nearest feasible candidate, or when none is feasible the one with
+/// the least worst violation (ties: the first considered — constraint i's
+/// plane, then i with each later j, then each triple i < j < k).
 fn enumerate(u_hat: &Vector3<f64>, cons: &[(Vector3<f64>, f64)]) -> (Vector3<f64>, bool) {
-    let signed_distance = |(a, b): &(Vector3<f64>, f64), u: &Vector3<f64>| (a.dot(u) - b) / a.norm().max(1e-300);
-    let tol = |u: &Vector3<f64>| FEAS_TOL * (1.0 + u.norm() + u_hat.norm());
-    let violation = |u: &Vector3<f64>| {
-        cons.iter()
-            .map(|c| signed_distance(c, u))
-            .fold(f64::NEG_INFINITY, f64::max)
-    };
+    #[cfg(test)]
+    tests::ENUMERATED.with(|sizes| sizes.borrow_mut().push(cons.len()));
     let mut best: Option<(f64, Vector3<f64>)> = None;
     let mut least_bad: Option<(f64, Vector3<f64>)> = None;
     let mut consider = |u: Vector3<f64>| {
-        let v = violation(&u);
-        if v <= tol(&u) {
+        let v = worst_violation(cons, &u);
+        if v <= tolerance(&u, u_hat) {
             let d = (u - u_hat).norm_squared();
             if best.is_none_or(|(bd, _)| d < bd) {
                 best = Some((d, u));
@@ -370,6 +393,115 @@ mod tests {
     use super::*;
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
+    use std::cell::RefCell;
+
+    thread_local! {
+        /// The size of every `enumerate` call on this thread, in order: how
+        /// the tests see which path `project` took.
+        pub(super) static ENUMERATED: RefCell<Vec<usize>> = const { RefCell::new(Vec::new()) };
+    }
+
+    /// `project` and the sizes of the enumerations it ran.
+    fn project_counting(u_hat: &Vector3<f64>, cons: &[(Vector3<f64>, f64)]) -> ((Vector3<f64>, bool), Vec<usize>) {
+        ENUMERATED.with(|sizes| sizes.borrow_mut().clear());
+        let result = project(u_hat, cons);
+        (result, ENUMERATED.with(|sizes| sizes.take()))
+    }
+
+    /// The feasibility tolerance is FEAS_TOL (1 + ‖u‖ + ‖û‖) on the signed
+    /// distance (the normal's length does not count): û = (1, 0, 0) and the
+    /// plane 10 x = 10 (1 − δ), tolerance 3e-9. At δ = 0.9 of it û stands; at
+    /// 1.1 it is projected onto the plane. A tolerance two thirds as large
+    /// (any one term dropped) or a distance not divided by ‖a‖ fails.
+    #[test]
+    fn violations_within_the_tolerance_leave_the_command_alone() {
+        let u_hat = Vector3::new(1.0, 0.0, 0.0);
+        let tol = FEAS_TOL * 3.0;
+        let plane = |delta: f64| (Vector3::new(10.0, 0.0, 0.0), 10.0 * (1.0 - delta));
+        assert_eq!(project(&u_hat, &[plane(0.9 * tol)]), (u_hat, true));
+        let (a, b) = plane(1.1 * tol);
+        let (u, ok) = project(&u_hat, &[(a, b)]);
+        assert!(ok && u != u_hat, "{u}");
+        assert!((u.x - b / 10.0).abs() < 1e-15 && u.y == 0.0 && u.z == 0.0, "{u}");
+    }
+
+    /// Pruning keeps every plane within ρ = ‖û‖ of û (the ball that holds
+    /// the projection when the origin is feasible), including the one that
+    /// touches it at the origin, and drops those beyond; with some b < 0
+    /// it knows no ball and keeps all. û = (1, 0, 0): the plane −x ≤ 0 is at
+    /// exactly 1, −2x ≤ 1 at 1.5, x ≤ 0.5 is violated.
+    #[test]
+    fn pruning_drops_only_planes_beyond_the_ball_that_holds_the_projection() {
+        let u_hat = Vector3::new(1.0, 0.0, 0.0);
+        let touching = (Vector3::new(-1.0, 0.0, 0.0), 0.0);
+        let beyond = (Vector3::new(-2.0, 0.0, 0.0), 1.0);
+        let cut = (Vector3::new(1.0, 0.0, 0.0), 0.5);
+        assert_eq!(
+            possibly_active(&u_hat, &[touching, beyond, cut]),
+            Some(vec![touching, cut])
+        );
+        assert_eq!(possibly_active(&u_hat, &[cut, beyond, (Vector3::y(), -0.1)]), None);
+        assert_eq!(
+            project(&u_hat, &[touching, beyond, cut]),
+            (Vector3::new(0.5, 0.0, 0.0), true)
+        );
+    }
+
+    /// Two coincident robots: the pair's normal −2q is zero and b = γh/2 < 0,
+    /// a constraint 0 ≤ b no command meets. The QP is infeasible and the
+    /// command stays finite: the other constraint's plane (a zero normal
+    /// has no plane of its own; taking one would give NaN).
+    #[test]
+    fn coincident_robots_give_an_infeasible_but_finite_command() {
+        let cons = [(Vector3::zeros(), -0.01), (Vector3::new(1.0, 0.0, 0.0), 0.5)];
+        let (u, ok) = project(&Vector3::new(1.0, 0.0, 0.0), &cons);
+        assert!(!ok);
+        assert_eq!(u, Vector3::new(0.5, 0.0, 0.0));
+    }
+
+    /// The least worst violation wins over the first candidate, and among
+    /// equal ones the first considered: with z ≤ 10 first, û = (0.3, 5, −0.2)
+    /// and the contradictory 2y ≤ −1, −2y ≤ −1, the plane z = 10 alone is
+    /// 5.5 off, then the pair (z = 10, y = −0.5) is 1 off, as are three later
+    /// candidates: (0.3, −0.5, 10) is returned.
+    #[test]
+    fn an_infeasible_projection_takes_the_first_least_violating_candidate() {
+        let a = Vector3::new(0.0, 2.0, 0.0);
+        let cons = [(Vector3::z(), 10.0), (a, -1.0), (-a, -1.0)];
+        let (u, ok) = project(&Vector3::new(0.3, 5.0, -0.2), &cons);
+        assert!(!ok);
+        assert_eq!(u, Vector3::new(0.3, -0.5, 10.0));
+    }
+
+    /// The cutting planes' path, seen through the sizes of the enumerations
+    /// (24 constraints, none pruned). Feasible: û = (0, 0, 10), eight planes
+    /// z ≤ 1 + 0.01k are the most violated; their optimum (0, 0, 1) breaks
+    /// the four z ± x ≤ 0.5, z ± y ≤ 0.5, which join the working set (12),
+    /// whose optimum (0, 0, 0.5) is the projection; twelve x ≤ 2 + 0.1k
+    /// never matter. Nothing enumerates all 24. Infeasible: x ≤ −1 and
+    /// −x ≤ −1 among the eight most violated of 20: the working set is
+    /// infeasible, so the whole set is, and it is enumerated once (20 ≤ 24)
+    /// for its least violation.
+    #[test]
+    fn the_cutting_planes_grow_the_working_set_by_what_its_optimum_violates() {
+        let mut cons: Vec<(Vector3<f64>, f64)> = (0..8).map(|k| (Vector3::z(), 1.0 + 0.01 * k as f64)).collect();
+        for n in [Vector3::x(), -Vector3::x(), Vector3::y(), -Vector3::y()] {
+            cons.push((Vector3::z() + n, 0.5));
+        }
+        cons.extend((0..12).map(|k| (Vector3::x(), 2.0 + 0.1 * k as f64)));
+        let u_hat = Vector3::new(0.0, 0.0, 10.0);
+        assert_eq!(possibly_active(&u_hat, &cons).map(|kept| kept.len()), Some(24));
+        let ((u, ok), sizes) = project_counting(&u_hat, &cons);
+        assert!(ok && (u - Vector3::new(0.0, 0.0, 0.5)).norm() < 1e-12, "{u}");
+        assert_eq!(sizes, [8, 12]);
+
+        let mut cons = vec![(Vector3::x(), -1.0), (-Vector3::x(), -1.0)];
+        cons.extend((0..18).map(|k| (Vector3::y(), 1.0 + 0.1 * k as f64)));
+        let ((u, ok), sizes) = project_counting(&Vector3::zeros(), &cons);
+        assert!(!ok && u.iter().all(|c| c.is_finite()), "{u}");
+        assert_eq!(sizes, [8, 20]);
+        assert!((worst_violation(&cons, &u) - 1.0).abs() < 1e-12, "{u}");
+    }
 
     #[test]
     fn one_constraint_is_a_plane_projection() {
@@ -499,23 +631,6 @@ mod tests {
             active[1] > 20 && active[2] > 20 && active[3] > 20,
             "active-set sizes seen: {active:?}"
         );
-    }
-
-    /// An infeasible QP returns the candidate with the least worst
-    /// violation: a·u ≤ −1 and −a·u ≤ −1 cannot both hold. The candidates
-    /// on either plane violate the other by 1 (signed distance), the one on
-    /// the plane z = 10 by 5.5: the least worst violation, 1, is returned.
-    #[test]
-    fn an_infeasible_projection_returns_the_least_violation() {
-        let a = Vector3::new(0.0, 2.0, 0.0);
-        let cons = [(a, -1.0), (-a, -1.0), (Vector3::z(), 10.0)];
-        let (u, ok) = project(&Vector3::new(0.3, 5.0, -0.2), &cons);
-        assert!(!ok);
-        let worst = cons
-            .iter()
-            .map(|(a, b)| (a.dot(&u) - b) / a.norm())
-            .fold(f64::NEG_INFINITY, f64::max);
-        assert!((worst - 1.0).abs() < 1e-9, "{u}: worst violation {worst}");
     }
 
     /// A swarm's robot: 40–200 constraints, most of them violated by û, so
