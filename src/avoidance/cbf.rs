@@ -605,6 +605,34 @@ mod tests {
         (cons, u_hat)
     }
 
+    /// Scaling a constraint (a, b) by s > 0 leaves its half-space, hence the
+    /// projection, unchanged: on 600 seeded QPs of the Dykstra test (one to
+    /// three active constraints), each constraint scaled by its own s in
+    /// [1e-12, 1e12] gives the unscaled answer. The pair and triple
+    /// degeneracy tests must be relative to the normals' lengths for that.
+    #[test]
+    fn scaling_a_constraint_does_not_move_the_projection() {
+        let mut rng = ChaCha8Rng::seed_from_u64(47);
+        for case in 0..600 {
+            let m = rng.random_range(2..7);
+            let (cons, u_hat) = cone_qp(&mut rng, m, 1.0);
+            let scaled: Vec<_> = cons
+                .iter()
+                .map(|&(a, b)| {
+                    let s = 10f64.powf(rng.random_range(-12.0..12.0));
+                    (a * s, b * s)
+                })
+                .collect();
+            let (u, ok) = project(&u_hat, &cons);
+            let (v, ok_scaled) = project(&u_hat, &scaled);
+            assert!(ok && ok_scaled, "case {case}");
+            assert!(
+                (u - v).norm() < 1e-9 * (1.0 + u.norm()),
+                "case {case}: {u} vs scaled {v}"
+            );
+        }
+    }
+
     /// Against Dykstra's algorithm on 600 seeded feasible QPs with 2–6
     /// constraints, built so that the optimum has one, two or three active
     /// constraints (û far outside a cone of planes through points near the
