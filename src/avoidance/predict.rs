@@ -503,6 +503,60 @@ mod tests {
         assert!(sliced * 2 < whole, "time slicing pairs {sliced} of {whole}");
     }
 
+    /// Both cullings keep what `predict_polyline` counts as a contact, down
+    /// to exact tangency (distance = contact, at a contact of 1 m and of
+    /// 0.1 mm, where the 1e-12 allowance is no longer negligible): two
+    /// robots held exactly `contact` apart along x.
+    #[test]
+    fn the_cullings_keep_an_exactly_tangent_pair() {
+        for contact in [1.0, 1e-4] {
+            let paths = vec![vec![Vector3::zeros(); 3], vec![Vector3::new(contact, 0.0, 0.0); 3]];
+            let rel: Vec<_> = paths[0].iter().zip(&paths[1]).map(|(a, b)| a - b).collect();
+            assert!(predict_polyline(&rel, contact).collision, "{contact}");
+            assert_eq!(candidate_pairs_in_time(&paths, contact), [(0, 1)], "{contact}");
+            assert!(polyline_may_touch(&rel, contact), "{contact}");
+            assert!(polyline_may_touch(&rel[..1], contact), "{contact}");
+        }
+    }
+
+    /// Two robots that cross between samples: one segment each, x from −1
+    /// to 0.5 and from 1 to −0.5, level, so they meet at s = 2/3 while every
+    /// sample is 1.5–2 m apart. Their segment boxes overlap (a box of the
+    /// segment's two ends, not of one end); a third robot 5 m away is not
+    /// paired.
+    #[test]
+    fn time_slices_pair_robots_that_cross_between_samples() {
+        let paths = vec![
+            vec![Vector3::new(-1.0, 0.0, 0.0), Vector3::new(0.5, 0.0, 0.0)],
+            vec![Vector3::new(1.0, 0.0, 0.0), Vector3::new(-0.5, 0.0, 0.0)],
+            vec![Vector3::new(0.0, 5.0, 0.0), Vector3::new(0.0, 5.0, 0.0)],
+        ];
+        let rel: Vec<_> = paths[0].iter().zip(&paths[1]).map(|(a, b)| a - b).collect();
+        assert!(predict_polyline(&rel, 0.1).collision);
+        assert_eq!(candidate_pairs_in_time(&paths, 0.1), [(0, 1)]);
+    }
+
+    /// The segment bound (|a| + |b| − L)/2 ≤ the distance from the origin:
+    /// a point or a segment that comes within `contact` may touch (a segment
+    /// from (−1, 0.05) to (1, 0.05) whose ends are 1 m away), a path that
+    /// stays far cannot: a 32-gon of radius 1 (bound 1 − sin(π/32) = 0.90)
+    /// against a contact of 0.5, a point 0.2 m away against 0.1.
+    #[test]
+    fn the_segment_bound_rejects_only_paths_that_cannot_touch() {
+        assert!(polyline_may_touch(&[Vector3::new(0.05, 0.0, 0.0)], 0.1));
+        assert!(!polyline_may_touch(&[Vector3::new(0.2, 0.0, 0.0)], 0.1));
+        let through = [Vector3::new(-1.0, 0.05, 0.0), Vector3::new(1.0, 0.05, 0.0)];
+        assert!(polyline_may_touch(&through, 0.1));
+        let circle: Vec<_> = (0..=32)
+            .map(|k| {
+                let a = std::f64::consts::TAU * k as f64 / 32.0;
+                Vector3::new(a.cos(), a.sin(), 0.0)
+            })
+            .collect();
+        assert!(!polyline_may_touch(&circle, 0.5));
+        assert!(polyline_may_touch(&circle, 0.91));
+    }
+
     /// The paper's exact head-on condition: the segment crosses zero at
     /// s₀ = |q|/(|q|+|Rc|), i.e. t₀ + ln((|q|+|Rc|)/|Rc|)/K, which is
     /// t₀ + ln 2/K only for |q| = |Rc|.
