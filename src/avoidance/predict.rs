@@ -503,10 +503,11 @@ mod tests {
         assert!(sliced * 2 < whole, "time slicing pairs {sliced} of {whole}");
     }
 
-    /// Both cullings keep what `predict_polyline` counts as a contact, down
+    /// The cullings keep what `predict_polyline` counts as a contact, down
     /// to exact tangency (distance = contact, at a contact of 1 m and of
     /// 0.1 mm, where the 1e-12 allowance is no longer negligible): two
-    /// robots held exactly `contact` apart along x.
+    /// robots held exactly `contact` apart along x, as time slices, as
+    /// whole-path boxes (inflated by exactly `contact`) and as a path.
     #[test]
     fn the_cullings_keep_an_exactly_tangent_pair() {
         for contact in [1.0, 1e-4] {
@@ -514,6 +515,8 @@ mod tests {
             let rel: Vec<_> = paths[0].iter().zip(&paths[1]).map(|(a, b)| a - b).collect();
             assert!(predict_polyline(&rel, contact).collision, "{contact}");
             assert_eq!(candidate_pairs_in_time(&paths, contact), [(0, 1)], "{contact}");
+            let boxes: Vec<_> = paths.iter().map(|p| (p[0], p[0])).collect();
+            assert_eq!(candidate_pairs(&boxes, contact), [(0, 1)], "{contact}");
             assert!(polyline_may_touch(&rel, contact), "{contact}");
             assert!(polyline_may_touch(&rel[..1], contact), "{contact}");
         }
