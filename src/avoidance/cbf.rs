@@ -219,7 +219,9 @@ fn apply(cmd: &mut Vector3<f64>, vn: Vector3<f64>, constraints: &[(Vector3<f64>,
 const FEAS_TOL: f64 = 1e-9;
 
 /// Signed distance of `u` from the plane aᵀu = b, positive on the violated
-/// side (a zero normal gives ±∞ or NaN, never a finite lie).
+/// side. A zero normal has no plane: it gives −b·1e300, huge and of the
+/// right sign for b ≠ 0 (a b < 0 no command meets counts as violated
+/// everywhere).
 fn signed_distance((a, b): &(Vector3<f64>, f64), u: &Vector3<f64>) -> f64 {
     (a.dot(u) - b) / a.norm().max(1e-300)
 }
@@ -306,8 +308,7 @@ pub fn project(u_hat: &Vector3<f64>, all: &[(Vector3<f64>, f64)]) -> (Vector3<f6
 /// whose plane is farther than ρ from û (on its feasible side) holds
 /// strictly in that whole ball: it is dropped. ρ carries a relative 1e-9
 /// and the feasibility tolerance as margins for rounding. With some b < 0
-/// nothing is dropped (and nothing could be: then every signed distance
-/// at û exceeds −ρ).
+/// the origin may be infeasible and no ball is known: nothing is dropped.
 fn possibly_active(u_hat: &Vector3<f64>, all: &[(Vector3<f64>, f64)]) -> Option<Vec<(Vector3<f64>, f64)>> {
     if !all.iter().all(|(_, b)| *b >= 0.0) {
         return None;
@@ -423,6 +424,20 @@ mod tests {
         let (u, ok) = project(&u_hat, &[(a, b)]);
         assert!(ok && u != u_hat, "{u}");
         assert!((u.x - b / 10.0).abs() < 1e-15 && u.y == 0.0 && u.z == 0.0, "{u}");
+    }
+
+    /// Near-parallel planes (ε·x + z ≤ 1 and −ε·x + z ≤ 1, ε = 1e-6, û =
+    /// (0, 0, 10)): each plane's own candidate violates the other by 1.8e-11,
+    /// within the tolerance, and both are equally near û (mirror images). The
+    /// first considered wins, x < 0, within 1e-5 of the exact projection
+    /// (0, 0, 1): the tolerance's error grows like 1/ε on such planes.
+    #[test]
+    fn equally_near_candidates_go_to_the_first_considered() {
+        let eps = 1e-6;
+        let cons = [(Vector3::new(eps, 0.0, 1.0), 1.0), (Vector3::new(-eps, 0.0, 1.0), 1.0)];
+        let (u, ok) = project(&Vector3::new(0.0, 0.0, 10.0), &cons);
+        assert!(ok && u.x < 0.0, "{u}");
+        assert!((u - Vector3::new(0.0, 0.0, 1.0)).norm() < 1e-5, "{u}");
     }
 
     /// Pruning keeps every plane within ρ = ‖û‖ of û (the ball that holds

@@ -524,7 +524,7 @@ mod tests {
 
     /// Two robots that cross between samples: one segment each, x from −1
     /// to 0.5 and from 1 to −0.5, level, so they meet at s = 2/3 while every
-    /// sample is 1.5–2 m apart. Their segment boxes overlap (a box of the
+    /// sample is 1–2 m apart. Their segment boxes overlap (a box of the
     /// segment's two ends, not of one end); a third robot 5 m away is not
     /// paired.
     #[test]
