@@ -241,7 +241,7 @@ fn sweep_pairs(
 /// of a swarm that crosses itself, robots that pass the same place at
 /// different times are not paired.
 fn candidate_pairs_in_time(paths: &[Vec<Vector3<f64>>], contact: f64) -> Vec<(usize, usize)> {
-    let reach = contact * (1.0 + 1e-9) + 1e-12;
+    let reach = with_rounding_allowance(contact);
     // One time grid: every path has the same samples (the propagator's).
     debug_assert!(paths.windows(2).all(|w| w[0].len() == w[1].len()));
     debug_assert!(paths.iter().all(|p| p.len() >= 2));
@@ -378,13 +378,20 @@ fn predict_all_rigid(inp: &PredictInput, velocity_gain: f64, lag: f64, out: &mut
 /// roots, where [`predict_polyline`]'s parry queries cost ten times more —
 /// in a swarm most candidate pairs are of this kind.
 pub fn polyline_may_touch(points: &[Vector3<f64>], contact: f64) -> bool {
-    let limit = contact * (1.0 + 1e-9) + 1e-12;
+    let limit = with_rounding_allowance(contact);
     if points.len() < 2 {
         return points.first().is_none_or(|p| p.norm() <= limit);
     }
     points
         .windows(2)
         .any(|w| 0.5 * (w[0].norm() + w[1].norm() - (w[1] - w[0]).norm()) <= limit)
+}
+
+/// The distance the conservative cullings test against: `contact` plus a
+/// relative 1e-9 and an absolute 1e-12 m, so that rounding in their bounds
+/// never drops a pair [`predict_polyline`] would count as touching.
+fn with_rounding_allowance(contact: f64) -> f64 {
+    contact * (1.0 + 1e-9) + 1e-12
 }
 
 /// A sampled relative path (equal time steps) against the contact

@@ -539,12 +539,13 @@ mod tests {
         with.cyclic_pursuit = 0.7;
         let mut plain = Controller::new(params(Frames::Global), Law::Enclosing, offsets.clone());
         let mut pursuit = Controller::new(with, Law::Enclosing, offsets);
-        let (mut u0, mut u1) = (vec![Vector3::zeros(); 2], vec![Vector3::zeros(); 2]);
-        plain.solve_and_command(&m, &plain.nominal_gains(), &mut u0);
-        pursuit.solve_and_command(&m, &pursuit.nominal_gains(), &mut u1);
+        let gains = plain.nominal_gains();
+        let u0 = command(&mut plain, &m, &gains);
+        let u1 = command(&mut pursuit, &m, &gains);
         assert_relative_eq!(u1[0] - u0[0], 0.7 * (robots[1] - robots[0]), epsilon = 1e-12);
         assert_relative_eq!(u1[1] - u0[1], 0.7 * (robots[0] - robots[1]), epsilon = 1e-12);
     }
+
     fn command(c: &mut Controller, m: &Measurement, gains: &GainSchedule) -> Vec<Vector3<f64>> {
         let mut u = vec![Vector3::zeros(); m.robots.len()];
         c.solve_and_command(m, gains, &mut u);

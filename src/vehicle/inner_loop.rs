@@ -577,23 +577,14 @@ mod tests {
         let level = UnitQuaternion::identity();
         let k = LoopConstants::new(&p, 1e-3);
         let mut state = VehicleState::hover(&p, &level);
-        wrench_with(
-            &p,
-            &k,
-            &mut state,
-            &at_rest(level, Vector3::zeros()),
-            Vector3::new(3.0, 4.0, 0.0),
-        );
-        assert!(state.tilt_limited);
-        assert_relative_eq!(state.thrust_axis_cmd.z.acos(), p.max_tilt, epsilon = 1e-12);
-        wrench_with(
-            &p,
-            &k,
-            &mut state,
-            &at_rest(level, Vector3::zeros()),
-            Vector3::new(0.3, 0.4, 0.0),
-        );
-        assert!(!state.tilt_limited);
+        let mut command = |cmd: Vector3<f64>| {
+            wrench_with(&p, &k, &mut state, &at_rest(level, Vector3::zeros()), cmd);
+            (state.tilt_limited, state.thrust_axis_cmd)
+        };
+        let (limited, axis) = command(Vector3::new(3.0, 4.0, 0.0));
+        assert!(limited);
+        assert_relative_eq!(axis.z.acos(), p.max_tilt, epsilon = 1e-12);
+        assert!(!command(Vector3::new(0.3, 0.4, 0.0)).0);
     }
 
     /// The desired attitude is a proper rotation with body z along z_des
