@@ -33,6 +33,12 @@ pub mod target;
 pub mod theory;
 pub mod vehicle;
 
+pub use control::law::{ControlLaw, Observation, Seen};
+pub use error::{Error, InputError};
+pub use report::summary::RunReport;
+pub use scenario::Scenario;
+pub use sim::simulation::Simulation;
+
 /// Runs a scenario, checks its expectations and assembles the report,
 /// keeping every recorded row in memory.
 pub fn simulate(scenario: &scenario::Scenario) -> report::summary::RunReport {
@@ -42,7 +48,11 @@ pub fn simulate(scenario: &scenario::Scenario) -> report::summary::RunReport {
 /// The same with the rows sent to `recorder` (what `dronesim WORLD.ron`
 /// does: rows stream to `trajectory.csv`).
 pub fn simulate_into(scenario: &scenario::Scenario, recorder: record::Recorder) -> report::summary::RunReport {
-    let run = sim::run::run_into(scenario, recorder);
+    report_run(scenario, sim::run::run_into(scenario, recorder))
+}
+
+/// Checks a finished run's expectations and assembles its report.
+fn report_run(scenario: &scenario::Scenario, run: sim::run::RunResult) -> report::summary::RunReport {
     let verdicts = checks::evaluate(
         &scenario.expect,
         &checks::Observed {
@@ -52,4 +62,14 @@ pub fn simulate_into(scenario: &scenario::Scenario, recorder: record::Recorder) 
         },
     );
     report::summary::assemble(scenario, run, verdicts)
+}
+
+impl Simulation {
+    /// Runs the rest of the run (external commands held, the law still
+    /// called) and returns its report: what [`simulate`] returns for this
+    /// world when nothing was changed on the way.
+    pub fn finish(self) -> RunReport {
+        let scenario = self.scenario().clone();
+        report_run(&scenario, self.finish_run())
+    }
 }

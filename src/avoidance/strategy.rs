@@ -20,8 +20,9 @@ use super::gain_modulation::{GainModulation, Modulator};
 use super::path_model::PathModel;
 use super::predict::{predict_all, PredictInput, Prediction};
 use crate::agent::Agent;
-use crate::control::enclosing::{Controller, GainSchedule, Law};
+use crate::control::cost::{FormationCost, Law};
 use crate::control::kabsch::Kabsch;
+use crate::control::law::GainSchedule;
 use nalgebra::Vector3;
 use serde::Serialize;
 use std::collections::BTreeSet;
@@ -209,19 +210,19 @@ impl Avoidance {
     pub fn before_commands(
         &mut self,
         t: f64,
-        ctl: &Controller,
+        cost: &FormationCost,
         rotation: &Kabsch,
         robots: &[Vector3<f64>],
         target: Option<Vector3<f64>>,
         motion: Motion,
         gains: &mut GainSchedule,
     ) {
-        let target = match ctl.law() {
+        let target = match cost.law() {
             Law::Enclosing => target,
             Law::FormationOnly => None,
         };
         let rotation = rotation.rotation;
-        let rate_factor = match ctl.law() {
+        let rate_factor = match cost.law() {
             Law::Enclosing => 1.0,
             Law::FormationOnly => robots.len() as f64,
         };
@@ -230,7 +231,7 @@ impl Avoidance {
             robots,
             target,
             rotation: &rotation,
-            offsets: ctl.offsets(),
+            offsets: cost.offsets(),
             gains: &gains.gains,
             rate_factor,
             robot_radius: self.robot_radius,
@@ -327,7 +328,7 @@ impl Avoidance {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::control::enclosing::ControllerParams;
+    use crate::control::enclosing::{Controller, ControllerParams};
     use nalgebra::Matrix3;
 
     const R: f64 = 0.1;
@@ -361,7 +362,15 @@ mod tests {
         target: Option<Vector3<f64>>,
     ) -> GainSchedule {
         let mut gains = ctl.nominal_gains();
-        av.before_commands(t, ctl, &identity(), robots, target, Motion::default(), &mut gains);
+        av.before_commands(
+            t,
+            ctl.formation_cost(),
+            &identity(),
+            robots,
+            target,
+            Motion::default(),
+            &mut gains,
+        );
         gains
     }
 

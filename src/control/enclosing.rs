@@ -8,7 +8,11 @@
 //! is c_i, so c_Ni = −c_i and law (6) reads
 //! u_i = K_i (q_Ni − R c_Ni) = K_i (q_N − q_i + R c_i).
 
-use super::kabsch::{self, Kabsch};
+use super::cost::FormationCost;
+pub use super::cost::Law;
+use super::kabsch::Kabsch;
+pub use super::law::GainSchedule;
+use super::law::{ControlLaw, Observation};
 use nalgebra::{Matrix3, UnitQuaternion, Vector3, Vector4};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -23,17 +27,6 @@ pub enum Frames {
     /// oriented frame P_i ∈ SO(3) (drawn from `seed`) and computes its own R
     /// there, as a real robot without a common frame would.
     Local { seed: u64 },
-}
-
-/// Which control law.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Law {
-    /// Law (6): enclose the target (agent N).
-    Enclosing,
-    /// Law (23): reach the formation with no target. Its relative vectors
-    /// decay at rate K·(N−1): q̇_i = K(N−1)[(q̄ − q_i) − R(c̄ − c_i)] over the
-    /// N−1 robots gives q̇_ij = −K(N−1)(q_ij − R c_ij) (see `theory`).
-    FormationOnly,
 }
 
 /// Fixed controller settings (validated, SI units).
@@ -83,31 +76,6 @@ pub struct Measurement<'a> {
     pub target_velocity: Option<Vector3<f64>>,
 }
 
-/// Per-robot gains for one control update, passed to
-/// [`Controller::commands`]: collision avoidance schedules them, the
-/// controller only reads them.
-#[derive(Debug, Clone, PartialEq)]
-pub struct GainSchedule {
-    /// K_i (1/s).
-    pub gains: Vec<f64>,
-    /// ω_i per robot (dimensionless, common frame): the law term becomes
-    /// K_i (I + [ω_i]×)(q_N − q_i + R c_i). Its symmetric part K_i I is
-    /// positive definite, so for a constant R each robot's error still
-    /// decays as e^{−K_i t}, now turning about ω_i as it shrinks; zero
-    /// unless collision avoidance sidesteps (see `avoidance::gain_modulation`).
-    pub skews: Vec<Vector3<f64>>,
-}
-
-impl GainSchedule {
-    /// Every robot at the nominal gain K, no skew.
-    pub fn nominal(robots: usize, gain: f64) -> Self {
-        Self {
-            gains: vec![gain; robots],
-            skews: vec![Vector3::zeros(); robots],
-        }
-    }
-}
-
 /// The rotations of one control update: solved once, then used for the
 /// commands, the collision prediction and (when the measurement is the
 /// truth) the metrics.
@@ -127,12 +95,10 @@ pub struct Solve {
 pub struct Controller {
     params: ControllerParams,
     law: Law,
-    offsets: Vec<Vector3<f64>>,
+    /// The layout: offsets c_i, γ and R.
+    cost: FormationCost,
     /// c̄, the mean offset (law 23).
     offsets_mean: Vector3<f64>,
-    /// Desired positions of the agents that enter A (robots, then the target
-    /// for law (6)), centred on their centroid: the rows of C_o.
-    desired_centred: Vec<Vector3<f64>>,
     frame_rotations: Vec<Matrix3<f64>>,
     /// The robot each robot pursues (from `pursuit_order`).
     pursuit_next: Vec<usize>,
@@ -141,12 +107,6 @@ pub struct Controller {
 
 impl Controller {
     pub fn new(params: ControllerParams, law: Law, offsets: Vec<Vector3<f64>>) -> Self {
-        let mut layout = offsets.clone();
-        if law == Law::Enclosing {
-            layout.push(Vector3::zeros());
-        }
-        let mean = layout.iter().sum::<Vector3<f64>>() / layout.len().max(1) as f64;
-        let desired_centred = layout.iter().map(|c| c - mean).collect();
         let n = offsets.len();
         let frame_rotations = match params.frames {
             Frames::Global => Vec::new(),
@@ -163,8 +123,7 @@ impl Controller {
             params,
             law,
             offsets_mean: offsets.iter().sum::<Vector3<f64>>() / offsets.len().max(1) as f64,
-            offsets,
-            desired_centred,
+            cost: FormationCost::new(law, offsets),
             frame_rotations,
             scratch: Vec::with_capacity(n + 1),
         }
@@ -179,12 +138,17 @@ impl Controller {
     }
 
     pub fn offsets(&self) -> &[Vector3<f64>] {
-        &self.offsets
+        self.cost.offsets()
+    }
+
+    /// The layout's cost γ and rotation R (the metrics' too).
+    pub fn formation_cost(&self) -> &FormationCost {
+        &self.cost
     }
 
     /// Every robot at the nominal gain.
     pub fn nominal_gains(&self) -> GainSchedule {
-        GainSchedule::nominal(self.offsets.len(), self.params.gain)
+        GainSchedule::nominal(self.cost.offsets().len(), self.params.gain)
     }
 
     /// The robot each robot pursues in the cyclic-pursuit term.
@@ -200,51 +164,21 @@ impl Controller {
     /// The Kabsch rotation for the given positions in their own frame (one
     /// SVD, O(N)).
     pub fn rotation(&self, robots: &[Vector3<f64>], target: Option<Vector3<f64>>) -> Kabsch {
-        kabsch::rotation(&self.cross_covariance(robots, target))
-    }
-
-    /// A = C_oᵀ Q_o over the agents the law uses.
-    fn cross_covariance(&self, robots: &[Vector3<f64>], target: Option<Vector3<f64>>) -> Matrix3<f64> {
-        let target = self.law_target(target);
-        let count = robots.len() + usize::from(target.is_some());
-        let mean = (robots.iter().sum::<Vector3<f64>>() + target.unwrap_or_default()) / count as f64;
-        let mut a = Matrix3::zeros();
-        for (c, q) in self.desired_centred.iter().zip(robots.iter().chain(target.iter())) {
-            kabsch::accumulate(&mut a, c, &(q - mean));
-        }
-        a
+        self.cost.rotation(robots, target)
     }
 
     fn law_target(&self, target: Option<Vector3<f64>>) -> Option<Vector3<f64>> {
-        match self.law {
-            Law::Enclosing => target,
-            Law::FormationOnly => None,
-        }
+        self.cost.law_target(target)
     }
 
-    /// The cost γ (2) for these positions with rotation `r`: the double sum
-    /// Σ_i Σ_j ‖q_ij − R c_ij‖² over all agents of the law, computed in O(N)
-    /// as 2n Σ_k ‖x_k − x̄‖² with x_k = q_k − R c_k.
+    /// The cost γ (2) for these positions with rotation `r` ([`FormationCost::cost`]).
     pub fn cost(&self, robots: &[Vector3<f64>], target: Option<Vector3<f64>>, r: &Matrix3<f64>) -> f64 {
-        let target = self.law_target(target);
-        let n = robots.len() + usize::from(target.is_some());
-        let xs = || {
-            robots
-                .iter()
-                .zip(&self.offsets)
-                .map(|(q, c)| q - r * c)
-                .chain(target.iter().copied())
-        };
-        // Two passes (mean first): the one-pass Σ‖x‖² − ‖Σx‖²/n cancels
-        // badly when the formation sits far from the origin.
-        let mean = xs().sum::<Vector3<f64>>() / n as f64;
-        2.0 * n as f64 * xs().map(|x| (x - mean).norm_squared()).sum::<f64>()
+        self.cost.cost(robots, target, r)
     }
 
     /// The minimum of γ over rotations, and the minimising R.
     pub fn min_cost(&self, robots: &[Vector3<f64>], target: Option<Vector3<f64>>) -> (f64, Kabsch) {
-        let k = self.rotation(robots, target);
-        (self.cost(robots, target, &k.rotation), k)
+        self.cost.min_cost(robots, target)
     }
 
     /// The update's rotations from a measurement: the common-frame R (one
@@ -259,7 +193,7 @@ impl Controller {
             };
         }
         let mut local = std::mem::take(&mut self.scratch);
-        let mut rotations = Vec::with_capacity(self.offsets.len());
+        let mut rotations = Vec::with_capacity(self.cost.offsets().len());
         for i in 0..self.frame_rotations.len() {
             let target_local = self.observe_locally(i, m, &mut local);
             rotations.push(self.rotation(&local, target_local).rotation);
@@ -284,8 +218,8 @@ impl Controller {
     /// Velocity commands for every robot, in the measurement's frame, from
     /// the update's [`Solve`] of the same measurement and the gains.
     pub fn commands(&mut self, m: &Measurement, solve: &Solve, gains: &GainSchedule, out: &mut [Vector3<f64>]) {
-        assert_eq!(m.robots.len(), self.offsets.len(), "one position per robot");
-        assert_eq!(out.len(), self.offsets.len(), "one command per robot");
+        assert_eq!(m.robots.len(), self.cost.offsets().len(), "one position per robot");
+        assert_eq!(out.len(), self.cost.offsets().len(), "one command per robot");
         let target = self.law_target(m.target);
         if self.frame_rotations.is_empty() {
             let q_mean = m.robots.iter().sum::<Vector3<f64>>() / m.robots.len() as f64;
@@ -349,7 +283,7 @@ impl Controller {
             target_velocity,
         } = *frame;
         let qi = robots[i];
-        let ci = self.offsets[i];
+        let ci = self.cost.offsets()[i];
         debug_assert!(
             self.law == Law::FormationOnly || target.is_some(),
             "law (6) needs a target"
@@ -386,6 +320,51 @@ impl Controller {
             }
         }
         u
+    }
+}
+
+/// The paper's law as a [`ControlLaw`]: law (6) (or (23) without a
+/// target) with cyclic pursuit, feed-forward and saturation; exposes its
+/// gain K so gain modulation and sidestep apply. In a common frame it uses
+/// the snapshot's R; in local frames each robot solves its own R_i from its
+/// own view (§III).
+impl ControlLaw for Controller {
+    fn name(&self) -> &str {
+        "aranda"
+    }
+
+    fn commands(&mut self, obs: &Observation, out: &mut [Vector3<f64>]) {
+        if let Some(view) = obs.common_frame() {
+            let r = *obs.formation_rotation().unwrap_or(&Matrix3::identity());
+            let q_mean = view.robots.iter().sum::<Vector3<f64>>() / view.robots.len() as f64;
+            let frame = Measurement {
+                robots: view.robots,
+                target: self.law_target(view.target),
+                target_velocity: view.target_velocity,
+            };
+            for (i, u) in out.iter_mut().enumerate() {
+                *u = self.command_in_frame(i, &frame, q_mean, &r, obs.gain(i), obs.skew(i));
+            }
+            return;
+        }
+        let mut local = std::mem::take(&mut self.scratch);
+        for (i, u) in out.iter_mut().enumerate() {
+            obs.view(i, &mut local);
+            let target_local = self.law_target(obs.target_from(i).map(|s| s.vector));
+            let r = self.rotation(&local, target_local).rotation;
+            let q_mean_local = local.iter().sum::<Vector3<f64>>() / local.len() as f64;
+            let frame = Measurement {
+                robots: &local,
+                target: target_local,
+                target_velocity: obs.target_velocity(i),
+            };
+            *u = self.command_in_frame(i, &frame, q_mean_local, &r, obs.gain(i), obs.skew(i));
+        }
+        self.scratch = local;
+    }
+
+    fn nominal_gain(&self) -> Option<f64> {
+        Some(self.params.gain)
     }
 }
 

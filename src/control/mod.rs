@@ -1,4 +1,8 @@
-//! The enclosing controller of Aranda et al. and its Kabsch rotation.
+//! Formation control: the law seam ([`law`]), the formation cost the
+//! metrics use whatever the law ([`cost`]), the enclosing law of Aranda et
+//! al. ([`enclosing`]) and its Kabsch rotation.
 
+pub mod cost;
 pub mod enclosing;
 pub mod kabsch;
+pub mod law;

@@ -15,7 +15,7 @@ use crate::geometry::pairs_within;
 use crate::record::{RobotAero, RobotAttitude};
 use crate::theory::Saturation;
 use nalgebra::Vector3;
-use std::cell::RefCell;
+use std::sync::Mutex;
 
 /// Robots that move exactly as commanded.
 #[derive(Debug)]
@@ -25,8 +25,9 @@ pub struct Integrator {
     radii: Option<(f64, f64)>,
     target: Option<Vector3<f64>>,
     rk4: Rk4,
-    /// Sort-and-sweep order, kept between calls (near-linear re-sorts).
-    order: RefCell<Vec<usize>>,
+    /// Sort-and-sweep order, kept between calls (near-linear re-sorts);
+    /// behind a (never contended) lock so the model is `Send` and `Sync`.
+    order: Mutex<Vec<usize>>,
 }
 
 impl Integrator {
@@ -41,7 +42,7 @@ impl Integrator {
             radii: robot_radius.map(|r| (r, target_radius)),
             target,
             rk4: Rk4::default(),
-            order: RefCell::new(Vec::new()),
+            order: Mutex::new(Vec::new()),
         }
     }
 
@@ -115,9 +116,14 @@ impl ContactSource for Integrator {
     /// the target (never pushed: there is no solver).
     fn for_each_candidate(&self, f: &mut dyn FnMut(Agent, Agent, f64, bool)) {
         let Some((r, rt)) = self.radii else { return };
-        pairs_within(&self.q, 2.0 * r, &mut self.order.borrow_mut(), |i, j, d| {
-            f(Agent::Robot(i), Agent::Robot(j), surface_gap(d, r, r), false);
-        });
+        pairs_within(
+            &self.q,
+            2.0 * r,
+            &mut self.order.lock().unwrap_or_else(|e| e.into_inner()),
+            |i, j, d| {
+                f(Agent::Robot(i), Agent::Robot(j), surface_gap(d, r, r), false);
+            },
+        );
         if let Some(p) = self.target {
             for (i, q) in self.q.iter().enumerate() {
                 let d = (q - p).norm();

@@ -6,7 +6,7 @@ use crate::physics::rigid_world::{RigidConfig, RigidWorld};
 use crate::scenario::{DynamicsModel, Scenario};
 
 /// The scenario's dynamics, robots at their starts.
-pub fn build(scenario: &Scenario) -> Box<dyn Dynamics> {
+pub fn build(scenario: &Scenario) -> Box<dyn Dynamics + Send> {
     match &scenario.dynamics {
         DynamicsModel::Integrator => Box::new(Integrator::new(
             &scenario.robots,

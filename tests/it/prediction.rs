@@ -62,28 +62,29 @@ fn the_rigid_predictor_follows_simulated_rigid_pairs() {
         let mut pos = vec![Vector3::zeros(); m];
         let mut cmds = vec![Vector3::zeros(); m];
         let mut step = 0usize;
-        let mut advance_to =
-            |until: usize, dynamics: &mut Box<dyn dronesim::sim::dynamics::Dynamics>, pos: &mut Vec<Vector3<f64>>| {
-                while step < until {
-                    if step % stride == 0 {
-                        dynamics.positions(pos);
-                        let meas = Measurement {
-                            robots: pos,
-                            target,
-                            target_velocity: None,
-                        };
-                        ctl.solve_and_command(&meas, &gains, &mut cmds);
-                    }
-                    dynamics.advance(Step {
-                        t: step as f64 * dt,
-                        dt,
-                        commands: &cmds,
-                        target_next: target,
-                        law: None,
-                    });
-                    step += 1;
+        let mut advance_to = |until: usize,
+                              dynamics: &mut Box<dyn dronesim::sim::dynamics::Dynamics + Send>,
+                              pos: &mut Vec<Vector3<f64>>| {
+            while step < until {
+                if step % stride == 0 {
+                    dynamics.positions(pos);
+                    let meas = Measurement {
+                        robots: pos,
+                        target,
+                        target_velocity: None,
+                    };
+                    ctl.solve_and_command(&meas, &gains, &mut cmds);
                 }
-            };
+                dynamics.advance(Step {
+                    t: step as f64 * dt,
+                    dt,
+                    commands: &cmds,
+                    target_next: target,
+                    law: None,
+                });
+                step += 1;
+            }
+        };
         // t₀ on a control tick.
         let t0_steps = stride * rng.random_range(20..=60usize);
         advance_to(t0_steps, &mut dynamics, &mut pos);

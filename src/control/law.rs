@@ -1,0 +1,266 @@
+//! The seam between a simulated world and a formation control law: what a
+//! robot may know ([`Observation`]) and what a law returns (one velocity
+//! command per robot, [`ControlLaw`]).
+//!
+//! **Frames.** Each robot measures in its own frame: with the world's
+//! `frames: Global` every robot's frame is the common (world) frame; with
+//! `frames: Local` robot i's frame is P_i (a fixed random rotation), and
+//! everything robot i is told — the others' and the target's relative
+//! positions, the target's velocity, its sidestep skew — is rotated into it.
+//! A law returns each robot's command in that robot's own frame; the
+//! simulation rotates it back (P_iᵀ u_i) before the safety filter and the
+//! dynamics. Desired offsets c_i are given in the layout's frame (the world
+//! file's), which no robot's frame need share: recovering the rotation
+//! between them is the law's job (the paper's Kabsch step).
+//!
+//! **Knowledge.** Today every robot measures every other robot and the
+//! target at each control update ([`Observation::relative`] is `Some` with
+//! age 0, with the world's sensing noise). The accessors return `Option`
+//! and an age so that a world with limited communication can give each
+//! robot partial, aged knowledge without changing the trait; laws that want
+//! speed on the all-to-all case use [`Observation::common_frame`] and
+//! [`Observation::view`], which read the one measured snapshot directly (no
+//! N×N table is ever built).
+
+use super::cost::FormationCost;
+use super::kabsch::Kabsch;
+use nalgebra::{Matrix3, Vector3};
+use std::cell::OnceCell;
+
+/// Per-robot gains for one control update: collision avoidance
+/// (`GainModulation`) schedules them for laws that expose a gain
+/// ([`ControlLaw::nominal_gain`]); the law only reads them (through
+/// [`Observation::gain`] and [`Observation::skew`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct GainSchedule {
+    /// K_i (1/s).
+    pub gains: Vec<f64>,
+    /// ω_i per robot (dimensionless, common frame): the law term becomes
+    /// K_i (I + [ω_i]×)(q_N − q_i + R c_i). Its symmetric part K_i I is
+    /// positive definite, so for a constant R each robot's error still
+    /// decays as e^{−K_i t}, now turning about ω_i as it shrinks; zero
+    /// unless collision avoidance sidesteps (see `avoidance::gain_modulation`).
+    pub skews: Vec<Vector3<f64>>,
+}
+
+impl GainSchedule {
+    /// Every robot at the nominal gain K, no skew.
+    pub fn nominal(robots: usize, gain: f64) -> Self {
+        Self {
+            gains: vec![gain; robots],
+            skews: vec![Vector3::zeros(); robots],
+        }
+    }
+}
+
+/// One piece of a robot's knowledge: a vector in that robot's own frame
+/// and how old the measurement behind it is.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Seen {
+    /// The relative position (m) or velocity (m/s), in the robot's frame.
+    pub vector: Vector3<f64>,
+    /// Seconds since it was measured (0: measured at this update).
+    pub age: f64,
+}
+
+/// The robots' positions in one common frame (any origin), when every robot
+/// knows every other and the target, freshly, in frames that agree: the
+/// fast path of the all-to-all case.
+#[derive(Debug, Clone, Copy)]
+pub struct CommonFrame<'a> {
+    /// Measured robot positions (m), one per robot, in the common frame.
+    pub robots: &'a [Vector3<f64>],
+    /// Measured target position (m), when the world has a target.
+    pub target: Option<Vector3<f64>>,
+    /// The target's broadcast velocity (m/s), when it broadcasts one.
+    pub target_velocity: Option<Vector3<f64>>,
+}
+
+/// What the robots know at one control update (or RK4 stage): built by the
+/// simulation from one measured snapshot; read through accessors, so views
+/// are computed only when a law asks for them.
+pub struct Observation<'a> {
+    t: f64,
+    /// Measured positions in the common frame (with sensing noise).
+    robots: &'a [Vector3<f64>],
+    target: Option<Vector3<f64>>,
+    target_velocity: Option<Vector3<f64>>,
+    /// P_i per robot (common → robot i's frame); empty: every frame is the common one.
+    frames: &'a [Matrix3<f64>],
+    gains: &'a GainSchedule,
+    cost: &'a FormationCost,
+    /// R of the snapshot in the common frame, computed at most once per update.
+    rotation: &'a OnceCell<Kabsch>,
+}
+
+impl<'a> Observation<'a> {
+    /// A complete, fresh snapshot (every robot sees every robot and the
+    /// target at age 0).
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn snapshot(
+        t: f64,
+        robots: &'a [Vector3<f64>],
+        target: Option<Vector3<f64>>,
+        target_velocity: Option<Vector3<f64>>,
+        frames: &'a [Matrix3<f64>],
+        gains: &'a GainSchedule,
+        cost: &'a FormationCost,
+        rotation: &'a OnceCell<Kabsch>,
+    ) -> Self {
+        Self {
+            t,
+            robots,
+            target,
+            target_velocity,
+            frames,
+            gains,
+            cost,
+            rotation,
+        }
+    }
+
+    /// Simulated time of the update (s).
+    pub fn time(&self) -> f64 {
+        self.t
+    }
+
+    /// Number of robots (commands to return).
+    pub fn robot_count(&self) -> usize {
+        self.robots.len()
+    }
+
+    /// Whether the world has a target.
+    pub fn has_target(&self) -> bool {
+        self.target.is_some()
+    }
+
+    /// The desired offsets c_i (m, layout frame): robot i's desired position
+    /// relative to the target (or to the layout's origin without one).
+    pub fn offsets(&self) -> &[Vector3<f64>] {
+        self.cost.offsets()
+    }
+
+    /// Robot j's position relative to robot i, q_j − q_i, in robot i's frame;
+    /// `None` when robot i does not know it.
+    pub fn relative(&self, i: usize, j: usize) -> Option<Seen> {
+        Some(Seen {
+            vector: self.to_frame(i, self.robots[j] - self.robots[i]),
+            age: 0.0,
+        })
+    }
+
+    /// The target's position relative to robot i in robot i's frame; `None`
+    /// without a target (or when robot i does not know it).
+    pub fn target_from(&self, i: usize) -> Option<Seen> {
+        self.target.map(|p| Seen {
+            vector: self.to_frame(i, p - self.robots[i]),
+            age: 0.0,
+        })
+    }
+
+    /// The target's broadcast velocity in robot i's frame (worlds whose
+    /// target broadcasts it).
+    pub fn target_velocity(&self, i: usize) -> Option<Vector3<f64>> {
+        self.target_velocity.map(|v| self.to_frame(i, v))
+    }
+
+    /// Robot i's whole view: `out[j]` = q_j − q_i in robot i's frame for
+    /// every robot j (zero for j = i). Returns `false` (and leaves `out`
+    /// unspecified) when robot i does not freshly know every robot; then use
+    /// [`Observation::relative`].
+    pub fn view(&self, i: usize, out: &mut Vec<Vector3<f64>>) -> bool {
+        let qi = self.robots[i];
+        out.clear();
+        match self.frames.get(i) {
+            Some(p) => out.extend(self.robots.iter().map(|q| p * (q - qi))),
+            None => out.extend(self.robots.iter().map(|q| q - qi)),
+        }
+        true
+    }
+
+    /// The fast path: positions in one common frame, when every robot knows
+    /// everything freshly and all frames agree (`frames: Global`); `None`
+    /// otherwise.
+    pub fn common_frame(&self) -> Option<CommonFrame<'a>> {
+        self.frames.is_empty().then_some(CommonFrame {
+            robots: self.robots,
+            target: self.target,
+            target_velocity: self.target_velocity,
+        })
+    }
+
+    /// With [`Observation::common_frame`]: the rotation R (5) that best maps
+    /// the desired layout onto the measured snapshot (computed once per
+    /// update however many callers ask). `None` when there is no common frame.
+    pub fn formation_rotation(&self) -> Option<&Matrix3<f64>> {
+        self.common_frame().map(|_| &self.kabsch().rotation)
+    }
+
+    /// The snapshot's Kabsch solve in the common frame (the simulation
+    /// shares it with prediction and metrics).
+    pub(crate) fn kabsch(&self) -> &Kabsch {
+        self.rotation
+            .get_or_init(|| self.cost.rotation(self.robots, self.target))
+    }
+
+    /// Robot i's scheduled gain K_i (1/s): the law's nominal gain unless
+    /// collision avoidance modulates it.
+    pub fn gain(&self, i: usize) -> f64 {
+        self.gains.gains[i]
+    }
+
+    /// Robot i's sidestep skew ω_i in its own frame (zero unless avoidance
+    /// sidesteps): a law exposing a gain applies u ← u + ω_i × u.
+    pub fn skew(&self, i: usize) -> Vector3<f64> {
+        self.to_frame(i, self.gains.skews[i])
+    }
+
+    fn to_frame(&self, i: usize, v: Vector3<f64>) -> Vector3<f64> {
+        match self.frames.get(i) {
+            Some(p) => p * v,
+            None => v,
+        }
+    }
+}
+
+/// A formation control law: one observation in, one velocity command per
+/// robot out, called at every control update (and, for the integrator under
+/// continuous control, at every RK4 stage). A law must be `Send` so a
+/// simulation can move between threads.
+///
+/// ```
+/// use dronesim::{ControlLaw, Observation};
+/// use nalgebra::Vector3;
+///
+/// /// Every robot flies toward the target at 1/s, ignoring the others.
+/// struct Homing;
+///
+/// impl ControlLaw for Homing {
+///     fn name(&self) -> &str {
+///         "homing"
+///     }
+///     fn commands(&mut self, obs: &Observation, out: &mut [Vector3<f64>]) {
+///         for (i, u) in out.iter_mut().enumerate() {
+///             *u = obs.target_from(i).map_or(Vector3::zeros(), |s| s.vector);
+///         }
+///     }
+/// }
+/// ```
+pub trait ControlLaw: Send {
+    /// A short name (reports, errors).
+    fn name(&self) -> &str;
+
+    /// Robot i's velocity command (m/s) into `out[i]`, in robot i's own
+    /// frame, from `obs` alone (`out.len() == obs.robot_count()`). A
+    /// non-finite command ends the run with outcome `non_finite`.
+    fn commands(&mut self, obs: &Observation, out: &mut [Vector3<f64>]);
+
+    /// Laws with one scalar gain K (1/s) that collision avoidance may
+    /// modulate (`GainModulation`, its sidestep) return it and read the
+    /// schedule through [`Observation::gain`] and [`Observation::skew`];
+    /// `None` (the default): a world with `GainModulation` is refused. The
+    /// CBF filter applies to any law.
+    fn nominal_gain(&self) -> Option<f64> {
+        None
+    }
+}

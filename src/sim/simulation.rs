@@ -1,0 +1,675 @@
+//! A steppable run: [`Simulation`] holds everything `sim::run` used to keep
+//! in one function's locals, so a caller can advance a world one physics
+//! step ([`Simulation::step`]) or one control update
+//! ([`Simulation::step_control`]) at a time, read its state in between, fly
+//! it with its own [`ControlLaw`] or with commands it supplies itself
+//! ([`Simulation::set_commands`]), and still get the same safety filter,
+//! dynamics, metrics, recording and report as `dronesim WORLD.ron`.
+//!
+//! Per step k (t = k·dt): read states → (at control ticks) measure → the
+//! snapshot's R → predict and schedule gains → commands (the law, or the
+//! caller's) → safety filter → (when observed) metrics and recording →
+//! advance the dynamics → count contacts.
+
+use super::dynamics::{Dynamics, Observation as ObserveAt, Step};
+use super::models;
+use super::outcome::Outcome;
+use super::result::RunResult;
+use crate::avoidance::path_model::PathModel;
+use crate::avoidance::strategy::{Avoidance, AvoidanceSummary, Motion, Strategy};
+use crate::contacts::{ContactEvent, Contacts, EncounterCounter};
+use crate::control::cost::FormationCost;
+use crate::control::enclosing::{random_rotations, Controller, Frames};
+use crate::control::kabsch::Kabsch;
+use crate::control::law::{ControlLaw, GainSchedule, Observation};
+use crate::error::InputError;
+use crate::metrics::tracker::{Instant, Tracker};
+use crate::record::{Recorder, Row, RowView, ViewEvent, MAX_VIEW_EVENTS};
+use crate::scenario::DynamicsModel;
+use crate::scenario::Scenario;
+use crate::sensing::SensorNoise;
+use nalgebra::{Matrix3, UnitQuaternion, Vector3};
+use std::cell::OnceCell;
+
+/// Who decides the velocity commands at a control update.
+enum Commander {
+    /// A control law, on the robots' observation.
+    Law(Box<dyn ControlLaw>),
+    /// The caller ([`Simulation::set_commands`]): world-frame commands held
+    /// until replaced.
+    External(Vec<Vector3<f64>>),
+}
+
+/// The path model collision prediction uses for these dynamics: (20) for
+/// the integrator; for rigid bodies the linearised loop of the summary's
+/// rigid theory (velocity gain K_v, attitude lag τ = K_d/K_p).
+pub fn path_model(dynamics: &DynamicsModel) -> PathModel {
+    match dynamics {
+        DynamicsModel::Integrator => PathModel::Straight,
+        DynamicsModel::Rigid { vehicle, .. } => PathModel::Rigid {
+            velocity_gain: vehicle.velocity_gain,
+            lag: vehicle.rate_gain / vehicle.attitude_gain,
+        },
+    }
+}
+
+/// A world being simulated, one step at a time.
+///
+/// ```
+/// use dronesim::{Scenario, Simulation};
+/// # fn main() -> Result<(), dronesim::Error> {
+/// let world = "(name: \"doc\", duration: 1.0, dt: 0.01, formation: Tetrahedron(radius: 1.0),
+///               target: Static((0.0, 0.0, 0.0)),
+///               robots: Given([(2.0, 0.0, 0.0), (0.0, 2.0, 0.0), (0.0, 0.0, 2.0), (-2.0, -2.0, 0.0)]))";
+/// let scenario = Scenario::from_source("doc.ron".as_ref(), world)?;
+/// let mut sim = Simulation::new(&scenario);
+/// while sim.step_control() {
+///     assert!(sim.time() <= 1.0);
+/// }
+/// let report = sim.finish();
+/// assert_eq!(report.outcome.label(), "completed");
+/// # Ok(())
+/// # }
+/// ```
+pub struct Simulation {
+    scenario: Scenario,
+    cost: FormationCost,
+    commander: Commander,
+    gains: GainSchedule,
+    /// P_i per robot (`frames: Local`); empty in a common frame.
+    frames: Vec<Matrix3<f64>>,
+    dynamics: Box<dyn Dynamics + Send>,
+    every_step: bool,
+    view: bool,
+    events: Vec<ViewEvent>,
+    encounters: Option<EncounterCounter>,
+    avoidance: Option<Avoidance>,
+    rigid_paths: bool,
+    tick_velocities: Vec<Vector3<f64>>,
+    tick_accelerations: Vec<Vector3<f64>>,
+    tracker: Option<Tracker>,
+    noise: Option<SensorNoise>,
+    /// The R of a tick is the metrics' R too when it was solved from the
+    /// true positions (no sensing noise).
+    tick_rotation_is_truth: bool,
+    recorder: Recorder,
+    last_row_t: f64,
+    pos: Vec<Vector3<f64>>,
+    measured: Vec<Vector3<f64>>,
+    cmds: Vec<Vector3<f64>>,
+    velocities: Vec<Vector3<f64>>,
+    outcome: Outcome,
+    k: usize,
+    steps: usize,
+    finished: bool,
+}
+
+// A simulation moves between threads (sweeps, bindings).
+const _: () = {
+    const fn assert_send<T: Send>() {}
+    assert_send::<Simulation>();
+};
+
+fn keep_event(events: &mut Vec<ViewEvent>, view: bool, e: ViewEvent) {
+    if view && events.len() < MAX_VIEW_EVENTS {
+        events.push(e);
+    }
+}
+
+fn contact_event(e: &ContactEvent) -> ViewEvent {
+    ViewEvent {
+        t: e.t,
+        a: e.a,
+        b: e.b,
+        predicted: None,
+    }
+}
+
+impl Simulation {
+    /// The world flown by its own law (the paper's, as configured in the
+    /// world file), robots at their starts, every row kept in memory.
+    pub fn new(scenario: &Scenario) -> Self {
+        let law = Controller::new(scenario.controller.clone(), scenario.law, scenario.offsets.clone());
+        Self::build(scenario, Commander::Law(Box::new(law)), scenario.controller.gain)
+    }
+
+    /// The world flown by `law` instead of its own. Errors when the world's
+    /// avoidance modulates a gain (`GainModulation`) and `law` exposes none.
+    ///
+    /// ```
+    /// use dronesim::{ControlLaw, Observation, Scenario, Simulation};
+    /// use nalgebra::Vector3;
+    /// struct Hover;
+    /// impl ControlLaw for Hover {
+    ///     fn name(&self) -> &str { "hover" }
+    ///     fn commands(&mut self, _: &Observation, out: &mut [Vector3<f64>]) { out.fill(Vector3::zeros()) }
+    /// }
+    /// # fn main() -> Result<(), dronesim::Error> {
+    /// let world = "(name: \"doc\", duration: 0.5, dt: 0.01, formation: Tetrahedron(radius: 1.0),
+    ///               target: Static((0.0, 0.0, 0.0)),
+    ///               robots: Given([(2.0, 0.0, 0.0), (0.0, 2.0, 0.0), (0.0, 0.0, 2.0), (-2.0, -2.0, 0.0)]))";
+    /// let scenario = Scenario::from_source("doc.ron".as_ref(), world)?;
+    /// let mut sim = Simulation::with_law(&scenario, Box::new(Hover))?;
+    /// while sim.step() {}
+    /// assert_eq!(sim.positions()[0], Vector3::new(2.0, 0.0, 0.0));
+    /// # Ok(())
+    /// # }
+    /// ```
+    pub fn with_law(scenario: &Scenario, law: Box<dyn ControlLaw>) -> Result<Self, InputError> {
+        let gain = law.nominal_gain();
+        Self::check_gain(scenario, gain.is_some(), law.name())?;
+        Ok(Self::build(
+            scenario,
+            Commander::Law(law),
+            gain.unwrap_or(scenario.controller.gain),
+        ))
+    }
+
+    /// The world flown by the caller: at each control update the commands
+    /// last given to [`Simulation::set_commands`] (world frame, m/s; zero
+    /// until set) go through the world's safety filter and dynamics. Errors
+    /// when the world's avoidance modulates a gain (`GainModulation`).
+    ///
+    /// ```
+    /// use dronesim::{Scenario, Simulation};
+    /// use nalgebra::Vector3;
+    /// # fn main() -> Result<(), dronesim::Error> {
+    /// let world = "(name: \"doc\", duration: 1.0, dt: 0.01, formation: Tetrahedron(radius: 1.0),
+    ///               target: Static((0.0, 0.0, 0.0)),
+    ///               robots: Given([(2.0, 0.0, 0.0), (0.0, 2.0, 0.0), (0.0, 0.0, 2.0), (-2.0, -2.0, 0.0)]))";
+    /// let scenario = Scenario::from_source("doc.ron".as_ref(), world)?;
+    /// let mut sim = Simulation::external(&scenario)?;
+    /// sim.set_commands(&[Vector3::x(); 4])?;
+    /// while sim.step_control() {}
+    /// assert!((sim.positions()[0].x - 3.0).abs() < 1e-9);
+    /// # Ok(())
+    /// # }
+    /// ```
+    pub fn external(scenario: &Scenario) -> Result<Self, InputError> {
+        Self::check_gain(scenario, false, "external commands")?;
+        let n = scenario.robot_count();
+        Ok(Self::build(
+            scenario,
+            Commander::External(vec![Vector3::zeros(); n]),
+            scenario.controller.gain,
+        ))
+    }
+
+    fn check_gain(scenario: &Scenario, has_gain: bool, law: &str) -> Result<(), InputError> {
+        if matches!(scenario.avoidance, Strategy::GainModulation(_)) && !has_gain {
+            return Err(InputError::new(format!(
+                "{}: avoidance GainModulation modulates the law's gain, but `{law}` exposes none",
+                scenario.name
+            ))
+            .hint("use avoidance: Cbf(..) (it filters any law's commands), or implement ControlLaw::nominal_gain"));
+        }
+        Ok(())
+    }
+
+    fn build(scenario: &Scenario, commander: Commander, nominal_gain: f64) -> Self {
+        let n = scenario.robot_count();
+        let steps = scenario.step_count();
+        let dynamics = models::build(scenario);
+        let every_step = dynamics.observation() == ObserveAt::EveryStep;
+        let mut events = Vec::new();
+        let encounters = dynamics.contact_source().map(|src| {
+            let mut c = EncounterCounter::new(src.contact_label());
+            for e in c.update(0.0, src) {
+                keep_event(&mut events, true, contact_event(e));
+            }
+            c
+        });
+        // Prediction runs when a strategy is set or the world asks to count
+        // predictions (it needs the robots' radius); the strategy decides
+        // whether anything acts on it.
+        let predict = scenario.avoidance != Strategy::None || scenario.count_predictions;
+        let avoidance = scenario
+            .robot_radius
+            .filter(|_| predict)
+            .map(|r| {
+                Avoidance::new(
+                    scenario.avoidance,
+                    path_model(&scenario.dynamics),
+                    n,
+                    nominal_gain,
+                    r,
+                    scenario.target_radius,
+                )
+            })
+            .map(|a| if scenario.count_predictions { a.with_audit() } else { a });
+        let rigid_paths = avoidance
+            .as_ref()
+            .is_some_and(|a| matches!(a.model(), PathModel::Rigid { .. }));
+        let tick_velocities = vec![Vector3::zeros(); if rigid_paths { n } else { 0 }];
+        let tracker = Tracker::new(&scenario.offsets, scenario.target.exists(), scenario.comm_radius)
+            .with_row_checks(scenario.expect.target_inside_hull_after, steps as f64 * scenario.dt);
+        let noise = scenario.sensing_noise.map(|(std, seed)| SensorNoise::new(std, seed));
+        let frames = match scenario.controller.frames {
+            Frames::Global => Vec::new(),
+            Frames::Local { seed } => random_rotations(n, seed),
+        };
+        Self {
+            cost: FormationCost::new(scenario.law, scenario.offsets.clone()),
+            commander,
+            gains: GainSchedule::nominal(n, nominal_gain),
+            frames,
+            dynamics,
+            every_step,
+            view: Recorder::keep_all().wants_view(),
+            events,
+            encounters,
+            avoidance,
+            rigid_paths,
+            tick_accelerations: tick_velocities.clone(),
+            tick_velocities,
+            tracker: Some(tracker),
+            tick_rotation_is_truth: noise.is_none(),
+            noise,
+            recorder: Recorder::keep_all(),
+            last_row_t: 0.0,
+            pos: vec![Vector3::zeros(); n],
+            measured: vec![Vector3::zeros(); n],
+            cmds: vec![Vector3::zeros(); n],
+            velocities: vec![Vector3::zeros(); n],
+            outcome: Outcome::Completed,
+            k: 0,
+            steps,
+            finished: false,
+            scenario: scenario.clone(),
+        }
+    }
+
+    /// Sends the recorded rows to `recorder` (before the first step).
+    pub(crate) fn with_recorder(mut self, recorder: Recorder) -> Self {
+        self.view = recorder.wants_view();
+        self.recorder = recorder;
+        self
+    }
+
+    /// The scenario being run.
+    pub fn scenario(&self) -> &Scenario {
+        &self.scenario
+    }
+
+    /// Simulated time (s) of the state the next step starts from: k·dt.
+    pub fn time(&self) -> f64 {
+        self.k as f64 * self.scenario.dt
+    }
+
+    /// Physics steps taken.
+    pub fn steps_taken(&self) -> usize {
+        self.k
+    }
+
+    /// Whether the run has ended (its duration reached, a collision with
+    /// `stop_on_collision`, or a non-finite state or command).
+    pub fn is_finished(&self) -> bool {
+        self.finished
+    }
+
+    /// How the run ended (`Completed` while it is still going).
+    pub fn outcome(&self) -> &Outcome {
+        &self.outcome
+    }
+
+    /// Whether the next step starts with a control update (where
+    /// [`Simulation::set_commands`] takes effect).
+    pub fn at_control_tick(&self) -> bool {
+        self.scenario.control_stride.is_none_or(|s| self.k % s == 0)
+    }
+
+    /// Robot positions (m, world frame) now.
+    pub fn positions(&self) -> Vec<Vector3<f64>> {
+        let mut out = vec![Vector3::zeros(); self.scenario.robot_count()];
+        self.dynamics.positions(&mut out);
+        out
+    }
+
+    /// Robot velocities (m/s, world frame) now: the commands in force for
+    /// the integrator, the bodies' for rigid dynamics.
+    pub fn velocities(&self) -> Vec<Vector3<f64>> {
+        let mut out = vec![Vector3::zeros(); self.scenario.robot_count()];
+        self.dynamics.velocities(&self.cmds, &mut out);
+        out
+    }
+
+    /// Robot attitudes (body → world) now; the identity for the integrator,
+    /// which has none.
+    pub fn attitudes(&self) -> Vec<UnitQuaternion<f64>> {
+        (0..self.scenario.robot_count())
+            .map(|i| {
+                self.dynamics
+                    .attitude(i, self.cmds[i])
+                    .map_or(UnitQuaternion::identity(), |a| {
+                        let [w, x, y, z] = a.quaternion;
+                        UnitQuaternion::new_normalize(nalgebra::Quaternion::new(w, x, y, z))
+                    })
+            })
+            .collect()
+    }
+
+    /// The target's position (m, world) now, when the world has one.
+    pub fn target(&self) -> Option<Vector3<f64>> {
+        self.scenario.target.position(self.time())
+    }
+
+    /// The velocity commands in force (m/s, world frame, after the safety
+    /// filter), one per robot.
+    pub fn commands(&self) -> &[Vector3<f64>] {
+        &self.cmds
+    }
+
+    /// Encounters counted so far; `None` when the robots have no size.
+    pub fn contacts(&self) -> Option<&Contacts> {
+        self.encounters.as_ref().map(EncounterCounter::log)
+    }
+
+    /// Predicted collisions and avoidance counters so far; `None` when the
+    /// world predicts nothing.
+    pub fn predictions(&self) -> Option<&AvoidanceSummary> {
+        self.avoidance.as_ref().map(Avoidance::summary)
+    }
+
+    /// External mode: the world-frame velocity commands (m/s, one per robot)
+    /// to use from the next control update on. Errors for a simulation
+    /// flown by a law, or a wrong count; non-finite commands end the run
+    /// with outcome `non_finite` at that update.
+    pub fn set_commands(&mut self, commands: &[Vector3<f64>]) -> Result<(), InputError> {
+        let n = self.scenario.robot_count();
+        match &mut self.commander {
+            Commander::External(c) if commands.len() == n => {
+                c.copy_from_slice(commands);
+                Ok(())
+            }
+            Commander::External(_) => Err(InputError::new(format!(
+                "set_commands: {} commands for {n} robots",
+                commands.len()
+            ))
+            .hint("give one velocity command per robot, in robot order")),
+            Commander::Law(law) => Err(InputError::new(format!(
+                "set_commands: this simulation is flown by the law `{}`",
+                law.name()
+            ))
+            .hint("build it with Simulation::external to supply the commands yourself")),
+        }
+    }
+
+    /// Advances up to the next control update (or the end): one physics
+    /// step, then more until the next step starts with a control update.
+    /// Returns `false` once the run has finished.
+    pub fn step_control(&mut self) -> bool {
+        loop {
+            if !self.step() {
+                return false;
+            }
+            if self.at_control_tick() {
+                return true;
+            }
+        }
+    }
+
+    /// Runs to the end and returns the raw result (what the report is
+    /// assembled from; [`Simulation::finish`] gives the report).
+    pub fn finish_run(mut self) -> RunResult {
+        while self.step() {}
+        let ended_finite = !matches!(self.outcome, Outcome::NonFinite { .. });
+        let recorded = self.recorder.finish();
+        let tracker = self.tracker.take().expect("the tracker is taken only here");
+        let mut metrics = tracker.finish(ended_finite);
+        if self.k < self.steps {
+            // Stopped early: the last third of the run that happened, from the
+            // rows kept (all of them unless streamed and thinned).
+            let from = self.last_row_t * 2.0 / 3.0;
+            let tail: Vec<f64> = recorded
+                .trajectory
+                .rows
+                .iter()
+                .filter(|r| r.t >= from)
+                .map(|r| r.gamma)
+                .collect();
+            metrics.gamma_mean_last_third = (!tail.is_empty()).then(|| tail.iter().sum::<f64>() / tail.len() as f64);
+        }
+        RunResult {
+            outcome: self.outcome,
+            dynamics: self.dynamics.label(),
+            steps: self.k,
+            simulated_time: if recorded.rows > 0 { self.last_row_t } else { 0.0 },
+            metrics,
+            contacts: self.encounters.map(EncounterCounter::into_log),
+            avoidance: self.avoidance.map(Avoidance::into_summary),
+            saturation: self.dynamics.saturation(),
+            aero: self.dynamics.aero_summary(),
+            trajectory_hash: recorded.hash,
+            rows_recorded: recorded.rows,
+            thinned: recorded.thinned,
+            write_error: recorded.error,
+            trajectory: recorded.trajectory,
+            events: if self.view { self.events } else { Vec::new() },
+        }
+    }
+
+    /// One physics step: step k's control update, observation and
+    /// recording at t = k·dt, then the dynamics from t to t + dt. The last
+    /// step (k = the step count, or a stop) records the final state and
+    /// finishes the run without advancing. Returns `false` once finished.
+    pub fn step(&mut self) -> bool {
+        if self.finished {
+            return false;
+        }
+        let more = self.iterate();
+        self.finished = !more;
+        more
+    }
+
+    fn iterate(&mut self) -> bool {
+        let dt = self.scenario.dt;
+        let k = self.k;
+        let t = k as f64 * dt;
+        let target = &self.scenario.target;
+        let target_now = target.position(t);
+        let control_tick = self.at_control_tick();
+        let first_contact = self.encounters.as_ref().and_then(|c| c.first());
+        let collided = first_contact.filter(|_| self.scenario.stop_on_collision);
+        let last = k == self.steps || collided.is_some();
+        let observe = self.every_step || control_tick || k % self.scenario.record_stride == 0 || last;
+        if observe {
+            self.dynamics.positions(&mut self.pos);
+            if let Some(robot) = self.pos.iter().position(|p| !p.iter().all(|x| x.is_finite())) {
+                self.outcome = Outcome::NonFinite { t, robot };
+                return false;
+            }
+        }
+
+        // Control: continuously (every step; RK4 evaluates the stages
+        // itself) or at control ticks, on possibly noisy measurements.
+        let mut tick_rotation = None;
+        if control_tick && k < self.steps {
+            self.measured.copy_from_slice(&self.pos);
+            let mut target_meas = target_now;
+            if let Some(noise) = &mut self.noise {
+                self.measured.iter_mut().for_each(|p| noise.perturb(p));
+                if let Some(p) = &mut target_meas {
+                    noise.perturb(p);
+                }
+            }
+            let target_velocity = target.velocity(t);
+            let rotation = OnceCell::new();
+            if let Some(a) = &mut self.avoidance {
+                if self.rigid_paths {
+                    self.dynamics.velocities(&self.cmds, &mut self.tick_velocities);
+                    self.dynamics.accelerations(&mut self.tick_accelerations);
+                }
+                let motion = Motion {
+                    velocities: &self.tick_velocities,
+                    accelerations: &self.tick_accelerations,
+                    target_velocity,
+                };
+                let r0 = rotation.get_or_init(|| self.cost.rotation(&self.measured, target_meas));
+                a.before_commands(t, &self.cost, r0, &self.measured, target_meas, motion, &mut self.gains);
+                for p in a.fresh_predictions() {
+                    let e = ViewEvent {
+                        t: p.t,
+                        a: p.a,
+                        b: p.b,
+                        predicted: Some(p.time_of_contact),
+                    };
+                    keep_event(&mut self.events, self.view, e);
+                }
+            }
+            match &mut self.commander {
+                Commander::Law(law) => {
+                    let obs = Observation::snapshot(
+                        t,
+                        &self.measured,
+                        target_meas,
+                        target_velocity,
+                        &self.frames,
+                        &self.gains,
+                        &self.cost,
+                        &rotation,
+                    );
+                    law.commands(&obs, &mut self.cmds);
+                    to_world(&self.frames, &mut self.cmds);
+                }
+                Commander::External(c) => self.cmds.copy_from_slice(c),
+            }
+            if let Some(robot) = self.cmds.iter().position(|u| !u.iter().all(|x| x.is_finite())) {
+                self.outcome = Outcome::NonFinite { t, robot };
+                return false;
+            }
+            if let Some(a) = &mut self.avoidance {
+                let motion = Motion {
+                    velocities: &self.tick_velocities,
+                    accelerations: &self.tick_accelerations,
+                    target_velocity,
+                };
+                a.after_commands(&self.measured, target_meas, motion, &mut self.cmds);
+            }
+            if self.tick_rotation_is_truth {
+                tick_rotation = Some(*rotation.get_or_init(|| self.cost.rotation(&self.measured, target_meas)));
+            }
+        }
+
+        if observe {
+            if !self.observe(t, target_now, tick_rotation, last) {
+                return false;
+            }
+            if let Some(c) = collided {
+                self.outcome = Outcome::Collided { t: c.t, a: c.a, b: c.b };
+            }
+            if last {
+                return false;
+            }
+        }
+
+        // Advance the dynamics from t to t + dt, then count contacts there.
+        let law_in_step = self.scenario.control_stride.is_none() && matches!(self.commander, Commander::Law(_));
+        let target = &self.scenario.target;
+        let (frames, gains, cost) = (&self.frames, &self.gains, &self.cost);
+        let commander = &mut self.commander;
+        let mut field = |t: f64, q: &[Vector3<f64>], out: &mut [Vector3<f64>]| match commander {
+            Commander::Law(law) => {
+                let rotation = OnceCell::new();
+                let obs = Observation::snapshot(
+                    t,
+                    q,
+                    target.position(t),
+                    target.velocity(t),
+                    frames,
+                    gains,
+                    cost,
+                    &rotation,
+                );
+                law.commands(&obs, out);
+                to_world(frames, out);
+            }
+            Commander::External(c) => out.copy_from_slice(c),
+        };
+        self.dynamics.advance(Step {
+            t,
+            dt,
+            commands: &self.cmds,
+            target_next: target.position(t + dt),
+            law: if law_in_step { Some(&mut field) } else { None },
+        });
+        self.k += 1;
+        if let (Some(c), Some(src)) = (&mut self.encounters, self.dynamics.contact_source()) {
+            for e in c.update(self.k as f64 * dt, src) {
+                keep_event(&mut self.events, self.view, contact_event(e));
+            }
+        }
+        true
+    }
+
+    /// Observes (metrics) and, on recorded steps, records the state at t.
+    /// `false`: γ overflowed (the run diverged; outcome set, nothing recorded).
+    fn observe(&mut self, t: f64, target_now: Option<Vector3<f64>>, tick_rotation: Option<Kabsch>, last: bool) -> bool {
+        let n = self.scenario.robot_count();
+        let pos = &self.pos;
+        let kabsch = tick_rotation.unwrap_or_else(|| self.cost.rotation(pos, target_now));
+        let gamma = self.cost.cost(pos, target_now, &kabsch.rotation);
+        if !gamma.is_finite() {
+            // Finite but astronomically large positions overflow γ: the
+            // run has diverged; stop before recording it.
+            let robot = (0..n)
+                .max_by(|&a, &b| pos[a].norm().total_cmp(&pos[b].norm()))
+                .unwrap_or(0);
+            self.outcome = Outcome::NonFinite { t, robot };
+            return false;
+        }
+        self.dynamics.velocities(&self.cmds, &mut self.velocities);
+        if let Some(a) = &mut self.avoidance {
+            a.observe(t, pos, target_now);
+        }
+        let tracker = self.tracker.as_mut().expect("the tracker lives until finish");
+        tracker.observe(&Instant {
+            t,
+            robots: pos,
+            target: target_now,
+            gamma,
+            rotation: &kabsch,
+            speed_max: self.velocities.iter().map(|u| u.norm()).fold(0.0, f64::max),
+        });
+        if self.k % self.scenario.record_stride == 0 || last {
+            tracker.sample_for_fit(t, gamma);
+            tracker.observe_row(t, pos, target_now, gamma);
+            let dynamics = &self.dynamics;
+            let cmds = &self.cmds;
+            let attitude = self
+                .scenario
+                .record_attitude
+                .then(|| (0..n).filter_map(|i| dynamics.attitude(i, cmds[i])).collect());
+            let view = if self.view {
+                RowView {
+                    attitude: (0..n).map(|i| dynamics.attitude(i, cmds[i])).collect(),
+                    // Only a strategy changes gains (counting predictions does not).
+                    gains: (self.scenario.avoidance != Strategy::None).then(|| self.gains.gains.clone()),
+                }
+            } else {
+                RowView::default()
+            };
+            self.recorder.push(Row {
+                t,
+                target: target_now,
+                robots: pos.clone(),
+                gamma,
+                rotation: kabsch.rotation,
+                attitude,
+                view,
+                aero: self
+                    .scenario
+                    .record_aero
+                    .then(|| (0..n).filter_map(|i| dynamics.aero(i)).collect()),
+            });
+            self.last_row_t = t;
+        }
+        true
+    }
+}
+
+/// Commands from each robot's own frame back to the world's (P_iᵀ u_i).
+fn to_world(frames: &[Matrix3<f64>], cmds: &mut [Vector3<f64>]) {
+    for (u, p) in cmds.iter_mut().zip(frames) {
+        *u = p.transpose() * *u;
+    }
+}
