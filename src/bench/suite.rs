@@ -97,6 +97,7 @@ impl Locate for CellLocator<'_> {
             // record.every is the control period.
             ["record", ..] => ("dynamics", dynm, &["control_rate"]),
             ["controller", "gain"] => ("families", fam, &["gain"]),
+            ["controller", "law", ..] => ("strategies", strat, &field[1..]),
             ["controller", ..] => ("families", fam, &["target"]),
             ["formation" | "target" | "target_radius", ..] => ("families", fam, field),
             ["robots", ..] => ("families", fam, &["start"]),
@@ -195,6 +196,7 @@ fn cell_world(
         controller: ControllerFile {
             gain: fam.gain,
             target_feedforward: feedforward,
+            law: strat.law.clone(),
             ..ControllerFile::default()
         },
         formation: fam.formation.clone(),

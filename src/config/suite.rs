@@ -137,4 +137,8 @@ pub struct StrategyFile {
     /// Row label (letters, digits, '_' or '-').
     pub label: String,
     pub avoidance: AvoidanceFile,
+    /// The control law of this row (default the paper's), as a world's
+    /// `controller.law`.
+    #[serde(default)]
+    pub law: super::world::LawFile,
 }

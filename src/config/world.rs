@@ -204,6 +204,41 @@ pub struct ControllerFile {
     /// The whole pursuit term (the paper's) or its part tangent to R c_i.
     #[serde(default)]
     pub pursuit_mode: PursuitModeFile,
+    /// Which control law (default the paper's); see docs/laws.md.
+    #[serde(default)]
+    pub law: LawFile,
+}
+
+/// `controller.law`.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub enum LawFile {
+    /// The paper's law (6)/(23) with cyclic pursuit etc.
+    #[default]
+    Aranda,
+    /// Distance-based (rigidity) gradient law.
+    Distance {
+        #[serde(default)]
+        graph: GraphFile,
+    },
+    /// Displacement-based (consensus) law; needs a common frame.
+    Consensus {
+        /// Run it under `frames: Local` anyway, each robot taking its own
+        /// frame for the common one (the offsets then point the wrong way).
+        #[serde(default)]
+        assume_common_frame: bool,
+    },
+}
+
+/// The distance law's graph.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub enum GraphFile {
+    /// Every pair of agents (robots and the target).
+    #[default]
+    Complete,
+    /// These pairs (robots 0..M−1, the target as M).
+    Edges(Vec<(usize, usize)>),
 }
 
 /// `controller.pursuit_order`.
@@ -241,6 +276,7 @@ impl Default for ControllerFile {
             frames: FramesFile::Global,
             pursuit_order: PursuitOrderFile::Shape,
             pursuit_mode: PursuitModeFile::Full,
+            law: LawFile::Aranda,
         }
     }
 }

@@ -2,6 +2,7 @@
 //! metrics use whatever the law ([`cost`]), the enclosing law of Aranda et
 //! al. ([`enclosing`]) and its Kabsch rotation.
 
+pub mod classical;
 pub mod cost;
 pub mod enclosing;
 pub mod kabsch;

@@ -10,6 +10,7 @@ pub mod world;
 
 use crate::aero::field::AeroConfig;
 use crate::avoidance::strategy::Strategy;
+use crate::control::classical::LawChoice;
 use crate::control::enclosing::{ControllerParams, Law};
 use crate::error::{parse_ron, InputError};
 use crate::target::TargetMotion;
@@ -78,6 +79,8 @@ pub struct Scenario {
     pub dynamics: DynamicsModel,
     pub controller: ControllerParams,
     pub law: Law,
+    /// Which control law flies the robots (`controller.law`).
+    pub control_law: LawChoice,
     /// c_i per robot (desired position relative to the target).
     pub offsets: Vec<Vector3<f64>>,
     pub target: TargetMotion,

@@ -12,12 +12,17 @@ use crate::avoidance::cbf::{CbfOrder, CbfParams};
 use crate::avoidance::gain_modulation::{GainModulation, YieldPolicy};
 use crate::avoidance::strategy::Strategy;
 use crate::config::world::*;
+use crate::control::classical::{self, LawChoice};
 use crate::control::enclosing::{ControllerParams, Frames};
 use crate::error::{locate_field, num, InputError, SourceLocation};
 use crate::formation::Shape;
 use crate::target::TargetMotion;
 use crate::vehicle::params::{load_vehicle, VehicleParams};
 use nalgebra::Vector3;
+
+/// Largest agent count whose given graph is checked for rigidity (one SVD of
+/// an E × 3P matrix).
+const MAX_RIGIDITY_CHECK: usize = 200;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::path::{Path, PathBuf};
@@ -232,6 +237,88 @@ impl Checker<'_> {
             ));
         }
         Ok(k as usize)
+    }
+
+    /// `controller.law`: the distance law's graph must be infinitesimally
+    /// rigid on the desired layout (agents: the robots, then the target as
+    /// M), the consensus law needs a common frame.
+    pub fn law(
+        &self,
+        c: &ControllerFile,
+        offsets: &[Vector3<f64>],
+        with_target: bool,
+    ) -> Result<LawChoice, InputError> {
+        let mut desired = offsets.to_vec();
+        if with_target {
+            desired.push(Vector3::zeros());
+        }
+        let agents = desired.len();
+        match &c.law {
+            LawFile::Aranda => Ok(LawChoice::Aranda),
+            LawFile::Distance { graph } => {
+                let (edges, rigid) = match graph {
+                    GraphFile::Complete => (
+                        classical::complete_graph(agents),
+                        classical::complete_graph_rigid(&desired),
+                    ),
+                    GraphFile::Edges(given) => {
+                        if agents > MAX_RIGIDITY_CHECK {
+                            return Err(self.err(
+                                &["controller", "law", "graph"],
+                                format!("a given graph on {agents} agents is too large to check for rigidity (at most {MAX_RIGIDITY_CHECK})"),
+                                "use graph: Complete",
+                            ));
+                        }
+                        let mut edges = Vec::with_capacity(given.len());
+                        for &(i, j) in given {
+                            if i >= agents || j >= agents || i == j {
+                                return Err(self.err(
+                                    &["controller", "law", "graph"],
+                                    format!(
+                                        "edge ({i}, {j}) is not a pair of distinct agents 0..{} (robots 0..{}, {})",
+                                        agents - 1,
+                                        offsets.len() - 1,
+                                        if with_target {
+                                            format!("the target {}", offsets.len())
+                                        } else {
+                                            "no target".into()
+                                        }
+                                    ),
+                                    "give pairs of distinct agent indices",
+                                ));
+                            }
+                            edges.push((i.min(j), i.max(j)));
+                        }
+                        edges.sort_unstable();
+                        edges.dedup();
+                        let rigid = classical::infinitesimally_rigid(&desired, &edges);
+                        (edges, rigid)
+                    }
+                };
+                if !rigid {
+                    return Err(self.err(
+                        &["controller", "law"],
+                        format!(
+                            "the distance law's graph is not infinitesimally rigid on this formation ({} edges on {agents} agents{}): the shape it holds is not unique",
+                            edges.len(),
+                            if agents >= 3 { format!("; a rigid one needs rank 3·{agents} − 6 = {}", 3 * agents - 6) } else { String::new() }
+                        ),
+                        "use graph: Complete on a formation that spans 3D (e.g. a tetrahedron, octahedron or cube), or add edges",
+                    ));
+                }
+                Ok(LawChoice::Distance { edges })
+            }
+            LawFile::Consensus { assume_common_frame } => {
+                if matches!(c.frames, FramesFile::Local { .. }) && !assume_common_frame {
+                    return Err(self.err(
+                        &["controller", "law"],
+                        "the consensus law needs a common frame, but `frames: Local` gives each robot its own".into(),
+                        "use frames: Global, or Consensus(assume_common_frame: true) to run it anyway (each robot then applies the offsets in its own frame: the wrong shape)",
+                    ));
+                }
+                Ok(LawChoice::Consensus)
+            }
+        }
     }
 
     pub fn controller(&self, c: &ControllerFile, no_target: bool) -> Result<ControllerParams, InputError> {

@@ -58,6 +58,7 @@ pub fn validate(f: &WorldFile, loc: &dyn Locate) -> Result<Scenario, InputError>
     };
     let (offsets, shape) = c.formation(&f.formation, robots.len(), target.exists())?;
     controller.pursuit_order = c.pursuit_order(&f.controller.pursuit_order, &shape, offsets.len())?;
+    let control_law = c.law(&f.controller, &offsets, target.exists())?;
     let record_stride = c.stride(
         &["record", "every"],
         "`record.every`",
@@ -154,6 +155,7 @@ pub fn validate(f: &WorldFile, loc: &dyn Locate) -> Result<Scenario, InputError>
         dynamics,
         controller,
         law,
+        control_law,
         offsets,
         target,
         target_radius,

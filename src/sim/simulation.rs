@@ -18,7 +18,8 @@ use super::result::RunResult;
 use crate::avoidance::path_model::PathModel;
 use crate::avoidance::strategy::{Avoidance, AvoidanceSummary, Motion, Strategy};
 use crate::contacts::{ContactEvent, Contacts, EncounterCounter};
-use crate::control::cost::FormationCost;
+use crate::control::classical::{ConsensusLaw, DistanceLaw, Extras, LawChoice};
+use crate::control::cost::{FormationCost, Law};
 use crate::control::enclosing::{random_rotations, Controller, Frames};
 use crate::control::kabsch::Kabsch;
 use crate::control::law::{ControlLaw, GainSchedule, Observation};
@@ -110,6 +111,26 @@ const _: () = {
     assert_send::<Simulation>();
 };
 
+/// The law a world file chose (`controller.law`).
+fn world_law(s: &Scenario) -> Box<dyn ControlLaw> {
+    let extras = Extras {
+        max_speed: s.controller.max_speed,
+        target_feedforward: s.controller.target_feedforward,
+    };
+    let gain = s.controller.gain;
+    match &s.control_law {
+        LawChoice::Aranda => Box::new(Controller::new(s.controller.clone(), s.law, s.offsets.clone())),
+        LawChoice::Distance { edges } => Box::new(DistanceLaw::new(
+            gain,
+            extras,
+            &s.offsets,
+            s.law == Law::Enclosing,
+            edges,
+        )),
+        LawChoice::Consensus => Box::new(ConsensusLaw::new(gain, extras)),
+    }
+}
+
 fn keep_event(events: &mut Vec<ViewEvent>, view: bool, e: ViewEvent) {
     if view && events.len() < MAX_VIEW_EVENTS {
         events.push(e);
@@ -129,8 +150,7 @@ impl Simulation {
     /// The world flown by its own law (the paper's, as configured in the
     /// world file), robots at their starts, every row kept in memory.
     pub fn new(scenario: &Scenario) -> Self {
-        let law = Controller::new(scenario.controller.clone(), scenario.law, scenario.offsets.clone());
-        Self::build(scenario, Commander::Law(Box::new(law)), scenario.controller.gain)
+        Self::build(scenario, Commander::Law(world_law(scenario)), scenario.controller.gain)
     }
 
     /// The world flown by `law` instead of its own. Errors when the world's

@@ -15,6 +15,7 @@
 //! * moving target without feed-forward: the errors settle to the target
 //!   velocity filtered by the loop, and γ to a floor 2M‖e_ss‖² (M robots).
 
+pub mod laws;
 pub mod pursuit;
 
 use crate::avoidance::strategy::Strategy;
@@ -389,6 +390,9 @@ fn floor(target: &TargetMotion, robots: f64, end: f64, h: Response) -> Option<(f
 /// The theory for a scenario, given what its run measured.
 /// `end` is the time of the run's last recorded row (s).
 pub fn predict(s: &Scenario, m: &Metrics, saturation: Option<Saturation>, end: f64) -> Theory {
+    if let Some(t) = laws::classical(s, saturation) {
+        return t;
+    }
     if let Some(reason) = inapplicable(s) {
         let pursuit = pursuit_applies(s)
             .then(|| {

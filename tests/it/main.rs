@@ -10,6 +10,7 @@ mod determinism;
 mod fuzz;
 mod golden;
 mod inputs;
+mod laws;
 mod paper;
 mod prediction;
 mod replay;

@@ -1,0 +1,75 @@
+//! Closed forms for the classical laws (docs/theory.md §"Classical laws"):
+//! the consensus law's slowest error rate, and why the distance law has none.
+
+use super::{Saturation, Theory};
+use crate::avoidance::strategy::Strategy;
+use crate::control::classical::LawChoice;
+use crate::control::enclosing::{Frames, Law};
+use crate::scenario::{DynamicsModel, Scenario};
+use crate::target::TargetMotion;
+
+/// The theory of a world flown by a classical law; `None` for the paper's
+/// law (the rest of `theory` covers it).
+pub fn classical(s: &Scenario, saturation: Option<Saturation>) -> Option<Theory> {
+    let none = |reason: String| Theory {
+        saturation,
+        ..Theory::none(reason)
+    };
+    match &s.control_law {
+        LawChoice::Aranda => None,
+        LawChoice::Distance { .. } => Some(none(
+            "distance law: locally exponentially stable near an infinitesimally rigid shape only, with undesired equilibria (reflections, collapsed shapes); no closed-form rate (the bench measures how often it ends in a wrong shape)".into(),
+        )),
+        LawChoice::Consensus => Some(consensus(s).map_or_else(none, |(model, rate)| Theory {
+            model: Some(model),
+            gamma_rate: Some(rate),
+            saturation,
+            ..Theory::none("γ mixes the modes of the Laplacian: the rate is the slowest one's, reached once the faster have decayed")
+        })),
+    }
+}
+
+/// Consensus over the complete graph on M robots: with a target the errors
+/// e_i = q_i − q_N − c_i obey ė = −K (L + I) e (eigenvalues K and K(M+1)),
+/// without one the relative errors obey the same with L alone (λ₂ = M);
+/// γ, a sum of squared errors, decays at twice the slowest rate.
+fn consensus(s: &Scenario) -> Result<(String, f64), String> {
+    if s.avoidance != Strategy::None {
+        return Err(format!(
+            "avoidance ({}) changes gains or commands, so no closed-form rate applies",
+            s.avoidance.label()
+        ));
+    }
+    if !matches!(s.dynamics, DynamicsModel::Integrator) {
+        return Err("consensus law on rigid bodies: no closed-form rate is derived".into());
+    }
+    if matches!(s.controller.frames, Frames::Local { .. }) {
+        return Err("consensus law in frames that disagree: it does not reach the shape".into());
+    }
+    if s.controller.max_speed.is_some() || s.sensing_noise.is_some() {
+        return Err("max_speed or sensing noise: the linear model does not hold".into());
+    }
+    let moving = !matches!(s.target, TargetMotion::Static(_) | TargetMotion::None);
+    if moving && !s.controller.target_feedforward {
+        return Err("a moving target without feed-forward leaves a lag the rate does not describe".into());
+    }
+    let m = s.robot_count() as f64;
+    let (lambda, what) = match s.law {
+        Law::Enclosing => (1.0, "λ_min(L + I) = 1"),
+        Law::FormationOnly => (m, "λ₂(L) = M"),
+    };
+    let kappa = s.controller.gain * lambda;
+    Ok(match s.control_stride {
+        None => (
+            format!("integrator, continuous control, consensus law over the complete graph: slowest error rate K·{what}, γ ~ e^(−2K·λ·t)"),
+            2.0 * kappa,
+        ),
+        Some(stride) => {
+            let h = stride as f64 * s.dt;
+            (
+                format!("integrator, zero-order hold at h = {h} s, consensus law over the complete graph: slowest mode × (1 − K·λh) per period, {what}"),
+                -2.0 * (1.0 - kappa * h).abs().ln() / h,
+            )
+        }
+    })
+}

@@ -1,0 +1,192 @@
+//! The open loop (issue 23): stepping, external commands, user laws and the
+//! two classical laws.
+
+use crate::common::{load_error, scenario, simulate, world};
+use dronesim::control::enclosing::{Controller, GainSchedule, Measurement};
+use dronesim::{ControlLaw, Observation, Simulation};
+use nalgebra::Vector3;
+
+const TETRA: &str = r#"(name: "tetra", duration: 3.0, dt: 0.01, control_rate: 50.0,
+    formation: Tetrahedron(radius: 1.0), target: Static((0.5, 0.0, 0.0)),
+    robots: Positions([(2.0, 0.0, 0.0), (0.0, 2.0, 0.0), (0.0, 0.0, 2.0), (-2.0, -2.0, 0.5)]) LAW)"#;
+
+fn tetra(extra: &str) -> dronesim::Scenario {
+    scenario(&TETRA.replace("LAW", extra))
+}
+
+fn tetra_for(duration: f64, extra: &str) -> dronesim::Scenario {
+    scenario(
+        &TETRA
+            .replace("duration: 3.0", &format!("duration: {duration:?}"))
+            .replace("LAW", extra),
+    )
+}
+
+#[test]
+fn stepping_a_simulation_by_control_ticks_gives_the_one_call_run_bit_for_bit() {
+    for s in [world("octahedron.ron"), world("formation_only_rigid.ron"), tetra("")] {
+        let whole = simulate(&s);
+        let mut sim = Simulation::new(&s);
+        let mut ticks = 0;
+        while sim.step_control() {
+            assert!(sim.at_control_tick() || sim.is_finished());
+            ticks += 1;
+        }
+        assert!(ticks > 0);
+        let stepped = sim.finish();
+        assert_eq!(
+            stepped.summary.trajectory_hash, whole.summary.trajectory_hash,
+            "{}",
+            s.name
+        );
+        assert_eq!(stepped.summary.steps, whole.summary.steps);
+    }
+}
+
+/// The caller computes the paper's law itself from the positions it reads:
+/// through `set_commands` the run is the built-in one, bit for bit (so the
+/// external path uses the same CBF, dynamics, metrics and recording).
+#[test]
+fn external_commands_from_the_papers_law_reproduce_the_built_in_run() {
+    let s = tetra("");
+    let whole = simulate(&s);
+    let mut ctl = Controller::new(s.controller.clone(), s.law, s.offsets.clone());
+    let gains = GainSchedule::nominal(s.robot_count(), s.controller.gain);
+    let mut sim = Simulation::external(&s).unwrap();
+    let mut u = vec![Vector3::zeros(); s.robot_count()];
+    while !sim.is_finished() {
+        let q = sim.positions();
+        let m = Measurement {
+            robots: &q,
+            target: sim.target(),
+            target_velocity: None,
+        };
+        ctl.solve_and_command(&m, &gains, &mut u);
+        sim.set_commands(&u).unwrap();
+        sim.step_control();
+    }
+    let ext = sim.finish();
+    assert_eq!(ext.summary.trajectory_hash, whole.summary.trajectory_hash);
+    assert!(ext.summary.gamma_final < 1e-2 * ext.summary.gamma_initial);
+}
+
+#[test]
+fn set_commands_refuses_a_wrong_count_and_a_law_driven_simulation() {
+    let s = tetra("");
+    let mut ext = Simulation::external(&s).unwrap();
+    let e = ext.set_commands(&[Vector3::zeros(); 3]).unwrap_err().to_string();
+    assert!(e.contains("3 commands for 4 robots") && e.contains("help:"), "{e}");
+    let mut own = Simulation::new(&s);
+    assert!(own.set_commands(&[Vector3::zeros(); 4]).is_err());
+}
+
+struct Nan {
+    after: f64,
+}
+
+impl ControlLaw for Nan {
+    fn name(&self) -> &str {
+        "nan"
+    }
+    fn commands(&mut self, obs: &Observation, out: &mut [Vector3<f64>]) {
+        for (i, u) in out.iter_mut().enumerate() {
+            *u = obs.target_from(i).unwrap().vector;
+        }
+        if obs.time() >= self.after {
+            out[2] = Vector3::new(f64::NAN, 0.0, 0.0);
+        }
+    }
+}
+
+#[test]
+fn a_user_law_returning_nan_ends_the_run_as_non_finite_at_that_update() {
+    for rigid in [false, true] {
+        let s = if rigid {
+            scenario(
+                &TETRA
+                    .replace("dt: 0.01", "dt: 0.002")
+                    .replace("LAW", ", dynamics: Rigid(vehicle: \"vehicles/crazyflie.ron\")"),
+            )
+        } else {
+            tetra("")
+        };
+        let r = Simulation::with_law(&s, Box::new(Nan { after: 0.5 })).unwrap().finish();
+        assert_eq!(r.summary.outcome, "non_finite");
+        match r.outcome {
+            dronesim::sim::outcome::Outcome::NonFinite { t, robot } => {
+                assert_eq!(robot, 2);
+                assert!((t - 0.5).abs() < 1e-9, "t = {t}");
+            }
+            o => panic!("{o:?}"),
+        }
+    }
+}
+
+#[test]
+fn gain_modulation_is_refused_for_a_law_without_a_gain() {
+    let s = scenario(&TETRA.replace("LAW", ", robot_radius: 0.05, avoidance: GainModulation(factor: 0.25)"));
+    let e = Simulation::with_law(&s, Box::new(Nan { after: 1e9 }))
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(e.contains("exposes none") && e.contains("help:"), "{e}");
+    assert!(Simulation::external(&s).is_err());
+}
+
+/// Consensus in a common frame: e = q − q_N − c obeys ė = −K(L + I)e, so γ
+/// decays at 2K once the fast mode K(M+1) is gone; sampled at h: each
+/// period multiplies the slow mode by (1 − Kh).
+#[test]
+fn the_consensus_law_decays_at_its_laplacian_rate() {
+    let s = tetra_for(
+        8.0,
+        ", controller: (gain: 1.0, law: Consensus(assume_common_frame: false))",
+    );
+    let r = simulate(&s);
+    let theory = r.summary.theory.gamma_rate.unwrap();
+    let h = 0.02;
+    assert!((theory - (-2.0 * (1.0f64 - h).ln() / h)).abs() < 1e-12);
+    let fitted = r.summary.fitted_gamma_rate.unwrap();
+    assert!(
+        (fitted - theory).abs() < 0.05 * theory,
+        "fitted {fitted}, theory {theory}"
+    );
+    assert!(r.summary.theory.model.as_deref().unwrap().contains("consensus"));
+}
+
+#[test]
+fn consensus_under_local_frames_is_refused_unless_asked_and_then_misses_the_shape() {
+    let local = ", controller: (frames: Local(seed: 4), law: Consensus(assume_common_frame: ASSUME))";
+    let e = load_error(&TETRA.replace("LAW", &local.replace("ASSUME", "false")));
+    assert!(
+        e.contains("bad.ron:3:") && e.contains("needs a common frame") && e.contains("help:"),
+        "{e}"
+    );
+    let s = tetra_for(10.0, &local.replace("ASSUME", "true"));
+    let wrong = simulate(&s);
+    let right = simulate(&tetra_for(10.0, ", controller: (law: Consensus())"));
+    assert!(right.summary.gamma_final < 1e-6 * right.summary.gamma_initial);
+    assert!(wrong.summary.gamma_final > 1e-2 * wrong.summary.gamma_initial);
+}
+
+#[test]
+fn the_distance_law_refuses_a_graph_that_is_not_rigid() {
+    // Four robots and the target: 5 agents need rank 9; a 5-cycle has 5 edges.
+    let law = ", controller: (law: Distance(graph: Edges([(0, 1), (1, 2), (2, 3), (3, 4), (0, 4)])))";
+    let e = load_error(&TETRA.replace("LAW", law));
+    assert!(
+        e.contains("bad.ron:3:") && e.contains("not infinitesimally rigid") && e.contains("help:"),
+        "{e}"
+    );
+    let e = load_error(&TETRA.replace("LAW", ", controller: (law: Distance(graph: Edges([(0, 9)])))"));
+    assert!(e.contains("edge (0, 9)"), "{e}");
+    // The complete graph on the tetrahedron and its centre is rigid, and
+    // from this start it reaches the shape (distances are all it holds).
+    let r = simulate(&tetra_for(20.0, ", controller: (law: Distance())"));
+    assert_eq!(r.summary.outcome, "completed");
+    assert!(
+        r.summary.gamma_final < 1e-3 * r.summary.gamma_initial,
+        "{}",
+        r.summary.gamma_final
+    );
+}
