@@ -2,7 +2,7 @@
 # Mutation testing with cargo-mutants (stable Rust): does the test suite
 # notice when the code is changed? Not part of CI (it rebuilds per mutant).
 #
-#   scripts/mutants.sh                      # every file of the README table, each judged by its module's unit tests
+#   scripts/mutants.sh                      # every file of the docs/testing.md table, each judged by its module's unit tests
 #   scripts/mutants.sh src/contacts.rs ...  # chosen files (all unit tests: slower)
 #   git diff main > /tmp/d.diff && cargo mutants --in-diff /tmp/d.diff -- --lib   # only the mutants a change touches (reviewers)
 #   FILTER=vehicle:: scripts/mutants.sh src/vehicle/params.rs   # judged by that module's unit tests only (fast; a lower bound)
@@ -12,9 +12,9 @@
 # mode one per file, under out/mutants/<name>/mutants.out/.
 #
 # The default mode judges each file by the unit tests of its own module
-# (the filter after the file name below), as the README's table was
+# (the filter after the file name below), as the docs/testing.md table was
 # measured: a lower bound, and minutes per file instead of hours. The
-# README numbers were measured in place (`--in-place`) in a scratch git
+# docs/testing.md numbers were measured in place (`--in-place`) in a scratch git
 # worktree with a warm target directory; never run in place in a tree you
 # are editing. The `mutants` profile (Cargo.toml: opt-level 1, no debug
 # info) runs the randomised cbf and predict tests in under a second per

@@ -291,7 +291,7 @@ pub fn project(u_hat: &Vector3<f64>, all: &[(Vector3<f64>, f64)]) -> (Vector3<f6
         // working set's optimum violates most; each round adds at least one
         // new constraint, so this ends, with the exact projection. There is
         // no cap: in the worst case the set grows to all m (O(m⁵) in all);
-        // the 512- and 4096-drone CBF runs of README finish (rounds were
+        // the 512- and 4096-drone CBF runs of docs/performance.md finish (rounds were
         // not counted).
         if !ok {
             return (u, false);

@@ -1,7 +1,7 @@
 //! Every default of the file formats (worlds, suites), in one place: the
 //! serde mirrors name these functions, and the validated types (avoidance
 //! parameters, scenario) take their `Default`s from the same constants.
-//! README's world-file reference lists the same numbers.
+//! docs/reference.md's world-file reference lists the same numbers.
 
 /// s, integration / physics step.
 pub const DT: f64 = 1e-3;

@@ -360,7 +360,7 @@ impl RigidWorld {
     /// command (missing commands mean hover), apply the wrench plus any
     /// downwash and wind, move the kinematic target to `target_next`, step
     /// rapier. Serial on purpose: spreading the inner loops over rayon's
-    /// threads was measured slower on 2 cores (README, Performance).
+    /// threads was measured slower on 2 cores (docs/performance.md).
     pub fn step(&mut self, vel_cmds: &[Vector3<f64>], target_next: Option<Vector3<f64>>) {
         self.update_aero();
         let (mut rotor, mut tilt) = (false, false);

@@ -9,7 +9,7 @@
 //! stderr, past the test harness's capture — and passes, unless
 //! `DRONESIM_BROWSER_TEST=1` (set by `.ci/run`), where a missing browser
 //! fails. `DRONESIM_UPDATE_SCREENSHOT=1` also copies the screenshot to
-//! `docs/img/replay.png` (the README's picture).
+//! `docs/img/replay.png` (the picture in docs/outputs-reference.md).
 
 use crate::common::repo;
 use std::io::Write as _;

@@ -1,6 +1,6 @@
 //! Same world and seed → the same bits: within one process and across
 //! processes, compared through full-precision state hashes and bit-exact
-//! values (the guarantee is for one binary on one platform; see README).
+//! values (the guarantee is for one binary on one platform; see docs/outputs-reference.md).
 
 use crate::common::*;
 use crate::rigid::HEAD_ON;

@@ -2,7 +2,7 @@
 //! files never make parsing or validation panic, and a valid world flown for
 //! a few steps never panics and reports non-finite numbers only as
 //! `outcome: non_finite`. Bounded for `cargo test` (PROPTEST_CASES, default
-//! 64 per property); README says how to run it for an hour. Minimised
+//! 64 per property); docs/outputs-reference.md says how to run it for an hour. Minimised
 //! reproducers of anything found go into `tests/fuzz_regressions/`, which
 //! the last test replays.
 
