@@ -1,0 +1,53 @@
+"""Type stubs of the compiled module (dronesim._dronesim)."""
+
+import os
+from typing import Any, Optional, Union
+
+import numpy as np
+import numpy.typing as npt
+
+__version__: str
+
+_Path = Union[str, "os.PathLike[str]"]
+_F64 = npt.NDArray[np.float64]
+
+class InputError(ValueError):
+    """Bad input: the CLI's message (`file:line:col: what` then `  help: ...`)."""
+
+    file: Optional[str]
+    line: Optional[int]
+    col: Optional[int]
+    message: str
+    hint: Optional[str]
+
+class Scenario:
+    """A validated world file."""
+
+    @staticmethod
+    def from_file(path: _Path) -> "Scenario": ...
+    @staticmethod
+    def from_str(text: str, path: Optional[_Path] = None) -> "Scenario": ...
+    @property
+    def name(self) -> str: ...
+    @property
+    def robot_count(self) -> int: ...
+    @property
+    def duration(self) -> float: ...
+    @property
+    def dt(self) -> float: ...
+    @property
+    def step_count(self) -> int: ...
+    @property
+    def control_stride(self) -> Optional[int]: ...
+    @property
+    def dynamics(self) -> str: ...
+    @property
+    def path(self) -> str: ...
+    @property
+    def robot_radius(self) -> Optional[float]: ...
+    @property
+    def warnings(self) -> list[str]: ...
+    def starts(self) -> _F64: ...
+    def offsets(self) -> _F64: ...
+    def with_seed(self, seed: int) -> "Scenario": ...
+    def run(self, out: Optional[_Path] = None) -> dict[str, Any]: ...

@@ -1,0 +1,73 @@
+//! NumPy ⇄ nalgebra: every array handed to Python is a fresh copy (never a
+//! view of a buffer Rust keeps writing); every array taken from Python is
+//! checked for type, dtype, shape and finiteness before it is used.
+
+use crate::errors::bad_value;
+use nalgebra::{UnitQuaternion, Vector3};
+use numpy::ndarray::Array2;
+use numpy::{IntoPyArray, PyArray2, PyArrayDescrMethods, PyArrayMethods, PyUntypedArrayMethods};
+use pyo3::prelude::*;
+
+/// An N×3 float64 array of vectors.
+pub fn vectors<'py>(py: Python<'py>, v: &[Vector3<f64>]) -> Bound<'py, PyArray2<f64>> {
+    let flat: Vec<f64> = v.iter().flat_map(|p| [p.x, p.y, p.z]).collect();
+    Array2::from_shape_vec((v.len(), 3), flat)
+        .expect("3 values per row")
+        .into_pyarray(py)
+}
+
+/// An N×4 float64 array of unit quaternions, scalar last (x, y, z, w) as
+/// in `trajectory.csv`'s attitude columns and SciPy's `Rotation.from_quat`.
+#[allow(dead_code)] // for the Simulation binding
+pub fn quaternions<'py>(py: Python<'py>, q: &[UnitQuaternion<f64>]) -> Bound<'py, PyArray2<f64>> {
+    let flat: Vec<f64> = q.iter().flat_map(|q| [q.i, q.j, q.k, q.w]).collect();
+    Array2::from_shape_vec((q.len(), 4), flat)
+        .expect("4 values per row")
+        .into_pyarray(py)
+}
+
+/// Reads an (n, 3) float64 array of finite values; `what` names it in the
+/// error (e.g. "set_commands: the commands").
+#[allow(dead_code)] // for the Simulation binding
+pub fn read_vectors(obj: &Bound<'_, PyAny>, n: usize, what: &str) -> PyResult<Vec<Vector3<f64>>> {
+    let Ok(untyped) = obj.cast::<numpy::PyUntypedArray>() else {
+        return Err(bad_value(
+            format!(
+                "{what} must be a NumPy array of shape ({n}, 3) and dtype float64, got a {}",
+                obj.get_type().name().map_or_else(|_| "?".into(), |s| s.to_string())
+            ),
+            "pass np.asarray(x, dtype=np.float64).reshape(n, 3)",
+        ));
+    };
+    let dtype = untyped.dtype();
+    let py = obj.py();
+    if !dtype.is_equiv_to(&numpy::dtype::<f64>(py)) {
+        return Err(bad_value(
+            format!("{what} must have dtype float64, got {dtype}"),
+            "convert with np.asarray(x, dtype=np.float64)",
+        ));
+    }
+    if untyped.shape() != [n, 3] {
+        return Err(bad_value(
+            format!(
+                "{what} must have shape ({n}, 3), one row per robot, got {:?}",
+                untyped.shape()
+            ),
+            "one (vx, vy, vz) row per robot, in the order of the world file",
+        ));
+    }
+    let array = obj.cast::<PyArray2<f64>>()?.readonly();
+    let view = array.as_array();
+    let mut out = Vec::with_capacity(n);
+    for (i, row) in view.rows().into_iter().enumerate() {
+        let v = Vector3::new(row[0], row[1], row[2]);
+        if !v.iter().all(|x| x.is_finite()) {
+            return Err(bad_value(
+                format!("{what}: row {i} is not finite ({}, {}, {})", v.x, v.y, v.z),
+                "every command must be a finite velocity (m/s)",
+            ));
+        }
+        out.push(v);
+    }
+    Ok(out)
+}
