@@ -3,9 +3,9 @@
 //! checked for type, dtype, shape and finiteness before it is used.
 
 use crate::errors::bad_value;
-use nalgebra::{UnitQuaternion, Vector3};
+use nalgebra::{Matrix3, UnitQuaternion, Vector3};
 use numpy::ndarray::Array2;
-use numpy::{IntoPyArray, PyArray2, PyArrayDescrMethods, PyArrayMethods, PyUntypedArrayMethods};
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayDescrMethods, PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 
 /// An N×3 float64 array of vectors.
@@ -16,11 +16,10 @@ pub fn vectors<'py>(py: Python<'py>, v: &[Vector3<f64>]) -> Bound<'py, PyArray2<
         .into_pyarray(py)
 }
 
-/// An N×4 float64 array of unit quaternions, scalar last (x, y, z, w) as
-/// in `trajectory.csv`'s attitude columns and SciPy's `Rotation.from_quat`.
-#[allow(dead_code)] // for the Simulation binding
+/// An N×4 float64 array of unit quaternions (body → world), scalar first
+/// (w, x, y, z) as in `trajectory.csv`'s attitude columns.
 pub fn quaternions<'py>(py: Python<'py>, q: &[UnitQuaternion<f64>]) -> Bound<'py, PyArray2<f64>> {
-    let flat: Vec<f64> = q.iter().flat_map(|q| [q.i, q.j, q.k, q.w]).collect();
+    let flat: Vec<f64> = q.iter().flat_map(|q| [q.w, q.i, q.j, q.k]).collect();
     Array2::from_shape_vec((q.len(), 4), flat)
         .expect("4 values per row")
         .into_pyarray(py)
@@ -28,7 +27,6 @@ pub fn quaternions<'py>(py: Python<'py>, q: &[UnitQuaternion<f64>]) -> Bound<'py
 
 /// Reads an (n, 3) float64 array of finite values; `what` names it in the
 /// error (e.g. "set_commands: the commands").
-#[allow(dead_code)] // for the Simulation binding
 pub fn read_vectors(obj: &Bound<'_, PyAny>, n: usize, what: &str) -> PyResult<Vec<Vector3<f64>>> {
     let Ok(untyped) = obj.cast::<numpy::PyUntypedArray>() else {
         return Err(bad_value(
@@ -70,4 +68,15 @@ pub fn read_vectors(obj: &Bound<'_, PyAny>, n: usize, what: &str) -> PyResult<Ve
         out.push(v);
     }
     Ok(out)
+}
+
+/// A length-3 float64 array.
+pub fn vector<'py>(py: Python<'py>, v: &Vector3<f64>) -> Bound<'py, PyArray1<f64>> {
+    vec![v.x, v.y, v.z].into_pyarray(py)
+}
+
+/// A 3×3 float64 array.
+pub fn matrix<'py>(py: Python<'py>, m: &Matrix3<f64>) -> Bound<'py, PyArray2<f64>> {
+    let flat: Vec<f64> = (0..3).flat_map(|r| (0..3).map(move |c| m[(r, c)])).collect();
+    Array2::from_shape_vec((3, 3), flat).expect("9 values").into_pyarray(py)
 }

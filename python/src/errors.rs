@@ -1,10 +1,9 @@
 //! Rust errors as Python exceptions: bad input is `dronesim.InputError` (a
 //! `ValueError`) carrying the CLI's message — `file:line:col: what` and a
-//! `help:` line — and its parts as attributes; unwritable outputs are
-//! `OSError`.
+//! `help:` line — and its parts as attributes.
 
-use dronesim::error::{Error, InputError as CoreInputError};
-use pyo3::exceptions::{PyOSError, PyValueError};
+use dronesim::error::InputError as CoreInputError;
+use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
 pyo3::create_exception!(
@@ -36,17 +35,6 @@ pub fn input_error(e: CoreInputError) -> PyErr {
 }
 
 /// A bad value handed in from Python (no file to point into).
-#[allow(dead_code)] // for the Simulation binding
 pub fn bad_value(message: impl Into<String>, hint: &str) -> PyErr {
     input_error(CoreInputError::new(message).hint(hint))
-}
-
-/// The Python exception for any core error.
-#[allow(dead_code)] // for the Simulation binding
-pub fn core_error(e: Error) -> PyErr {
-    match e {
-        Error::Input(e) => input_error(e),
-        e @ Error::Output { .. } => PyOSError::new_err(e.to_string()),
-        Error::RunFailed(lines) => PyValueError::new_err(lines.join("\n")),
-    }
 }

@@ -5,8 +5,10 @@
 
 mod arrays;
 mod errors;
+mod law;
 mod report;
 mod scenario;
+mod simulation;
 
 use pyo3::prelude::*;
 
@@ -14,7 +16,10 @@ use pyo3::prelude::*;
 fn _dronesim(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();
     m.add("InputError", py.get_type::<errors::InputError>())?;
+    m.add("ControlLawError", py.get_type::<law::ControlLawError>())?;
     m.add_class::<scenario::Scenario>()?;
+    m.add_class::<simulation::Simulation>()?;
+    m.add_class::<law::Observation>()?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

@@ -11,7 +11,12 @@ use std::path::Path;
 /// `summary.json`'s content as a dict (through the same serializer, so
 /// the keys, order and nulls are the file's).
 pub fn summary_dict<'py>(py: Python<'py>, summary: &Summary) -> PyResult<Bound<'py, PyAny>> {
-    let json = serde_json::to_string(summary).map_err(|e| PyOSError::new_err(e.to_string()))?;
+    json_value(py, summary)
+}
+
+/// Any part of the summary as Python values, through its serializer.
+pub fn json_value<'py>(py: Python<'py>, value: &impl serde::Serialize) -> PyResult<Bound<'py, PyAny>> {
+    let json = serde_json::to_string(value).map_err(|e| PyOSError::new_err(e.to_string()))?;
     py.import("json")?.call_method1("loads", (json,))
 }
 
@@ -28,7 +33,6 @@ pub fn begin(dir: &Path) -> PyResult<OutputSet> {
 }
 
 /// Writes a run whose rows are all in memory into `set`.
-#[allow(dead_code)] // for the Simulation binding
 pub fn write_kept(set: OutputSet, dir: &Path, report: &RunReport) -> PyResult<Vec<String>> {
     let written = files::write_all(set, report).map_err(|e| output_error(dir, &e))?;
     Ok(written.iter().map(|p| p.display().to_string()).collect())

@@ -3,11 +3,14 @@
 use crate::arrays;
 use crate::errors::input_error;
 use crate::report;
+use crate::simulation::Simulation;
 use dronesim::config::world::{RobotsFile, WorldFile};
+use dronesim::control::enclosing::{random_rotations, Frames};
 use dronesim::record::Recorder;
 use dronesim::scenario::validate::InFile;
 use dronesim::scenario::{world, DynamicsModel, Scenario as CoreScenario};
-use numpy::PyArray2;
+use numpy::ndarray::Array3;
+use numpy::{IntoPyArray, PyArray2, PyArray3};
 use pyo3::prelude::*;
 use std::path::PathBuf;
 
@@ -128,6 +131,39 @@ impl Scenario {
         self.inner.robot_radius
     }
 
+    /// Whether the world has a target (`target: None` has not).
+    #[getter]
+    fn has_target(&self) -> bool {
+        self.inner.target.exists()
+    }
+
+    /// The controller's speed limit (m/s), when the world sets one.
+    #[getter]
+    fn max_speed(&self) -> Option<f64> {
+        self.inner.controller.max_speed
+    }
+
+    /// Each robot's own frame as P_i (world → robot i), (N, 3, 3) float64,
+    /// for `frames: Local`; None when every robot measures in the world
+    /// frame (`frames: Global`).
+    fn robot_frames<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray3<f64>>> {
+        match self.inner.controller.frames {
+            Frames::Global => None,
+            Frames::Local { seed } => {
+                let p = random_rotations(self.inner.robot_count(), seed);
+                let flat: Vec<f64> = p
+                    .iter()
+                    .flat_map(|m| (0..3).flat_map(move |r| (0..3).map(move |c| m[(r, c)])))
+                    .collect();
+                Some(
+                    Array3::from_shape_vec((p.len(), 3, 3), flat)
+                        .expect("9 values per robot")
+                        .into_pyarray(py),
+                )
+            }
+        }
+    }
+
     /// Validation warnings (also in `summary.json`).
     #[getter]
     fn warnings(&self) -> Vec<String> {
@@ -152,6 +188,24 @@ impl Scenario {
             source: self.source.clone(),
             inner: self.reseeded(Some(seed))?,
         })
+    }
+
+    /// A steppable simulation of this world. `seed` redraws the random
+    /// starts (`robots: Random`; see `with_seed`). Commands come from the
+    /// world's own law (the default), from `law` (any object with
+    /// `commands(obs) -> (N, 3) float64 array`, called at the control rate
+    /// with a `dronesim.Observation`), or, with `external=True`, from
+    /// `set_commands`.
+    #[pyo3(signature = (seed = None, law = None, external = false))]
+    fn simulation(
+        &self,
+        py: Python<'_>,
+        seed: Option<u64>,
+        law: Option<&Bound<'_, PyAny>>,
+        external: bool,
+    ) -> PyResult<Simulation> {
+        let scenario = self.reseeded(seed)?;
+        Simulation::build(py, &scenario, law, external)
     }
 
     /// Runs the world to its end with its own control law, as

@@ -279,8 +279,11 @@ impl Simulation {
         }
     }
 
-    /// Sends the recorded rows to `recorder` (before the first step).
-    pub(crate) fn with_recorder(mut self, recorder: Recorder) -> Self {
+    /// Sends the recorded rows to `recorder` (a builder step: before the
+    /// first step). `Recorder::keep_all_with_view()` keeps what the figures
+    /// and replay need to write the CLI's files from memory (the Python
+    /// binding's `write_outputs`).
+    pub fn with_recorder(mut self, recorder: Recorder) -> Self {
         self.view = recorder.wants_view();
         self.recorder = recorder;
         self
