@@ -6,4 +6,5 @@
 
 pub mod compare;
 pub mod junit;
+pub mod report;
 pub mod store;
