@@ -3,6 +3,7 @@
 //! (`dronesim worlds/my_case.ron` exits 1 when one fails).
 
 use crate::contacts::Contacts;
+use crate::error::compact;
 use crate::metrics::tracker::Metrics;
 use crate::scenario::Expectations;
 use serde::Serialize;
@@ -26,22 +27,26 @@ pub struct Observed<'a> {
     pub simulated_time: f64,
 }
 
-/// Checks every set expectation against the run.
+/// Checks every set expectation against the run (measured numbers printed
+/// compactly, 6 significant digits).
 pub fn evaluate(e: &Expectations, r: &Observed) -> Vec<Verdict> {
     let s = r.metrics;
     let mut out = Vec::new();
     let mut push = |name, passed, detail: String| out.push(Verdict { name, passed, detail });
     if let Some(t) = e.converged_by {
         let detail = match s.time_to_converge {
-            Some(tc) => format!("settle (γ < 1e-6 γ₀ from then to the end) by {t} s: settled at {tc} s"),
+            Some(tc) => format!(
+                "settle (γ < 1e-6 γ₀ from then to the end) by {t} s: settled at {} s",
+                compact(tc)
+            ),
             None => format!(
-                "settle (γ < 1e-6 γ₀ from then to the end) by {t} s: did not settle in {} s (final γ/γ₀ = {:e})",
-                r.simulated_time,
-                if s.gamma_initial > 0.0 {
+                "settle (γ < 1e-6 γ₀ from then to the end) by {t} s: did not settle in {} s (final γ/γ₀ = {})",
+                compact(r.simulated_time),
+                compact(if s.gamma_initial > 0.0 {
                     s.gamma_final / s.gamma_initial
                 } else {
                     0.0
-                }
+                })
             ),
         };
         push("converged_by", s.time_to_converge.is_some_and(|tc| tc <= t), detail);
@@ -55,7 +60,7 @@ pub fn evaluate(e: &Expectations, r: &Observed) -> Vec<Verdict> {
         push(
             "final_gamma_ratio_below",
             got <= ratio,
-            format!("γ_final/γ₀ ≤ {ratio}: got {got:e}"),
+            format!("γ_final/γ₀ ≤ {ratio}: got {}", compact(got)),
         );
     }
     if let Some(d) = e.min_separation_above {
@@ -63,7 +68,7 @@ pub fn evaluate(e: &Expectations, r: &Observed) -> Vec<Verdict> {
         push(
             "min_separation_above",
             got > d,
-            format!("min robot–robot distance > {d} m: got {got} m"),
+            format!("min robot–robot distance > {d} m: got {} m", compact(got)),
         );
     }
     if let Some(d) = e.min_target_distance_above {
@@ -71,7 +76,7 @@ pub fn evaluate(e: &Expectations, r: &Observed) -> Vec<Verdict> {
         push(
             "min_target_distance_above",
             got > d,
-            format!("min robot–target distance > {d} m: got {got} m"),
+            format!("min robot–target distance > {d} m: got {} m", compact(got)),
         );
     }
     if e.no_contacts {
@@ -85,7 +90,10 @@ pub fn evaluate(e: &Expectations, r: &Observed) -> Vec<Verdict> {
     if let Some(t) = e.target_inside_hull_after {
         let outside = s.hull_first_outside;
         let detail = match outside {
-            Some(at) => format!("target inside the robots' convex hull from {t} s: outside at t = {at} s"),
+            Some(at) => format!(
+                "target inside the robots' convex hull from {t} s: outside at t = {} s",
+                compact(at)
+            ),
             None => format!("target inside the robots' convex hull from {t} s: inside at every recorded row"),
         };
         push("target_inside_hull_after", outside.is_none(), detail);
@@ -94,7 +102,7 @@ pub fn evaluate(e: &Expectations, r: &Observed) -> Vec<Verdict> {
         push(
             "max_peak_speed",
             s.peak_speed <= v,
-            format!("peak speed ≤ {v} m/s: got {} m/s", s.peak_speed),
+            format!("peak speed ≤ {v} m/s: got {} m/s", compact(s.peak_speed)),
         );
     }
     out

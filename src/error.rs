@@ -50,6 +50,10 @@ pub struct SourceLocation {
 
 impl fmt::Display for SourceLocation {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        // Line 0: not a file but a command-line argument (e.g. `--set K=V`).
+        if self.line == 0 {
+            return write!(f, "{}", self.file.display());
+        }
         write!(f, "{}:{}:{}", self.file.display(), self.line, self.col)
     }
 }
@@ -215,6 +219,11 @@ pub fn locate_field(file: &Path, source: &str, path: &[&str]) -> SourceLocation 
 /// `Seg::Index(n)` moves to its n-th element, and later keys are searched
 /// inside that element only.
 pub fn locate(file: &Path, source: &str, path: &[Seg]) -> SourceLocation {
+    offset_to_location(file, source, locate_offset(source, path))
+}
+
+/// The byte offset [`locate`] turns into a location.
+pub fn locate_offset(source: &str, path: &[Seg]) -> usize {
     let (mut from, mut to) = (0usize, source.len());
     let mut found = None;
     for seg in path {
@@ -231,7 +240,7 @@ pub fn locate(file: &Path, source: &str, path: &[Seg]) -> SourceLocation {
             None => break,
         }
     }
-    offset_to_location(file, source, found.unwrap_or(0))
+    found.unwrap_or(0)
 }
 
 /// Byte offset → 1-based line and column (columns count characters).
@@ -253,7 +262,7 @@ pub fn offset_to_location(file: &Path, source: &str, offset: usize) -> SourceLoc
 
 /// Skips a comment or string starting at byte i; returns the byte after it,
 /// or `None` if there is none at i. Block comments nest, as in RON.
-fn skip_comment_or_string(bytes: &[u8], i: usize) -> Option<usize> {
+pub fn skip_comment_or_string(bytes: &[u8], i: usize) -> Option<usize> {
     match bytes[i] {
         b'/' if bytes.get(i + 1) == Some(&b'/') => {
             let mut j = i;
@@ -370,15 +379,58 @@ pub fn parse_ron<T: serde::de::DeserializeOwned>(file: &Path, source: &str) -> R
             line: e.span.start.line,
             col: e.span.start.col,
         };
-        InputError::new(e.code.to_string())
+        let guess = match &e.code {
+            ron::Error::NoSuchStructField { expected, found, .. }
+            | ron::Error::NoSuchEnumVariant { expected, found, .. } => did_you_mean(found, expected.iter().copied()),
+            _ => None,
+        };
+        let message = match guess {
+            Some(g) => format!("{}; did you mean `{g}`?", e.code),
+            None => e.code.to_string(),
+        };
+        InputError::new(message)
             .at(loc)
-            .hint("see the world/vehicle file reference in README.md")
+            .hint("see the world/vehicle file reference in docs/reference.md")
     })
+}
+
+/// The candidate closest to `found` when it is close enough to be a typo
+/// (Jaro–Winkler similarity ≥ 0.8, as cargo and clap suggest), else `None`.
+pub fn did_you_mean<'a>(found: &str, candidates: impl IntoIterator<Item = &'a str>) -> Option<&'a str> {
+    candidates
+        .into_iter()
+        .map(|c| (strsim::jaro_winkler(found, c), c))
+        .filter(|(score, c)| *score >= 0.8 && *c != found)
+        .max_by(|a, b| a.0.total_cmp(&b.0))
+        .map(|(_, c)| c)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn did_you_mean_offers_the_closest_close_name_only() {
+        let fields = ["gain", "cyclic_pursuit", "target_feedforward", "max_speed"];
+        assert_eq!(did_you_mean("gian", fields), Some("gain"));
+        assert_eq!(did_you_mean("target_feedfoward", fields), Some("target_feedforward"));
+        assert_eq!(did_you_mean("zzz", fields), None);
+        assert_eq!(did_you_mean("crazyfly", ["crazyflie", "x500"]), Some("crazyflie"));
+    }
+
+    #[test]
+    fn an_unknown_field_gets_did_you_mean() {
+        #[derive(Debug, serde::Deserialize)]
+        #[serde(deny_unknown_fields)]
+        #[allow(dead_code)]
+        struct C {
+            gain: f64,
+        }
+        let e = parse_ron::<C>(Path::new("w.ron"), "(gian: 1.0)").unwrap_err();
+        assert!(e.message.ends_with("; did you mean `gain`?"), "{e}");
+        let e = parse_ron::<C>(Path::new("w.ron"), "(qqqq: 1.0)").unwrap_err();
+        assert!(!e.message.contains("did you mean"), "{e}");
+    }
 
     #[test]
     fn locates_nested_field_skipping_comments() {

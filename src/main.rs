@@ -7,7 +7,14 @@ use std::process::ExitCode;
 
 fn main() -> ExitCode {
     dronesim::report::output_set::install_signal_cleanup();
-    let cli = match Cli::try_parse() {
+    let args = match dronesim::cli::args::normalize(std::env::args_os().collect()) {
+        Ok(a) => a,
+        Err(msg) => {
+            eprintln!("error: {msg}");
+            return ExitCode::from(dronesim::error::EXIT_BAD_INPUT);
+        }
+    };
+    let cli = match Cli::try_parse_from(args) {
         Ok(cli) => cli,
         Err(e) => {
             use clap::error::ErrorKind::*;

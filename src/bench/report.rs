@@ -429,7 +429,7 @@ pub fn table(rep: &Report) -> String {
     let mut o = String::new();
     let _ = writeln!(
         o,
-        "| family | dynamics | strategy | trials | collision rate [95 % CI] | predicted/trial | converged | t_conv median (s) | t_conv p95 (s) | min sep. median (m) |"
+        "| family | dynamics | strategy | trials | collision rate [95 % CI] | predicted/trial | converged (γ < 1e-3 γ₀) | t_conv median (s) | t_conv p95 (s) | min sep. median (m) |"
     );
     let _ = writeln!(o, "|---|---|---|---:|---|---:|---:|---:|---:|---:|");
     for c in &rep.cells {
@@ -454,9 +454,94 @@ pub fn table(rep: &Report) -> String {
     o
 }
 
+/// The median of sorted values with its distribution-free 95 % interval
+/// (order statistics: ranks ⌊n/2 − z√n/2⌋ and ⌈1 + n/2 + z√n/2⌉, 1-based;
+/// n = 100 gives ranks 40 and 61). `None` when empty; no interval for
+/// fewer than 8 values (the ranks would fall off the sample).
+pub fn median_ci(sorted: &[f64]) -> Option<(f64, Option<[f64; 2]>)> {
+    if sorted.is_empty() {
+        return None;
+    }
+    let n = sorted.len() as f64;
+    let med = median(sorted.to_vec());
+    let half = Z95 * n.sqrt() / 2.0;
+    let lo = (n / 2.0 - half).floor();
+    let hi = (1.0 + n / 2.0 + half).ceil();
+    let ci = (lo >= 1.0 && hi <= n).then(|| [sorted[lo as usize - 1], sorted[hi as usize - 1]]);
+    Some((med, ci))
+}
+
+/// The table printed at the end of every bench run: every trial of a
+/// dynamics × strategy pair pooled over the families (what the per-cell
+/// table splits), each rate with its 95 % Wilson interval. "Converged" is
+/// the bench's threshold, γ < 1e-3 γ₀ (`trial::BENCH_CONVERGED_RATIO`),
+/// not a run's 1e-6 γ₀.
+pub fn pooled_table(rows: &[TrialRow]) -> String {
+    let mut keys: Vec<(&str, &str)> = Vec::new();
+    let mut sorted: Vec<&TrialRow> = rows.iter().collect();
+    sorted.sort_by_key(|r| r.index);
+    for r in &sorted {
+        let k = (r.dynamics.as_str(), r.strategy.as_str());
+        if !keys.contains(&k) {
+            keys.push(k);
+        }
+    }
+    keys.sort_by_key(|k| k.0);
+    let rate = |k: usize, n: usize| {
+        let [lo, hi] = wilson(k, n);
+        format!("{k} ({:.3} [{lo:.3}, {hi:.3}])", k as f64 / n.max(1) as f64)
+    };
+    let mut o = String::new();
+    let _ = writeln!(
+        o,
+        "pooled over families (95 % CIs: Wilson for rates, order statistics for the median; converged = γ < {:e} γ₀, the bench threshold, at recorded rows):",
+        super::trial::BENCH_CONVERGED_RATIO
+    );
+    let _ = writeln!(
+        o,
+        "| dynamics | strategy | trials | collided (rate [CI]) | stuck (rate [CI]) | converged, γ < 1e-3 γ₀ (rate [CI]) | median t_conv of converged (s) [CI] |"
+    );
+    let _ = writeln!(o, "|---|---|---:|---|---|---|---|");
+    for (d, st) in keys {
+        let cell: Vec<&&TrialRow> = sorted.iter().filter(|r| r.dynamics == d && r.strategy == st).collect();
+        let n = cell.len();
+        let collided = cell.iter().filter(|r| r.collided()).count();
+        let stuck = cell.iter().filter(|r| r.stuck).count();
+        let mut times: Vec<f64> = cell.iter().filter_map(|r| r.time_to_converge).collect();
+        times.sort_by(f64::total_cmp);
+        let med = match median_ci(&times) {
+            None => "— (none converged)".to_string(),
+            Some((m, Some([lo, hi]))) => format!("{m:.2} [{lo:.2}, {hi:.2}]"),
+            Some((m, None)) => format!("{m:.2} [too few for a CI]"),
+        };
+        let _ = writeln!(
+            o,
+            "| {d} | {st} | {n} | {} | {} | {} | {med} |",
+            rate(collided, n),
+            rate(stuck, n),
+            rate(times.len(), n)
+        );
+    }
+    o
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn median_interval_uses_the_textbook_ranks() {
+        // n = 100: the 95 % interval of the median is (x_(40), x_(61)).
+        let v: Vec<f64> = (1..=100).map(f64::from).collect();
+        let (m, ci) = median_ci(&v).unwrap();
+        assert_eq!(m, 50.5);
+        assert_eq!(ci, Some([40.0, 61.0]));
+        // n = 5: no interval (ranks 0 and 6 fall off the sample); n = 8: ranks 1 and 8.
+        assert_eq!(median_ci(&[1.0, 2.0, 3.0, 4.0, 5.0]), Some((3.0, None)));
+        assert_eq!(median_ci(&[]), None);
+        let eight: Vec<f64> = (1..=8).map(f64::from).collect();
+        assert_eq!(median_ci(&eight), Some((4.5, Some([1.0, 8.0]))));
+    }
 
     #[test]
     fn wilson_matches_known_values() {

@@ -13,6 +13,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// `--shard K/M`: trials whose index ≡ K (mod M), K in 0..M. Interleaving
 /// spreads the expensive (Rigid) cells evenly over the shards.
@@ -76,14 +77,30 @@ pub fn run_suite(suite: &Suite, opts: &BenchOptions) -> Result<(Meta, Vec<TrialR
         .num_threads(opts.jobs.max(1))
         .build()
         .map_err(|e| InputError::new(format!("cannot start {} worker threads: {e}", opts.jobs)))?;
-    let rows: Vec<TrialRow> = pool.install(|| {
-        mine.par_iter()
-            .map(|spec| {
-                let row = run_trial(suite, spec, seed);
-                bar.inc(1);
-                row
-            })
-            .collect::<Result<_, _>>()
+    let (d, s) = (suite.dynamics.len(), suite.strategies.len());
+    let cell_of = |spec: &super::trial::TrialSpec| (spec.family * d + spec.dynamics) * s + spec.strategy;
+    let mut cell_total = vec![0usize; suite.families.len() * d * s];
+    for spec in &mine {
+        cell_total[cell_of(spec)] += 1;
+    }
+    let progress = Progress::new(cell_total);
+    let lines = opts.progress && !std::io::stderr().is_terminal();
+    let rows: Vec<TrialRow> = std::thread::scope(|scope| {
+        if lines {
+            scope.spawn(|| progress.report_lines(opts.jobs, progress_interval()));
+        }
+        let rows: Result<Vec<TrialRow>, InputError> = pool.install(|| {
+            mine.par_iter()
+                .map(|spec| {
+                    let row = run_trial(suite, spec, seed);
+                    bar.inc(1);
+                    progress.done(cell_of(spec));
+                    row
+                })
+                .collect::<Result<_, _>>()
+        });
+        progress.finish();
+        rows
     })?;
     bar.finish_and_clear();
     let mut cell_layout = Vec::new();
@@ -108,6 +125,100 @@ pub fn run_suite(suite: &Suite, opts: &BenchOptions) -> Result<(Meta, Vec<TrialR
         cell_layout: Some(cell_layout),
     };
     Ok((meta, rows))
+}
+
+/// Seconds between progress lines when stderr is not a terminal (5;
+/// `DRONESIM_PROGRESS_SECS` changes it).
+fn progress_interval() -> std::time::Duration {
+    let secs = std::env::var("DRONESIM_PROGRESS_SECS")
+        .ok()
+        .and_then(|v| v.parse::<f64>().ok())
+        .filter(|s| s.is_finite() && *s > 0.0)
+        .unwrap_or(5.0);
+    std::time::Duration::from_secs_f64(secs.min(3600.0))
+}
+
+/// Trials and cells done, shared by the workers and the line printer.
+struct Progress {
+    cell_total: Vec<usize>,
+    cell_done: Vec<AtomicUsize>,
+    done: AtomicUsize,
+    cells_done: AtomicUsize,
+    finished: std::sync::Mutex<bool>,
+    wake: std::sync::Condvar,
+}
+
+impl Progress {
+    fn new(cell_total: Vec<usize>) -> Self {
+        Self {
+            cell_done: cell_total.iter().map(|_| AtomicUsize::new(0)).collect(),
+            cell_total,
+            done: AtomicUsize::new(0),
+            cells_done: AtomicUsize::new(0),
+            finished: std::sync::Mutex::new(false),
+            wake: std::sync::Condvar::new(),
+        }
+    }
+
+    fn done(&self, cell: usize) {
+        self.done.fetch_add(1, Ordering::Relaxed);
+        if self.cell_done[cell].fetch_add(1, Ordering::Relaxed) + 1 == self.cell_total[cell] {
+            self.cells_done.fetch_add(1, Ordering::Relaxed);
+        }
+    }
+
+    fn finish(&self) {
+        if let Ok(mut f) = self.finished.lock() {
+            *f = true;
+        }
+        self.wake.notify_all();
+    }
+
+    /// One line now, then one every `every` until finished (for logs and
+    /// CI, where a bar would not show).
+    fn report_lines(&self, jobs: usize, every: std::time::Duration) {
+        let start = std::time::Instant::now();
+        let total: usize = self.cell_total.iter().sum();
+        let cells = self.cell_total.iter().filter(|n| **n > 0).count();
+        eprintln!(
+            "bench: {total} trials in {cells} cells on {jobs} worker thread{}; a progress line every {} s",
+            if jobs == 1 { "" } else { "s" },
+            crate::error::compact(every.as_secs_f64())
+        );
+        let Ok(mut finished) = self.finished.lock() else { return };
+        loop {
+            let Ok((f, _)) = self.wake.wait_timeout(finished, every) else {
+                return;
+            };
+            finished = f;
+            if *finished {
+                return;
+            }
+            let done = self.done.load(Ordering::Relaxed);
+            let secs = start.elapsed().as_secs_f64();
+            let rate = done as f64 / secs.max(1e-9);
+            let eta = if done > 0 {
+                format!("ETA {}", clock((total - done) as f64 / rate))
+            } else {
+                "ETA unknown (no trial finished yet)".into()
+            };
+            eprintln!(
+                "bench: {done}/{total} trials, {}/{cells} cells done, {rate:.1} trials/s, {} elapsed, {eta}",
+                self.cells_done.load(Ordering::Relaxed),
+                clock(secs)
+            );
+        }
+    }
+}
+
+/// Seconds as `1h02m03s`, `2m05s` or `7s`.
+fn clock(secs: f64) -> String {
+    let s = secs.round().max(0.0) as u64;
+    match (s / 3600, s / 60 % 60, s % 60) {
+        (0, 0, x) => format!("{x}s"),
+        (0, m, x) => format!("{m}m{x:02}s"),
+        (h, m, x) => format!("{h}h{m:02}m{x:02}s"),
+    }
 }
 
 /// Writes `trials.csv`, `summary.csv` and `summary.json` into `dir`.
@@ -269,4 +380,16 @@ pub fn format_report(rep: &Report) -> String {
     );
     o.push_str(&table(rep));
     o
+}
+
+#[cfg(test)]
+mod tests {
+    use super::clock;
+
+    #[test]
+    fn clock_reads_like_a_duration() {
+        assert_eq!(clock(7.4), "7s");
+        assert_eq!(clock(125.0), "2m05s");
+        assert_eq!(clock(3723.0), "1h02m03s");
+    }
 }

@@ -1,5 +1,6 @@
 //! Command-line arguments (clap only).
 
+use crate::scenario::overrides::SetArg;
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
 
@@ -40,12 +41,26 @@ pub struct RunArgs {
     /// Print nothing but errors.
     #[arg(long, short)]
     pub quiet: bool,
+    /// Override a world field, e.g. `--set controller.gain=2 --set
+    /// robots.seed=4` (VALUE is RON; checked like the file; repeatable;
+    /// recorded in summary.json).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<SetArg>,
 }
 
 #[derive(Debug, Subcommand)]
 pub enum Command {
-    /// Validate a world file without running it.
-    Check { world: PathBuf },
+    /// Validate a world file without running it, and print it resolved
+    /// (every default filled in, `--set` applied).
+    Check {
+        world: PathBuf,
+        /// Override a world field (as for a run).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<SetArg>,
+    },
+    /// List the vehicles built into dronesim (`Rigid(vehicle: "NAME")`),
+    /// with their sources.
+    Vehicles,
     /// Run a collision-avoidance benchmark suite (or merge shard outputs).
     Bench(BenchArgs),
     /// Physics regression: record references, or check runs against them.
@@ -123,6 +138,10 @@ pub struct BenchArgs {
     /// Print nothing but errors (no table, no progress bar).
     #[arg(long, short)]
     pub quiet: bool,
+    /// Rerun one trial as a world with every output (replay.html too):
+    /// CELL is family/dynamics/strategy as in trials.csv, TRIAL its `k`.
+    #[arg(long, value_name = "CELL:TRIAL")]
+    pub replay: Option<String>,
 }
 
 #[derive(Debug, Subcommand)]
@@ -144,4 +163,32 @@ pub enum BenchCommand {
 pub enum RecordExtra {
     Attitude,
     Aero,
+}
+
+/// Subcommand names, for "did you mean".
+pub const COMMANDS: &[&str] = &["check", "bench", "golden", "vehicles", "run", "help"];
+
+/// The command line before clap sees it: `dronesim run WORLD …` is
+/// `dronesim WORLD …`; a first word that is neither a command nor a file
+/// but close to a command gets "did you mean" (`Err` with the message).
+pub fn normalize(mut args: Vec<std::ffi::OsString>) -> Result<Vec<std::ffi::OsString>, String> {
+    if args.len() == 2 && args[1] == "run" {
+        return Err("`dronesim run` needs a world file\n  help: dronesim run WORLD.ron (the same as dronesim WORLD.ron), e.g. dronesim run worlds/octahedron.ron".into());
+    }
+    if args.len() > 2 && args[1] == "run" {
+        args.remove(1);
+        return Ok(args);
+    }
+    if let Some(first) = args.get(1).and_then(|a| a.to_str()) {
+        let word = !first.starts_with('-') && first.chars().all(|c| c.is_ascii_alphabetic());
+        if word && !COMMANDS.contains(&first) && !std::path::Path::new(first).exists() {
+            if let Some(g) = crate::error::did_you_mean(first, COMMANDS.iter().copied()) {
+                return Err(format!(
+                    "unknown command `{first}`; did you mean `{g}`?\n  help: commands: {} (or a world file: dronesim WORLD.ron)",
+                    COMMANDS.join(", ")
+                ));
+            }
+        }
+    }
+    Ok(args)
 }

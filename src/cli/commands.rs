@@ -9,13 +9,18 @@ use crate::bench::trial::TrialRow;
 use crate::error::{Error, InputError};
 use crate::report::output_set::{self, OutputSet};
 use crate::report::{files, text};
+use crate::scenario::overrides::SetArg;
 use crate::scenario::Scenario;
 use std::path::{Path, PathBuf};
 
 /// Runs the parsed command line.
 pub fn run(cli: Cli) -> Result<(), Error> {
     match cli.command {
-        Some(Command::Check { world }) => check(&world),
+        Some(Command::Check { world, set }) => check(&world, &set),
+        Some(Command::Vehicles) => {
+            print!("{}", vehicles());
+            Ok(())
+        }
         Some(Command::Bench(args)) => bench(args),
         Some(Command::Golden(cmd)) => golden(cmd),
         None => run_world(cli.run),
@@ -32,8 +37,36 @@ fn begin_outputs(dir: &Path) -> Result<OutputSet, Error> {
     })
 }
 
-fn check(world: &Path) -> Result<(), Error> {
-    let s = Scenario::from_file(world)?;
+/// `dronesim vehicles`: every built-in vehicle, its numbers and sources.
+pub fn vehicles() -> String {
+    use crate::vehicle::builtin::{display_path, BUILTINS};
+    let mut o = String::from(
+        "Built-in vehicles (use as `dynamics: Rigid(vehicle: \"NAME\")`; a path ending in .ron loads your own file):\n",
+    );
+    for b in BUILTINS {
+        let v = crate::vehicle::params::parse_vehicle(&display_path(b.name), b.source);
+        let numbers = match v {
+            Ok(v) => format!(
+                "mass {} kg, radius {} m, thrust-to-weight {}",
+                crate::error::num(v.mass),
+                crate::error::num(v.radius),
+                crate::error::compact(v.thrust_to_weight())
+            ),
+            Err(e) => format!("invalid: {e}"),
+        };
+        o.push_str(&format!(
+            "\n{}  {numbers}  (source: vehicles/{}.ron, embedded)\n",
+            b.name, b.name
+        ));
+        for line in b.header() {
+            o.push_str(&format!("    {line}\n"));
+        }
+    }
+    o
+}
+
+fn check(world: &Path, set: &[SetArg]) -> Result<(), Error> {
+    let s = Scenario::from_file_with(world, set)?;
     let dir = PathBuf::from("out").join(&s.name);
     output_set::probe(&dir).map_err(|e| {
         InputError::new(format!(
@@ -52,6 +85,12 @@ fn check(world: &Path) -> Result<(), Error> {
         s.robot_count(),
         s.step_count()
     );
+    println!(
+        "// {} resolved: every default filled in{}",
+        world.display(),
+        if set.is_empty() { "" } else { ", --set applied" }
+    );
+    println!("{}", Scenario::resolved_world(world, set)?);
     Ok(())
 }
 
@@ -59,7 +98,7 @@ fn run_world(args: RunArgs) -> Result<(), Error> {
     let Some(world) = args.world else {
         return Err(InputError::new("no world file given; usage: dronesim WORLD.ron").into());
     };
-    let mut scenario = Scenario::from_file(&world)?;
+    let mut scenario = Scenario::from_file_with(&world, &args.set)?;
     if let Some(d) = args.duration {
         scenario = scenario.with_duration(d)?;
     }
@@ -72,12 +111,17 @@ fn run_world(args: RunArgs) -> Result<(), Error> {
     if args.no_replay {
         scenario.replay = false;
     }
-    if !args.quiet {
+    run_scenario(&scenario, args.out, args.quiet)
+}
+
+/// Runs a validated scenario, writes its outputs, prints its summary.
+fn run_scenario(scenario: &Scenario, out: Option<PathBuf>, quiet: bool) -> Result<(), Error> {
+    if !quiet {
         for w in &scenario.warnings {
             eprintln!("warning: {w}");
         }
     }
-    let dir = args.out.unwrap_or_else(|| PathBuf::from("out").join(&scenario.name));
+    let dir = out.unwrap_or_else(|| PathBuf::from("out").join(&scenario.name));
     let mut set = begin_outputs(&dir)?;
     // Rows stream to trajectory.csv as the run goes: memory stays flat.
     let csv = set.create_stream("trajectory.csv").map_err(|source| Error::Output {
@@ -85,11 +129,14 @@ fn run_world(args: RunArgs) -> Result<(), Error> {
         source,
     })?;
     let recorder =
-        crate::record::Recorder::streaming(csv, crate::sim::run::expected_rows(&scenario), scenario.robot_count());
-    let report = crate::simulate_into(&scenario, recorder);
+        crate::record::Recorder::streaming(csv, crate::sim::run::expected_rows(scenario), scenario.robot_count());
+    let report = crate::simulate_into(scenario, recorder);
     let written = files::finish_streamed(set, &report).map_err(|source| Error::Output { dir, source })?;
-    if !args.quiet {
+    if !quiet {
         print!("{}", text::format_summary(&report.summary));
+        for a in crate::report::advice::advice(scenario, &report.summary) {
+            println!("  hint: {a}");
+        }
         for p in &written {
             println!("  wrote {}", p.display());
         }
@@ -123,6 +170,20 @@ fn bench(args: BenchArgs) -> Result<(), Error> {
         for w in suite.warnings() {
             eprintln!("warning: {w}");
         }
+    }
+    if let Some(which) = &args.replay {
+        let seed = args.seed.unwrap_or(suite.seed);
+        let spec = replay_spec(&suite, which, args.trials)?;
+        let mut scenario = crate::bench::trial::scenario(&suite, &spec, seed)?;
+        // A trial writes no page; its replay is for looking at.
+        scenario.replay = true;
+        if !args.quiet {
+            println!(
+                "replaying trial {} of suite {} (seed {seed}, index {}) as the world `{}`",
+                which, suite.name, spec.index, scenario.name
+            );
+        }
+        return run_scenario(&scenario, args.out, args.quiet);
     }
     if let Some(t) = args.trials {
         if t == 0 || t > MAX_TRIALS_PER_CELL {
@@ -172,8 +233,67 @@ fn finish(set: OutputSet, dir: &Path, meta: Meta, rows: &[TrialRow], quiet: bool
         for p in &written {
             println!("  wrote {}", p.display());
         }
+        println!();
+        print!("{}", crate::bench::report::pooled_table(rows));
+        println!("  rerun one trial with every output: dronesim bench SUITE.ron --replay FAMILY/DYNAMICS/STRATEGY:K (as in trials.csv)");
     }
     Ok(())
+}
+
+/// The trial `FAMILY/DYNAMICS/STRATEGY:K` of `--replay`.
+fn replay_spec(
+    suite: &Suite,
+    which: &str,
+    trials: Option<usize>,
+) -> Result<crate::bench::trial::TrialSpec, InputError> {
+    let usage = "--replay wants FAMILY/DYNAMICS/STRATEGY:K, the columns family, dynamics, strategy and k of trials.csv (e.g. swap/integrator/none:3)";
+    let (cell, k) = which
+        .rsplit_once(':')
+        .ok_or_else(|| InputError::new(format!("--replay {which}: no `:K`")).hint(usage))?;
+    let k: usize = k
+        .trim()
+        .parse()
+        .map_err(|_| InputError::new(format!("--replay {which}: K must be a trial number, got {k:?}")).hint(usage))?;
+    let parts: Vec<&str> = cell.split('/').collect();
+    let [family, dynamics, strategy] = parts[..] else {
+        return Err(
+            InputError::new(format!("--replay {which}: the cell must be FAMILY/DYNAMICS/STRATEGY")).hint(usage),
+        );
+    };
+    let find = |what: &str, got: &str, names: Vec<String>| -> Result<usize, InputError> {
+        names.iter().position(|n| n == got).ok_or_else(|| {
+            let guess = crate::error::did_you_mean(got, names.iter().map(String::as_str))
+                .map_or(String::new(), |g| format!("; did you mean `{g}`?"));
+            InputError::new(format!("--replay {which}: the suite has no {what} `{got}`{guess}"))
+                .hint(format!("its {what} entries: {}", names.join(", ")))
+        })
+    };
+    let f = find(
+        "family",
+        family,
+        suite.families.iter().map(|x| x.name.clone()).collect(),
+    )?;
+    let d = find(
+        "dynamics",
+        dynamics,
+        suite.dynamics.iter().map(|x| x.label.to_string()).collect(),
+    )?;
+    let s = find(
+        "strategy",
+        strategy,
+        suite.strategies.iter().map(|x| x.label.clone()).collect(),
+    )?;
+    let n = crate::bench::trial::cell_trials(suite, d, trials);
+    crate::bench::trial::enumerate(suite, trials)
+        .into_iter()
+        .find(|t| (t.family, t.dynamics, t.strategy, t.k) == (f, d, s, k))
+        .ok_or_else(|| {
+            InputError::new(format!(
+                "--replay {which}: the cell has trials 0 to {}, not {k}",
+                n.saturating_sub(1)
+            ))
+            .hint("K is the trial's `k` in trials.csv (with the same --trials as the run)")
+        })
 }
 
 /// Most worker threads a command starts.

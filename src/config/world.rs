@@ -1,12 +1,12 @@
 //! Serde mirror of `worlds/*.ron`. Field names here are the file format;
-//! every default is named in [`super::defaults`] and in README.
+//! every default is named in [`super::defaults`] and in docs/reference.md.
 
 use super::defaults;
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
 pub type Vec3File = [f64; 3];
 
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct WorldFile {
     pub name: String,
@@ -68,7 +68,7 @@ pub struct WorldFile {
 /// `aero: (downwash: true, wind: Constant((1.0, 0.0, 0.0)))` — models and
 /// sources in docs/aero.md; the rotor and body numbers come from the
 /// vehicle file's `aero` section.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct AeroFile {
     /// Each drone's rotor wake pushes on the drones below it.
@@ -85,7 +85,7 @@ pub struct AeroFile {
 }
 
 /// Spatially uniform wind, felt through the vehicle's `drag_coefficient`.
-#[derive(Debug, Clone, Copy, Default, Deserialize)]
+#[derive(Debug, Clone, Copy, Default, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub enum WindFile {
     #[default]
@@ -112,7 +112,7 @@ pub enum WindFile {
 }
 
 /// `golden: (tolerance: 1e-6)`.
-#[derive(Debug, Clone, Default, Deserialize)]
+#[derive(Debug, Clone, Default, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct GoldenFile {
     /// Positions absolute (m), γ and summary numbers relative; default by
@@ -123,7 +123,7 @@ pub struct GoldenFile {
 
 /// `avoidance:` — see `avoidance::strategy` for what each strategy does.
 /// Every field may be left out; defaults are in [`defaults`].
-#[derive(Debug, Clone, Copy, Default, Deserialize, PartialEq)]
+#[derive(Debug, Clone, Copy, Default, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub enum AvoidanceFile {
     #[default]
@@ -167,7 +167,7 @@ pub enum AvoidanceFile {
     },
 }
 
-#[derive(Debug, Clone, Copy, Default, Deserialize, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, Default, Deserialize, Serialize, PartialEq, Eq)]
 #[serde(deny_unknown_fields)]
 pub enum YieldPolicyFile {
     #[default]
@@ -175,7 +175,7 @@ pub enum YieldPolicyFile {
     HigherIndex,
 }
 
-#[derive(Debug, Clone, Default, Deserialize)]
+#[derive(Debug, Clone, Default, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub enum DynamicsFile {
     /// Single integrator (1): the robots move exactly as commanded.
@@ -185,7 +185,7 @@ pub enum DynamicsFile {
     Rigid { vehicle: String },
 }
 
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct ControllerFile {
     #[serde(default = "defaults::gain")]
@@ -207,7 +207,7 @@ pub struct ControllerFile {
 }
 
 /// `controller.pursuit_order`.
-#[derive(Debug, Clone, Default, Deserialize)]
+#[derive(Debug, Clone, Default, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub enum PursuitOrderFile {
     /// The shape's own order (adjacent vertices for the polyhedra; index
@@ -221,7 +221,7 @@ pub enum PursuitOrderFile {
 }
 
 /// `controller.pursuit_mode`.
-#[derive(Debug, Clone, Copy, Default, Deserialize)]
+#[derive(Debug, Clone, Copy, Default, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub enum PursuitModeFile {
     /// K_p (q_next − q_i), as in the paper.
@@ -245,7 +245,7 @@ impl Default for ControllerFile {
     }
 }
 
-#[derive(Debug, Clone, Copy, Default, Deserialize)]
+#[derive(Debug, Clone, Copy, Default, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub enum FramesFile {
     #[default]
@@ -255,7 +255,7 @@ pub enum FramesFile {
     },
 }
 
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub enum FormationFile {
     Octahedron { radius: f64 },
@@ -267,7 +267,7 @@ pub enum FormationFile {
     Offsets(Vec<Vec3File>),
 }
 
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub enum TargetFile {
     Static(Vec3File),
@@ -289,7 +289,7 @@ pub enum TargetFile {
     None,
 }
 
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub enum RobotsFile {
     Positions(Vec<Vec3File>),
@@ -302,7 +302,7 @@ pub enum RobotsFile {
     },
 }
 
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct RecordFile {
     /// s between trajectory rows (a multiple of dt); the final state is
@@ -333,7 +333,7 @@ impl Default for RecordFile {
     }
 }
 
-#[derive(Debug, Clone, Default, Deserialize)]
+#[derive(Debug, Clone, Default, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct SensingFile {
     /// m, standard deviation of Gaussian noise added per axis to every
@@ -345,7 +345,7 @@ pub struct SensingFile {
 }
 
 /// Scenario assertions: every field is optional; unset ones are not checked.
-#[derive(Debug, Clone, Default, Deserialize)]
+#[derive(Debug, Clone, Default, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct ExpectFile {
     /// s: γ < 1e-6 γ₀ at or before this time.
@@ -374,7 +374,7 @@ pub struct ExpectFile {
 }
 
 /// `Cbf(order: …)`.
-#[derive(Debug, Clone, Copy, Default, Deserialize, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, Default, Deserialize, Serialize, PartialEq, Eq)]
 #[serde(deny_unknown_fields)]
 pub enum CbfOrderFile {
     #[default]

@@ -71,7 +71,12 @@ fn range(values: impl Iterator<Item = f64>) -> std::ops::Range<f64> {
     if !(lo.is_finite() && hi.is_finite()) {
         return 0.0..1.0;
     }
-    let pad = ((hi - lo) * 0.05).max(1e-9);
+    let pad = if hi - lo <= 1e-12 * hi.abs().max(1.0) {
+        // A constant series: a visible band around it, so the ticks differ.
+        0.05 * hi.abs().max(1e-3)
+    } else {
+        ((hi - lo) * 0.05).max(1e-9)
+    };
     (lo - pad)..(hi + pad)
 }
 
@@ -431,9 +436,29 @@ fn draw_grouped<DB: DrawingBackend>(
 }
 
 /// With avoidance: each robot's gain K_i(t) in force at the recorded rows,
-/// the nominal K dashed.
+/// the nominal K dashed. When no gain ever left the nominal K (a CBF
+/// filter, which changes commands, not gains; or gain modulation that
+/// never predicted a collision) the figure says so instead of drawing a
+/// flat line.
 fn gains(name: &str, t: &Trajectory, nominal: f64) -> Result<String> {
     let n = t.rows[0].robots.len();
+    let untouched = t
+        .rows
+        .iter()
+        .all(|r| r.view.gains.as_ref().is_some_and(|g| g.iter().all(|k| *k == nominal)));
+    if untouched {
+        return nothing_to_plot(
+            &format!("{name}: each robot's gain K_i (avoidance)"),
+            &[
+                &format!(
+                    "Nothing to plot: every robot's gain stayed at the nominal K = {} 1/s at every recorded row.",
+                    crate::error::compact(nominal)
+                ),
+                "A CBF filter (avoidance: Cbf) changes the commands, not the gains: see summary.json `avoidance`",
+                "for what it did. Gain modulation changes a gain only while it predicts a collision.",
+            ],
+        );
+    }
     let series: Vec<Vec<(f64, f64)>> = (0..n)
         .map(|i| {
             t.rows
@@ -455,6 +480,27 @@ fn gains(name: &str, t: &Trajectory, nominal: f64) -> Result<String> {
         let root = SVGBackend::with_string(&mut svg, (900, 520)).into_drawing_area();
         root.fill(&WHITE).map_err(err)?;
         chart.draw(&root)?;
+        root.present().map_err(err)?;
+    }
+    Ok(svg)
+}
+
+/// A figure that is only a caption and lines of text (a figure whose data
+/// would say nothing).
+fn nothing_to_plot(caption: &str, lines: &[&str]) -> Result<String> {
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (900, 220)).into_drawing_area();
+        root.fill(&WHITE).map_err(err)?;
+        let root = root.titled(caption, ("sans-serif", 20)).map_err(err)?;
+        for (k, line) in lines.iter().enumerate() {
+            root.draw(&Text::new(
+                line.to_string(),
+                (20, 30 + 28 * k as i32),
+                ("sans-serif", 16),
+            ))
+            .map_err(err)?;
+        }
         root.present().map_err(err)?;
     }
     Ok(svg)

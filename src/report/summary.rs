@@ -76,6 +76,9 @@ pub struct Summary {
     /// What downwash and wind did, with the models named; `None` when the
     /// world has no `aero` section (still air).
     pub aero: Option<crate::aero::field::AeroSummary>,
+    /// The `--set KEY=VALUE` overrides of the world file, as given (empty
+    /// when none).
+    pub overrides: Vec<String>,
 }
 
 /// A finished run as the user sees it.
@@ -175,6 +178,7 @@ pub fn assemble(scenario: &Scenario, run: RunResult, expectations: Vec<Verdict>)
         warnings: scenario.warnings.clone(),
         gamma_mean_last_third: m.gamma_mean_last_third,
         aero: run.aero,
+        overrides: scenario.overrides.clone(),
     };
     RunReport {
         outcome: run.outcome,

@@ -5,6 +5,7 @@
 //! rejects. Every rejection points at the offending field of the file it
 //! came from ([`validate::Locate`]).
 
+pub mod overrides;
 pub mod validate;
 pub mod world;
 
@@ -111,6 +112,9 @@ pub struct Scenario {
     pub aero: Option<AeroConfig>,
     /// Record each robot's downwash and wind forces.
     pub record_aero: bool,
+    /// The `--set KEY=VALUE` overrides this scenario was built with, as
+    /// written (kept in `summary.json`).
+    pub overrides: Vec<String>,
 }
 
 impl Scenario {
@@ -125,6 +129,33 @@ impl Scenario {
     pub fn from_source(path: &Path, source: &str) -> Result<Self, InputError> {
         let file = parse_ron(path, source)?;
         world::validate(&file, &InFile { path, source })
+    }
+
+    /// Reads a world file, applies `--set` overrides to its text, then
+    /// parses and validates it: an override is checked like the file, and
+    /// an error in it names the `--set`.
+    pub fn from_file_with(path: &Path, sets: &[overrides::SetArg]) -> Result<Self, InputError> {
+        let source = crate::error::read_input(path)?;
+        if sets.is_empty() {
+            return Self::from_source(path, &source);
+        }
+        let o = overrides::Overridden::apply(path, &source, sets)?;
+        let file = parse_ron(path, &o.edited).map_err(|e| o.relocate(e))?;
+        let mut s = world::validate(&file, &o)?;
+        s.overrides = sets.iter().map(overrides::SetArg::text).collect();
+        Ok(s)
+    }
+
+    /// The world file a scenario comes from, with `--set` overrides
+    /// applied and every default filled in, as RON (`dronesim check`).
+    pub fn resolved_world(path: &Path, sets: &[overrides::SetArg]) -> Result<String, InputError> {
+        let source = crate::error::read_input(path)?;
+        let o = overrides::Overridden::apply(path, &source, sets)?;
+        let file: crate::config::world::WorldFile = parse_ron(path, &o.edited).map_err(|e| o.relocate(e))?;
+        let pretty = ron::ser::PrettyConfig::new()
+            .depth_limit(3)
+            .extensions(ron::extensions::Extensions::IMPLICIT_SOME);
+        ron::ser::to_string_pretty(&file, pretty).map_err(|e| InputError::new(format!("cannot print the world: {e}")))
     }
 
     pub fn robot_count(&self) -> usize {

@@ -413,7 +413,9 @@ impl Checker<'_> {
                     &["formation"],
                     format!(
                         "formation offsets must sum to zero (the target is their centroid, §II); their sum is ({}, {}, {})",
-                        sum.x, sum.y, sum.z
+                        crate::error::compact(sum.x),
+                        crate::error::compact(sum.y),
+                        crate::error::compact(sum.z)
                     ),
                     "shift the offsets so they sum to (0, 0, 0); dronesim never re-centres them silently",
                 ));
@@ -454,6 +456,26 @@ impl Checker<'_> {
     /// Loads the vehicle file `vehicle` (relative to the file being read);
     /// a missing file is reported at `field`, errors inside it in it.
     pub fn vehicle(&self, field: &[&str], vehicle: &str) -> Result<(PathBuf, VehicleParams), InputError> {
+        use crate::vehicle::builtin;
+        if builtin::is_name(vehicle) {
+            // A name: one of the vehicles embedded in the binary.
+            let Some(b) = builtin::find(vehicle) else {
+                let names: Vec<&str> = builtin::BUILTINS.iter().map(|b| b.name).collect();
+                let guess = crate::error::did_you_mean(vehicle, names.iter().copied())
+                    .map_or(String::new(), |g| format!("; did you mean \"{g}\"?"));
+                return Err(self.err(
+                    field,
+                    format!("unknown vehicle \"{vehicle}\"{guess}"),
+                    &format!(
+                        "shipped vehicles: {} (`dronesim vehicles` lists them); a path to your own file ends in .ron",
+                        names.join(", ")
+                    ),
+                ));
+            };
+            let path = builtin::display_path(b.name);
+            let params = crate::vehicle::params::parse_vehicle(&path, b.source)?;
+            return Ok((path, params));
+        }
         let vehicle_path = self.loc.file().parent().unwrap_or(Path::new("")).join(vehicle);
         let params = load_vehicle(&vehicle_path).map_err(|e| match e.missing_file {
             // Point at the reference to the missing file.

@@ -175,6 +175,7 @@ pub fn validate(f: &WorldFile, loc: &dyn Locate) -> Result<Scenario, InputError>
         },
         aero,
         record_aero: f.record.aero,
+        overrides: Vec::new(),
     })
 }
 
@@ -220,9 +221,10 @@ fn sampled_stability(
         return Err(c.err(
             field,
             format!(
-                "the sampled controller diverges: {what}·h = {} ≥ 2{raised}, so every error is multiplied by 1 − {what}·h = {} each control period (h = {h} s)",
+                "the sampled controller diverges: {what}·h = {} ≥ 2{raised}, so every error is multiplied by 1 − {what}·h = {} each control period (h = {} s)",
                 compact(f),
-                compact(1.0 - f)
+                compact(1.0 - f),
+                compact(h)
             ),
             &format!(
                 "use control_rate > {} Hz (≥ {} Hz for errors that do not alternate in sign), or controller.gain < {} 1/s",
@@ -267,8 +269,9 @@ fn sampled_stability(
             return Err(c.err(
                 &["controller", "cyclic_pursuit"],
                 format!(
-                    "the sampled controller with cyclic pursuit diverges: its slowest error mode is multiplied by {} ≥ 1 each control period (h = {h} s)",
-                    compact(rho)
+                    "the sampled controller with cyclic pursuit diverges: its slowest error mode is multiplied by {} ≥ 1 each control period (h = {} s)",
+                    compact(rho),
+                    compact(h)
                 ),
                 "raise control_rate or lower |cyclic_pursuit| or controller.gain",
             ));

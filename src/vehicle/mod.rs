@@ -1,6 +1,7 @@
 //! The vehicle: validated parameters, the inner-loop controller and the
 //! rotor model that turn a velocity command into a wrench.
 
+pub mod builtin;
 pub mod inner_loop;
 pub mod mixer;
 pub mod params;

@@ -7,6 +7,7 @@ mod browser;
 mod cli;
 mod common;
 mod determinism;
+mod first_five;
 mod fuzz;
 mod golden;
 mod inputs;

@@ -1,0 +1,470 @@
+//! `--set KEY=VALUE`: command-line overrides of world fields, applied to
+//! the world's RON text before it is parsed, so an override is parsed and
+//! validated exactly like the file. `KEY` is a dotted path of field names
+//! (`controller.gain`, `robots.seed`, `avoidance.margin`); `VALUE` is RON
+//! (`2`, `true`, `"crazyflie"`, `Cbf(gamma: 2.0)`). A field the file does
+//! not set is added. An error inside an override names the `--set`; any
+//! other error points into the file at its original line and column.
+
+use super::validate::Locate;
+use crate::error::{locate_offset, skip_comment_or_string, InputError, Seg, SourceLocation};
+use std::path::{Path, PathBuf};
+
+/// One `--set KEY=VALUE`.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct SetArg {
+    pub key: String,
+    pub value: String,
+}
+
+impl SetArg {
+    /// As the user wrote it, `KEY=VALUE`.
+    pub fn text(&self) -> String {
+        format!("{}={}", self.key, self.value)
+    }
+}
+
+impl std::str::FromStr for SetArg {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        let (key, value) = s
+            .split_once('=')
+            .ok_or_else(|| format!("--set wants KEY=VALUE (e.g. controller.gain=2), got {s:?}"))?;
+        let key = key.trim();
+        let ok_segment = |seg: &str| {
+            !seg.is_empty()
+                && seg.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
+                && !seg.starts_with(|c: char| c.is_ascii_digit())
+        };
+        if !key.split('.').all(ok_segment) {
+            return Err(format!(
+                "--set {s}: KEY must be field names joined by dots (e.g. controller.gain), got {key:?}"
+            ));
+        }
+        let value = value.trim();
+        if value.is_empty() || value.contains(['\n', '\r']) {
+            return Err(format!(
+                "--set {s}: VALUE must be one line of RON (e.g. 2.0, true, \"crazyflie\")"
+            ));
+        }
+        Ok(SetArg {
+            key: key.to_string(),
+            value: value.to_string(),
+        })
+    }
+}
+
+/// A replaced or inserted stretch of the edited text.
+#[derive(Debug, Clone)]
+struct Edit {
+    /// Byte range in the edited text.
+    start: usize,
+    new_len: usize,
+    /// Bytes of the original text it replaced.
+    old_len: usize,
+    /// The `--set` it came from.
+    set: String,
+}
+
+/// A world's text with overrides applied, and the way back to the file.
+#[derive(Debug, Clone)]
+pub struct Overridden {
+    pub path: PathBuf,
+    pub original: String,
+    pub edited: String,
+    edits: Vec<Edit>,
+}
+
+impl Overridden {
+    /// Applies `sets` in order to `source` (the text of `path`).
+    pub fn apply(path: &Path, source: &str, sets: &[SetArg]) -> Result<Self, InputError> {
+        let mut o = Overridden {
+            path: path.to_path_buf(),
+            original: source.to_string(),
+            edited: source.to_string(),
+            edits: Vec::new(),
+        };
+        for s in sets {
+            o.apply_one(s)?;
+        }
+        Ok(o)
+    }
+
+    /// The `--set` arguments applied, as written (for `summary.json`).
+    pub fn sets(&self) -> Vec<String> {
+        let mut v: Vec<String> = self.edits.iter().map(|e| e.set.clone()).collect();
+        v.dedup();
+        v
+    }
+
+    fn apply_one(&mut self, s: &SetArg) -> Result<(), InputError> {
+        let here = |msg: String, hint: &str| {
+            InputError::new(msg)
+                .at(set_location(&s.text(), 1))
+                .hint(hint.to_string())
+        };
+        let segs: Vec<&str> = s.key.split('.').collect();
+        let bytes = self.edited.as_bytes();
+        let Some(mut open) = first_paren(bytes, 0, bytes.len()) else {
+            return Err(here(
+                format!("cannot set `{}`: {} holds no world `( … )`", s.key, self.path.display()),
+                "check the world file",
+            ));
+        };
+        for (i, seg) in segs.iter().enumerate() {
+            let bytes = self.edited.as_bytes();
+            let close = matching_close(bytes, open);
+            match find_field(bytes, open + 1, close, seg) {
+                Some((key, _, vend)) if i + 1 == segs.len() => {
+                    // The key is rewritten too, so that an error located at
+                    // the field (its key) lands in the override.
+                    self.replace(key, vend, &format!("{seg}: {}", s.value), &s.text());
+                    return Ok(());
+                }
+                Some((_, vstart, vend)) => match struct_paren(bytes, vstart, vend) {
+                    Some(p) => open = p,
+                    None => {
+                        let prefix = segs[..=i].join(".");
+                        return Err(here(
+                            format!(
+                                "cannot set `{}`: `{prefix}` is `{}` in {}, not a structure with fields",
+                                s.key,
+                                self.edited[vstart..vend].trim(),
+                                self.path.display()
+                            ),
+                            &format!("set it whole, e.g. --set '{prefix}=…' with the value written as in the file"),
+                        ));
+                    }
+                },
+                None => {
+                    // Not in the file: add it (nested as needed) at the
+                    // start of the enclosing structure.
+                    let mut text = s.value.clone();
+                    for later in segs[i + 1..].iter().rev() {
+                        text = format!("({later}: {text})");
+                    }
+                    let text = format!("{seg}: {text}, ");
+                    self.replace(open + 1, open + 1, &text, &s.text());
+                    return Ok(());
+                }
+            }
+        }
+        Ok(())
+    }
+
+    fn replace(&mut self, start: usize, end: usize, text: &str, set: &str) {
+        let delta = text.len() as isize - (end - start) as isize;
+        let mut old_len = end - start;
+        let mut inside_earlier = false;
+        let mut kept = Vec::with_capacity(self.edits.len() + 1);
+        for e in self.edits.drain(..) {
+            let e_end = e.start + e.new_len;
+            if e.start >= end {
+                // After the new stretch (an insertion at an edit's start goes before it).
+                kept.push(Edit {
+                    start: (e.start as isize + delta) as usize,
+                    ..e
+                });
+            } else if e_end <= start && e.start < start {
+                kept.push(e);
+            } else if e.start <= start && end <= e_end {
+                // The new stretch lies inside an earlier override's: that one grows.
+                inside_earlier = true;
+                kept.push(Edit {
+                    new_len: (e.new_len as isize + delta) as usize,
+                    ..e
+                });
+            } else {
+                // An earlier override inside the replaced stretch: absorbed.
+                old_len = old_len + e.old_len - e.new_len;
+            }
+        }
+        self.edited.replace_range(start..end, text);
+        if !inside_earlier {
+            kept.push(Edit {
+                start,
+                new_len: text.len(),
+                old_len,
+                set: set.to_string(),
+            });
+        }
+        kept.sort_by_key(|e| e.start);
+        self.edits = kept;
+    }
+
+    /// Where a byte offset of the edited text is: in a `--set`, or at its
+    /// place in the original file.
+    pub fn location_of(&self, offset: usize) -> SourceLocation {
+        let mut shift: isize = 0;
+        for e in &self.edits {
+            if offset < e.start {
+                break;
+            }
+            if offset < e.start + e.new_len {
+                return set_location(&e.set, 1 + offset - e.start);
+            }
+            shift += e.new_len as isize - e.old_len as isize;
+        }
+        let orig = (offset as isize - shift).clamp(0, self.original.len() as isize) as usize;
+        crate::error::offset_to_location(&self.path, &self.original, orig)
+    }
+
+    /// Moves a location in the edited text (a parse error's) to where it
+    /// belongs.
+    pub fn relocate(&self, e: InputError) -> InputError {
+        let Some(loc) = &e.location else { return e };
+        if loc.file != self.path {
+            return e;
+        }
+        let offset = line_col_to_offset(&self.edited, loc.line, loc.col);
+        InputError {
+            location: Some(self.location_of(offset)),
+            ..e
+        }
+    }
+}
+
+impl Locate for Overridden {
+    fn file(&self) -> &Path {
+        &self.path
+    }
+
+    fn locate(&self, field: &[&str]) -> SourceLocation {
+        let segs: Vec<Seg> = field.iter().map(|k| Seg::Key(k)).collect();
+        self.location_of(locate_offset(&self.edited, &segs))
+    }
+}
+
+/// An error location that is a `--set` argument, not a file.
+fn set_location(set: &str, _col: usize) -> SourceLocation {
+    SourceLocation {
+        file: PathBuf::from(format!("--set {set}")),
+        line: 0,
+        col: 0,
+    }
+}
+
+fn line_col_to_offset(text: &str, line: usize, col: usize) -> usize {
+    let start: usize = text
+        .split_inclusive('\n')
+        .take(line.saturating_sub(1))
+        .map(str::len)
+        .sum();
+    let rest = &text[start.min(text.len())..];
+    start
+        + rest
+            .char_indices()
+            .nth(col.saturating_sub(1))
+            .map_or(rest.len(), |(i, _)| i)
+}
+
+/// The first `(` in `from..to` outside comments and strings.
+fn first_paren(bytes: &[u8], from: usize, to: usize) -> Option<usize> {
+    let mut i = from;
+    while i < to {
+        if let Some(j) = skip_comment_or_string(bytes, i) {
+            i = j;
+            continue;
+        }
+        if bytes[i] == b'(' {
+            return Some(i);
+        }
+        i += 1;
+    }
+    None
+}
+
+/// The `(` that opens the fields of a value `vstart..vend`: `( … )` or
+/// `Variant( … )` (also `Some(( … ))`), if it is one.
+fn struct_paren(bytes: &[u8], vstart: usize, vend: usize) -> Option<usize> {
+    let mut i = vstart;
+    while i < vend && is_ident(bytes[i]) {
+        i += 1;
+    }
+    let ident = &bytes[vstart..i];
+    let p = first_paren(bytes, i, vend)?;
+    if bytes[i..p].iter().any(|b| !b.is_ascii_whitespace()) {
+        return None;
+    }
+    if ident == b"Some" {
+        if let Some(inner) = first_paren(bytes, p + 1, vend) {
+            if bytes[p + 1..inner].iter().all(u8::is_ascii_whitespace) {
+                return Some(inner);
+            }
+        }
+    }
+    Some(p)
+}
+
+/// The bracket that closes the one at `open`.
+fn matching_close(bytes: &[u8], open: usize) -> usize {
+    let mut depth = 0usize;
+    let mut i = open;
+    while i < bytes.len() {
+        if let Some(j) = skip_comment_or_string(bytes, i) {
+            i = j;
+            continue;
+        }
+        match bytes[i] {
+            b'(' | b'[' | b'{' => depth += 1,
+            b')' | b']' | b'}' => {
+                depth -= 1;
+                if depth == 0 {
+                    return i;
+                }
+            }
+            _ => {}
+        }
+        i += 1;
+    }
+    bytes.len()
+}
+
+/// Field `name` directly inside `from..to` (depth 0): the offset of its
+/// key, and its value's byte range from its first character to its last
+/// (comments and the separating comma excluded).
+fn find_field(bytes: &[u8], from: usize, to: usize, name: &str) -> Option<(usize, usize, usize)> {
+    let mut i = from;
+    let mut depth = 0usize;
+    while i < to {
+        if let Some(j) = skip_comment_or_string(bytes, i) {
+            i = j;
+            continue;
+        }
+        match bytes[i] {
+            b'(' | b'[' | b'{' => depth += 1,
+            b')' | b']' | b'}' => depth = depth.saturating_sub(1),
+            _ if depth == 0 && (i == from || !is_ident(bytes[i - 1])) && bytes[i..to].starts_with(name.as_bytes()) => {
+                let after = i + name.len();
+                let mut k = after;
+                while k < to && bytes[k].is_ascii_whitespace() {
+                    k += 1;
+                }
+                if (after >= to || !is_ident(bytes[after])) && k < to && bytes[k] == b':' {
+                    let (vstart, vend) = value_span(bytes, k + 1, to);
+                    return Some((i, vstart, vend));
+                }
+            }
+            _ => {}
+        }
+        i += 1;
+    }
+    None
+}
+
+/// A value starting after `from` (its `:`), ending before the comma or
+/// bracket that ends it at depth 0.
+fn value_span(bytes: &[u8], from: usize, to: usize) -> (usize, usize) {
+    let mut i = from;
+    // Skip whitespace and comments before the value.
+    loop {
+        while i < to && bytes[i].is_ascii_whitespace() {
+            i += 1;
+        }
+        match skip_comment_or_string(bytes, i) {
+            Some(j) if i < to && bytes[i] == b'/' => i = j,
+            _ => break,
+        }
+    }
+    let start = i;
+    let mut end = i;
+    let mut depth = 0usize;
+    while i < to {
+        if let Some(j) = skip_comment_or_string(bytes, i) {
+            if bytes[i] == b'"' {
+                end = j;
+            }
+            i = j;
+            continue;
+        }
+        match bytes[i] {
+            b'(' | b'[' | b'{' => depth += 1,
+            b')' | b']' | b'}' if depth == 0 => break,
+            b')' | b']' | b'}' => depth -= 1,
+            b',' if depth == 0 => break,
+            _ => {}
+        }
+        if !bytes[i].is_ascii_whitespace() {
+            end = i + 1;
+        }
+        i += 1;
+    }
+    (start, end.max(start))
+}
+
+fn is_ident(b: u8) -> bool {
+    b.is_ascii_alphanumeric() || b == b'_'
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const WORLD: &str = "// gain: 9\n(\n  name: \"w\", // robots: x\n  controller: (gain: 1.0, max_speed: None),\n  robots: Random(count: 6, seed: 1, center: (0.0, 0.0, 0.0), half_extent: (1.0, 1.0, 1.0)),\n  dynamics: Integrator,\n)\n";
+
+    fn set(s: &str) -> SetArg {
+        s.parse().unwrap()
+    }
+
+    #[test]
+    fn replaces_nested_fields_and_adds_missing_ones() {
+        let p = Path::new("w.ron");
+        let o = Overridden::apply(
+            p,
+            WORLD,
+            &[
+                set("controller.gain=2"),
+                set("robots.seed=4"),
+                set("sensing.noise_std=0.01"),
+                set("duration=3"),
+            ],
+        )
+        .unwrap();
+        assert!(
+            o.edited.contains("controller: (gain: 2, max_speed: None)"),
+            "{}",
+            o.edited
+        );
+        assert!(o.edited.contains("Random(count: 6, seed: 4, center"), "{}", o.edited);
+        assert!(
+            o.edited.contains("(duration: 3, sensing: (noise_std: 0.01), \n  name"),
+            "{}",
+            o.edited
+        );
+        // The commented-out `gain: 9` is untouched.
+        assert!(o.edited.starts_with("// gain: 9\n"));
+        assert_eq!(o.sets().len(), 4);
+    }
+
+    #[test]
+    fn locations_map_back_to_the_file_or_name_the_set() {
+        let p = Path::new("w.ron");
+        let o = Overridden::apply(p, WORLD, &[set("controller.gain=-25.5"), set("name=\"longer name\"")]).unwrap();
+        let gain = o.locate(&["controller", "gain"]);
+        assert_eq!(gain.to_string(), "--set controller.gain=-25.5");
+        // `robots` is after both edits on its own line: the original place.
+        let robots = o.locate(&["robots"]);
+        assert_eq!((robots.line, robots.col), (5, 3));
+        let max_speed = o.locate(&["controller", "max_speed"]);
+        let orig = crate::error::locate_field(p, WORLD, &["controller", "max_speed"]);
+        assert_eq!(max_speed, orig);
+    }
+
+    #[test]
+    fn a_set_into_a_unit_value_is_refused_with_the_way_to_set_it_whole() {
+        let e = Overridden::apply(Path::new("w.ron"), WORLD, &[set("dynamics.vehicle=\"x500\"")]).unwrap_err();
+        assert!(
+            e.to_string().starts_with(
+                "--set dynamics.vehicle=\"x500\": cannot set `dynamics.vehicle`: `dynamics` is `Integrator`"
+            ),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn bad_set_syntax_is_refused() {
+        for bad in ["gain", "=2", "controller..gain=2", "a.b=", "1x=2"] {
+            assert!(bad.parse::<SetArg>().is_err(), "{bad}");
+        }
+    }
+}
