@@ -131,3 +131,35 @@ def test_a_world_ending_at_its_duration_truncates():
         assert truncated and not terminated and n == 50
     finally:
         path.unlink(missing_ok=True)
+
+
+def test_a_robot_robot_contact_costs_each_robot_half_the_penalty():
+    env = EnclosingParallelEnv(world("octahedron.ron"), contact_penalty=4.0)
+    env.reset(seed=0)
+    q = env.simulation.positions()
+    d = (q[1] - q[0]) / np.linalg.norm(q[1] - q[0])
+    actions = {f"robot_{i}": np.zeros(3) for i in range(6)}
+    actions["robot_0"], actions["robot_1"] = 2.0 * d, -2.0 * d
+    while True:
+        gamma_before = env.simulation.gamma()
+        gamma0 = env._episode.gamma0
+        _, rewards, terminations, truncations, _ = env.step(actions)
+        if any(terminations.values()) or any(truncations.values()):
+            break
+    share = (gamma_before - env.simulation.gamma()) / gamma0 / 6
+    assert env.simulation.contacts()["robot_robot"] == 1
+    assert rewards["robot_0"] == pytest.approx(share - 2.0, abs=1e-12)
+    assert rewards["robot_1"] == pytest.approx(share - 2.0, abs=1e-12)
+    for i in range(2, 6):
+        assert rewards[f"robot_{i}"] == pytest.approx(share, abs=1e-12)
+    assert env.agents == []
+
+
+def test_gymnasiums_sync_vector_env_runs_the_env():
+    path = world("octahedron.ron")
+    envs = gym.vector.SyncVectorEnv([lambda: EnclosingEnv(path) for _ in range(3)])
+    obs, _ = envs.reset(seed=0)
+    assert obs.shape == (3, 6, 3)
+    obs, rewards, terminated, truncated, _ = envs.step(np.zeros((3, 6, 3)))
+    assert rewards.shape == (3,) and not terminated.any()
+    envs.close()
