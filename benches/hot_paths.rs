@@ -58,5 +58,48 @@ fn octahedron_world(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, controller_update, octahedron_world);
+/// One vehicle step (`inner_loop::wrench_with`) per drone for 512 drones in
+/// seeded flight states: the current code against the pre-issue-30
+/// formulation (`vehicle::reference`), in the same run. Throughput is
+/// drone-steps.
+fn vehicle_step(c: &mut Criterion) {
+    use dronesim::vehicle::{inner_loop, params::load_vehicle, reference};
+    let p =
+        load_vehicle(&Path::new(env!("CARGO_MANIFEST_DIR")).join("vehicles/crazyflie.ron")).expect("shipped vehicle");
+    let n = 512;
+    let samples = reference::sample_states(&p, n, 30);
+    let mut group = c.benchmark_group("vehicle_step");
+    group.throughput(Throughput::Elements(n as u64));
+    let k = inner_loop::LoopConstants::new(&p, 1e-3);
+    let mut states: Vec<_> = samples.iter().map(|s| s.0).collect();
+    group.bench_function("current", |b| {
+        b.iter(|| {
+            for (state, (_, body, cmd)) in states.iter_mut().zip(&samples) {
+                black_box(inner_loop::wrench_with(&p, &k, state, black_box(body), *cmd));
+            }
+        })
+    });
+    let bodies: Vec<_> = samples.iter().map(|s| s.1).collect();
+    let cmds: Vec<_> = samples.iter().map(|s| s.2).collect();
+    let mut out = vec![inner_loop::wrench(&p, &mut samples[0].0.clone(), &bodies[0], cmds[0], 1e-3); n];
+    let mut states: Vec<_> = samples.iter().map(|s| s.0).collect();
+    group.bench_function("lanes", |b| {
+        b.iter(|| {
+            dronesim::vehicle::lanes::wrench_all(&p, &k, &mut states, black_box(&bodies), &cmds, &mut out);
+            black_box(&out);
+        })
+    });
+    let k_ref = reference::Constants::new(&p, 1e-3);
+    let mut states: Vec<_> = samples.iter().map(|s| s.0).collect();
+    group.bench_function("reference", |b| {
+        b.iter(|| {
+            for (state, (_, body, cmd)) in states.iter_mut().zip(&samples) {
+                black_box(reference::wrench_with(&p, &k_ref, state, black_box(body), *cmd));
+            }
+        })
+    });
+    group.finish();
+}
+
+criterion_group!(benches, controller_update, octahedron_world, vehicle_step);
 criterion_main!(benches);

@@ -18,6 +18,7 @@ use crate::aero::field::{AeroConfig, AeroField, AeroSummary, Source};
 use crate::agent::Agent;
 use crate::contacts::{surface_gap, ContactSource};
 use crate::vehicle::inner_loop::{self, BodyState, VehicleState};
+use crate::vehicle::lanes;
 use crate::vehicle::params::{VehicleParams, GRAVITY};
 
 /// rapier's default prediction distance (m): `normalized_prediction_distance`
@@ -104,6 +105,15 @@ pub struct RigidWorld {
     tilt_limited_steps: u64,
     dt: f64,
     aero: Option<Aero>,
+    scratch: StepScratch,
+}
+
+/// Per-step buffers of [`RigidWorld::step`], kept to avoid allocating.
+#[derive(Default)]
+struct StepScratch {
+    bodies: Vec<BodyState>,
+    cmds: Vec<Vector3<f64>>,
+    wrenches: Vec<inner_loop::Wrench>,
 }
 
 /// The controller's view of a rapier body.
@@ -178,6 +188,7 @@ impl RigidWorld {
             rotor_saturated_steps: 0,
             tilt_limited_steps: 0,
             dt: cfg.dt,
+            scratch: StepScratch::default(),
             aero: cfg.aero.map(|a| Aero {
                 model: a.model(),
                 peak: (0.0, None),
@@ -363,13 +374,31 @@ impl RigidWorld {
     /// threads was measured slower on 2 cores (README, Performance).
     pub fn step(&mut self, vel_cmds: &[Vector3<f64>], target_next: Option<Vector3<f64>>) {
         self.update_aero();
+        // Gather the bodies' states, run every vehicle step at once (in SIMD
+        // lane groups, `vehicle::lanes`), then set the wrenches.
+        let scratch = &mut self.scratch;
+        scratch.bodies.clear();
+        scratch.cmds.clear();
+        for (i, h) in self.robots.iter().enumerate() {
+            scratch.bodies.push(state_of(&self.world.bodies[*h]));
+            scratch
+                .cmds
+                .push(vel_cmds.get(i).copied().unwrap_or_else(Vector3::zeros));
+        }
+        scratch
+            .wrenches
+            .resize(self.robots.len(), inner_loop::Wrench::default());
+        lanes::wrench_all(
+            &self.params,
+            &self.loop_constants,
+            &mut self.states,
+            &scratch.bodies,
+            &scratch.cmds,
+            &mut scratch.wrenches,
+        );
         let (mut rotor, mut tilt) = (false, false);
-        for (i, (h, state)) in self.robots.iter().zip(&mut self.states).enumerate() {
-            // One body lookup per drone: read its state, then set its wrench.
+        for (i, ((h, state), w)) in self.robots.iter().zip(&self.states).zip(&scratch.wrenches).enumerate() {
             let rb = &mut self.world.bodies[*h];
-            let body = state_of(rb);
-            let cmd = vel_cmds.get(i).copied().unwrap_or_else(Vector3::zeros);
-            let w = inner_loop::wrench_with(&self.params, &self.loop_constants, state, &body, cmd);
             // User forces persist across rapier steps: clear, then set.
             rb.reset_forces(false);
             rb.reset_torques(false);

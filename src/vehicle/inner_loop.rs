@@ -38,7 +38,7 @@ pub struct BodyState {
 }
 
 /// Force and torque to apply to the rigid body, both world frame.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Wrench {
     /// Force through the centre of mass (N, world); excludes gravity.
     pub force_w: Vector3<f64>,
@@ -94,13 +94,18 @@ impl VehicleState {
 /// that the per-step path is arithmetic only (no tan/exp/sqrt per drone).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LoopConstants {
-    tan_max_tilt: f64,
-    kp: Vector3<f64>,
-    kd: Vector3<f64>,
-    inertia: Vector3<f64>,
+    pub(super) tan_max_tilt: f64,
+    /// c_d / m of the drag compensation (1/s).
+    pub(super) drag_per_mass: f64,
+    /// Collective thrust range, 4 f_min and 4 f_max (N).
+    pub(super) collective_min: f64,
+    pub(super) collective_max: f64,
+    pub(super) kp: Vector3<f64>,
+    pub(super) kd: Vector3<f64>,
+    pub(super) inertia: Vector3<f64>,
     /// e^{−dt/τ} of the rotor lag.
-    rotor_decay: f64,
-    mixer: mixer::Mixer,
+    pub(super) rotor_decay: f64,
+    pub(super) mixer: mixer::Mixer,
 }
 
 impl LoopConstants {
@@ -108,6 +113,9 @@ impl LoopConstants {
         let yaw_ratio = (params.yaw_gain / params.attitude_gain).sqrt();
         Self {
             tan_max_tilt: params.max_tilt.tan(),
+            drag_per_mass: params.drag_coefficient / params.mass,
+            collective_min: 4.0 * params.rotor_thrust_min,
+            collective_max: 4.0 * params.rotor_thrust_max,
             kp: Vector3::new(params.attitude_gain, params.attitude_gain, params.yaw_gain),
             kd: Vector3::new(params.rate_gain, params.rate_gain, params.rate_gain * yaw_ratio),
             inertia: Vector3::new(params.inertia.0, params.inertia.1, params.inertia.2),
@@ -135,19 +143,19 @@ pub fn yaw_of(rot_wb: &UnitQuaternion<f64>) -> f64 {
 /// gravity and drag compensation, vertical floor, then tilt limit by
 /// shrinking the horizontal part (altitude first).
 pub fn desired_accel(params: &VehicleParams, vel_w: &Vector3<f64>, vel_cmd_w: &Vector3<f64>) -> Vector3<f64> {
-    accel_with(params, params.max_tilt.tan(), vel_w, vel_cmd_w).0
+    let drag_per_mass = params.drag_coefficient / params.mass;
+    accel_with(params, params.max_tilt.tan(), drag_per_mass, vel_w, vel_cmd_w).0
 }
 
 /// The desired acceleration, and whether the tilt limit capped it.
 fn accel_with(
     params: &VehicleParams,
     tan_max_tilt: f64,
+    drag_per_mass: f64,
     vel_w: &Vector3<f64>,
     vel_cmd_w: &Vector3<f64>,
 ) -> (Vector3<f64>, bool) {
-    let mut a = params.velocity_gain * (vel_cmd_w - vel_w)
-        + Vector3::new(0.0, 0.0, GRAVITY)
-        + (params.drag_coefficient / params.mass) * vel_w;
+    let mut a = params.velocity_gain * (vel_cmd_w - vel_w) + Vector3::new(0.0, 0.0, GRAVITY) + drag_per_mass * vel_w;
     a.z = a.z.max(MIN_VERTICAL_ACCEL_FRACTION * GRAVITY);
     let horiz = (a.x * a.x + a.y * a.y).sqrt();
     let horiz_max = a.z * tan_max_tilt;
@@ -212,6 +220,14 @@ pub fn wrench(
 }
 
 /// [`wrench`] with the loop constants precomputed (the per-step path).
+///
+/// Written for speed (issue 30) and bit-identical to the formulation it
+/// replaced (kept in [`super::reference`], checked bit for bit on random
+/// states by `matches_the_reference_bit_for_bit`): the divisions of the
+/// drag compensation and of the collective limits are done once in
+/// [`LoopConstants`], and of RᵀR_d only the six entries the error's vee
+/// needs are formed, each as the same left-to-right dot product nalgebra's
+/// matrix product computes.
 pub fn wrench_with(
     params: &VehicleParams,
     k: &LoopConstants,
@@ -219,20 +235,28 @@ pub fn wrench_with(
     body: &BodyState,
     vel_cmd_w: Vector3<f64>,
 ) -> Wrench {
-    let (a, tilt_limited) = accel_with(params, k.tan_max_tilt, &body.vel_w, &vel_cmd_w);
+    let (a, tilt_limited) = accel_with(params, k.tan_max_tilt, k.drag_per_mass, &body.vel_w, &vel_cmd_w);
     state.tilt_limited = tilt_limited;
     let z_des = a.normalize();
     state.thrust_axis_cmd = z_des;
     // One rotation matrix serves every frame change below.
     let r = *body.rot_wb.to_rotation_matrix().matrix();
-    let z_b: Vector3<f64> = r.column(2).into();
+    let (r0, r1, r2): (Vector3<f64>, Vector3<f64>, Vector3<f64>) =
+        (r.column(0).into(), r.column(1).into(), r.column(2).into());
     // Thrust projected on the current body axis (Lee et al.): while the drone
     // is still rotating, only the useful component is asked for.
-    let f_min = 4.0 * params.rotor_thrust_min;
-    let f_max = 4.0 * params.rotor_thrust_max;
-    let thrust = (params.mass * a.dot(&z_b)).clamp(f_min, f_max);
+    let thrust = (params.mass * a.dot(&r2)).clamp(k.collective_min, k.collective_max);
 
-    let e_b = attitude_error_matrix(&r, &attitude_matrix(&z_des, &state.heading_w));
+    // Desired frame (columns of `attitude_matrix`) and
+    // e_b = ½ (RᵀR_d − R_dᵀR)^∨ from the entries m_ij = r_i · d_j.
+    let y_d = z_des.cross(&state.heading_w).normalize();
+    let x_d = y_d.cross(&z_des);
+    let e_b = 0.5
+        * Vector3::new(
+            r2.dot(&y_d) - r1.dot(&z_des),
+            r0.dot(&z_des) - r2.dot(&x_d),
+            r1.dot(&x_d) - r0.dot(&y_d),
+        );
     let j = k.inertia;
     let w = body.omega_b;
     let ang_acc = k.kp.component_mul(&e_b) - k.kd.component_mul(&w);
@@ -252,7 +276,7 @@ pub fn wrench_with(
     state.rotor_saturated = saturated;
     let (t_act, tau_act_b) = k.mixer.wrench_of(&state.rotors.actual);
     Wrench {
-        force_w: z_b * t_act - params.drag_coefficient * body.vel_w,
+        force_w: r2 * t_act - params.drag_coefficient * body.vel_w,
         torque_w: r * tau_act_b,
     }
 }
@@ -261,6 +285,46 @@ pub fn wrench_with(
 mod tests {
     use super::*;
     use approx::assert_relative_eq;
+
+    /// The per-step path is the pre-issue-30 formulation to the bit
+    /// (`vehicle::reference`): wrench, rotor states and flags, on 20,000
+    /// seeded flight states, three consecutive steps each (so the rotor lag
+    /// carries state). Replacing a precomputed division by a multiplication
+    /// with its reciprocal, or one of the six dot products by its
+    /// right-to-left sum, changes bits and fails.
+    #[test]
+    fn matches_the_reference_bit_for_bit() {
+        use crate::vehicle::reference;
+        let p = crazyflie();
+        let dt = 1e-3;
+        let (k, k_ref) = (LoopConstants::new(&p, dt), reference::Constants::new(&p, dt));
+        let bits = |v: &Vector3<f64>| v.map(f64::to_bits);
+        let (mut limited, mut saturated) = (0, 0);
+        for (i, (state, body, cmd)) in reference::sample_states(&p, 20_000, 30).into_iter().enumerate() {
+            let (mut new, mut old) = (state, state);
+            for _ in 0..3 {
+                let w = wrench_with(&p, &k, &mut new, &body, cmd);
+                let w_ref = reference::wrench_with(&p, &k_ref, &mut old, &body, cmd);
+                assert_eq!(bits(&w.force_w), bits(&w_ref.force_w), "state {i}");
+                assert_eq!(bits(&w.torque_w), bits(&w_ref.torque_w), "state {i}");
+                assert_eq!(new.rotors.actual.map(f64::to_bits), old.rotors.actual.map(f64::to_bits));
+                assert_eq!(
+                    new.rotors.commanded.map(f64::to_bits),
+                    old.rotors.commanded.map(f64::to_bits)
+                );
+                assert_eq!(bits(&new.thrust_axis_cmd), bits(&old.thrust_axis_cmd));
+                assert_eq!(
+                    (new.tilt_limited, new.rotor_saturated),
+                    (old.tilt_limited, old.rotor_saturated)
+                );
+            }
+            limited += usize::from(new.tilt_limited);
+            saturated += usize::from(new.rotor_saturated);
+        }
+        // The sample covers both limits and the unlimited case.
+        assert!(limited > 100 && limited < 19_900, "{limited}");
+        assert!(saturated > 100 && saturated < 19_900, "{saturated}");
+    }
 
     #[test]
     fn tiny_tilt_has_no_deadband() {

@@ -8,9 +8,9 @@
 use nalgebra::Vector3;
 
 /// Body x/y coordinate sign of each rotor, and its yaw-torque sign.
-const X_SIGN: [f64; 4] = [1.0, -1.0, -1.0, 1.0];
-const Y_SIGN: [f64; 4] = [1.0, 1.0, -1.0, -1.0];
-const YAW_SIGN: [f64; 4] = [1.0, -1.0, 1.0, -1.0];
+pub(super) const X_SIGN: [f64; 4] = [1.0, -1.0, -1.0, 1.0];
+pub(super) const Y_SIGN: [f64; 4] = [1.0, 1.0, -1.0, -1.0];
+pub(super) const YAW_SIGN: [f64; 4] = [1.0, -1.0, 1.0, -1.0];
 
 /// Quad-X geometry with its divisions done once.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -31,6 +31,25 @@ impl Mixer {
             inv_4d: 1.0 / (4.0 * d),
             inv_4k: 1.0 / (4.0 * k_torque),
         }
+    }
+
+    /// Rotor offset along body x and y (m).
+    pub fn arm_offset(&self) -> f64 {
+        self.d
+    }
+
+    /// Reaction torque per newton of thrust (m).
+    pub fn torque_coefficient(&self) -> f64 {
+        self.k_torque
+    }
+
+    /// 1 / (4 d) and 1 / (4 k) of the inverse.
+    pub(super) fn inv_4d(&self) -> f64 {
+        self.inv_4d
+    }
+
+    pub(super) fn inv_4k(&self) -> f64 {
+        self.inv_4k
     }
 
     /// Rotor thrusts (N) that produce collective thrust `thrust` (N) and

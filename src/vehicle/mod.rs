@@ -2,5 +2,8 @@
 //! rotor model that turn a velocity command into a wrench.
 
 pub mod inner_loop;
+pub mod lanes;
 pub mod mixer;
 pub mod params;
+#[doc(hidden)]
+pub mod reference;
