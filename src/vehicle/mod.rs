@@ -3,5 +3,8 @@
 
 pub mod builtin;
 pub mod inner_loop;
+pub mod lanes;
 pub mod mixer;
 pub mod params;
+#[doc(hidden)]
+pub mod reference;
