@@ -48,8 +48,21 @@ fn a_non_finite_run_is_never_converged() {
     let r = simulate(&s);
     assert_eq!(r.summary.outcome, "non_finite");
     assert_eq!(r.summary.time_to_converge, None);
-    let json = serde_json::to_string(&r.summary).unwrap();
-    assert!(!json.contains("NaN") && !json.contains("inf"), "{json}");
+    // On the parsed values (serde_json writes NaN as null, so the text
+    // never shows one): every null is a documented optional field or is
+    // explained by the non-finite outcome, and every number is finite.
+    crate::fuzz::assert_no_silent_non_finite(&r.summary);
+    let v = serde_json::to_value(&r.summary).unwrap();
+    assert_eq!(v["outcome"], "non_finite");
+    assert!(
+        v["time_to_converge"].is_null() && v["gamma_max_after_converge"].is_null(),
+        "{v:#}"
+    );
+    // The steps it did fly are counted, and fewer than planned.
+    assert!(
+        r.summary.steps < s.step_count() && r.summary.simulated_time < s.duration,
+        "{v:#}"
+    );
 }
 
 fn rel(a: f64, b: f64) -> f64 {
