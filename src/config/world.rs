@@ -210,7 +210,7 @@ pub struct ControllerFile {
 }
 
 /// `controller.law`.
-#[derive(Debug, Clone, Default, Deserialize)]
+#[derive(Debug, Clone, Default, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub enum LawFile {
     /// The paper's law (6)/(23) with cyclic pursuit etc.
@@ -231,7 +231,7 @@ pub enum LawFile {
 }
 
 /// The distance law's graph.
-#[derive(Debug, Clone, Default, Deserialize)]
+#[derive(Debug, Clone, Default, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub enum GraphFile {
     /// Every pair of agents (robots and the target).
