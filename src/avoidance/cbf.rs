@@ -226,6 +226,24 @@ fn signed_distance((a, b): &(Vector3<f64>, f64), u: &Vector3<f64>) -> f64 {
     (a.dot(u) - b) / a.norm().max(1e-300)
 }
 
+/// Whether `u` violates constraint `c` by more than `tol` (signed
+/// distance > tol). Decided without the square root and the division when
+/// aᵀu − b ≤ 0: the signed distance is then ≤ 0 < tol (a NaN numerator is
+/// not a violation, as `worst_violation`'s max ignores NaN). The same answer
+/// as `signed_distance(c, u) > tol` for every input.
+#[inline]
+fn exceeds(c: &(Vector3<f64>, f64), u: &Vector3<f64>, tol: f64) -> bool {
+    let num = c.0.dot(u) - c.1;
+    num > 0.0 && signed_distance(c, u) > tol
+}
+
+/// Whether `u` violates the constraints beyond `tol`, i.e.
+/// `!(worst_violation(cons, u) <= tol)` (so also for a NaN `tol`), without
+/// computing the maximum.
+fn violated(cons: &[(Vector3<f64>, f64)], u: &Vector3<f64>, tol: f64) -> bool {
+    tol.is_nan() || cons.iter().any(|c| exceeds(c, u, tol))
+}
+
 /// Largest signed distance of `u` over the constraints (−∞ for none).
 fn worst_violation(cons: &[(Vector3<f64>, f64)], u: &Vector3<f64>) -> f64 {
     cons.iter()
@@ -247,9 +265,11 @@ fn tolerance(u: &Vector3<f64>, u_hat: &Vector3<f64>) -> f64 {
 /// cannot be active are dropped first (`possibly_active`), and more than
 /// WORKING_SET constraints are solved by cutting planes. Neither changes
 /// the result: they keep large swarms, where most neighbours are far away,
-/// cheap.
+/// cheap. The violation tests skip the signed distance's square root and
+/// division wherever its sign decides ([`exceeds`]; issue 30): the same
+/// result to the bit as before (test `project_is_the_previous_solver_to_the_bit`).
 pub fn project(u_hat: &Vector3<f64>, all: &[(Vector3<f64>, f64)]) -> (Vector3<f64>, bool) {
-    if all.is_empty() || worst_violation(all, u_hat) <= tolerance(u_hat, u_hat) {
+    if all.is_empty() || !violated(all, u_hat, tolerance(u_hat, u_hat)) {
         return (*u_hat, true);
     }
     let pruned = possibly_active(u_hat, all);
@@ -267,13 +287,14 @@ pub fn project(u_hat: &Vector3<f64>, all: &[(Vector3<f64>, f64)]) -> (Vector3<f6
     let mut by_violation: Vec<(f64, usize)> = cons.iter().map(|c| signed_distance(c, u_hat)).zip(0..).collect();
     by_violation.select_nth_unstable_by(WORKING_SET, |x, y| y.0.total_cmp(&x.0).then(x.1.cmp(&y.1)));
     let mut chosen: Vec<usize> = by_violation[..WORKING_SET].iter().map(|&(_, k)| k).collect();
+    let mut subset = Vec::with_capacity(3 * WORKING_SET);
     loop {
         chosen.sort_unstable();
-        let subset: Vec<_> = chosen.iter().map(|&k| cons[k]).collect();
+        subset.clear();
+        subset.extend(chosen.iter().map(|&k| cons[k]));
         let (u, ok) = enumerate(u_hat, &subset);
-        let violated: Vec<usize> = (0..cons.len())
-            .filter(|&k| signed_distance(&cons[k], &u) > tolerance(&u, u_hat))
-            .collect();
+        let tol = tolerance(&u, u_hat);
+        let violated: Vec<usize> = (0..cons.len()).filter(|&k| exceeds(&cons[k], &u, tol)).collect();
         if ok && violated.is_empty() {
             return (u, true);
         }
@@ -309,15 +330,34 @@ pub fn project(u_hat: &Vector3<f64>, all: &[(Vector3<f64>, f64)]) -> (Vector3<f6
 /// strictly in that whole ball: it is dropped. ρ carries a relative 1e-9
 /// and the feasibility tolerance as margins for rounding. With some b < 0
 /// the origin may be infeasible and no ball is known: nothing is dropped.
+///
+/// The signed distance s = (aᵀû − b)/‖a‖ is only computed where its test
+/// s ≥ −ρ is close: aᵀû − b ≥ 0 keeps, and (aᵀû − b)² > ρ²‖a‖² (1 + 1e-6)
+/// with aᵀû − b < 0 drops (the float s is then below −ρ by far more than its
+/// rounding), both without a square root or a division.
 fn possibly_active(u_hat: &Vector3<f64>, all: &[(Vector3<f64>, f64)]) -> Option<Vec<(Vector3<f64>, f64)>> {
     if !all.iter().all(|(_, b)| *b >= 0.0) {
         return None;
     }
     let rho = u_hat.norm() * (1.0 + 1e-9) + tolerance(u_hat, u_hat);
+    let rho2 = rho * rho * (1.0 + 1e-6);
     Some(
         all.iter()
             .copied()
-            .filter(|c| signed_distance(c, u_hat) >= -rho)
+            .filter(|c| {
+                let num = c.0.dot(u_hat) - c.1;
+                let aa = c.0.norm_squared();
+                if aa.is_finite() && num.is_finite() && rho2.is_finite() {
+                    if num >= 0.0 {
+                        return true;
+                    }
+                    let nn = num * num;
+                    if aa > 1e-100 && nn > 1e-100 && rho2 > 1e-100 && nn > rho2 * aa {
+                        return false;
+                    }
+                }
+                signed_distance(c, u_hat) >= -rho
+            })
             .collect(),
     )
 }
@@ -332,26 +372,9 @@ const GROWTH: usize = 3;
 /// Constraints the cutting-plane loop starts from.
 const WORKING_SET: usize = 8;
 
-/// Exact projection by enumerating every active set of ≤ 3 constraints:
-/// the nearest feasible candidate, or when none is feasible the one with
-/// the least worst violation (ties: the first considered — constraint i's
-/// plane, then i with each later j, then each triple i < j < k).
-fn enumerate(u_hat: &Vector3<f64>, cons: &[(Vector3<f64>, f64)]) -> (Vector3<f64>, bool) {
-    #[cfg(test)]
-    tests::ENUMERATED.with(|sizes| sizes.borrow_mut().push(cons.len()));
-    let mut best: Option<(f64, Vector3<f64>)> = None;
-    let mut least_bad: Option<(f64, Vector3<f64>)> = None;
-    let mut consider = |u: Vector3<f64>| {
-        let v = worst_violation(cons, &u);
-        if v <= tolerance(&u, u_hat) {
-            let d = (u - u_hat).norm_squared();
-            if best.is_none_or(|(bd, _)| d < bd) {
-                best = Some((d, u));
-            }
-        } else if least_bad.is_none_or(|(bv, _)| v < bv) {
-            least_bad = Some((v, u));
-        }
-    };
+/// Every candidate of the active-set enumeration, in order: constraint i's
+/// plane, then i with each later j, then each triple i < j < k.
+fn candidates(u_hat: &Vector3<f64>, cons: &[(Vector3<f64>, f64)], mut consider: impl FnMut(Vector3<f64>)) {
     let m = cons.len();
     for i in 0..m {
         let (a, b) = cons[i];
@@ -382,10 +405,42 @@ fn enumerate(u_hat: &Vector3<f64>, cons: &[(Vector3<f64>, f64)]) -> (Vector3<f64
             }
         }
     }
-    match (best, least_bad) {
-        (Some((_, u)), _) => (u, true),
-        (None, Some((_, u))) => (u, false),
-        (None, None) => (*u_hat, false),
+}
+
+/// Exact projection by enumerating every active set of ≤ 3 constraints:
+/// the nearest feasible candidate, or when none is feasible the one with
+/// the least worst violation (ties: the first considered — constraint i's
+/// plane, then i with each later j, then each triple i < j < k).
+///
+/// Two passes (issue 30): the first looks only for the nearest feasible
+/// candidate, testing feasibility only for a candidate nearer than the best
+/// so far and stopping at its first violated constraint ([`exceeds`]);
+/// only when no candidate is feasible does a second pass rank them all by
+/// their worst violation. Either pass picks what the single pass that
+/// computed every worst violation picked.
+fn enumerate(u_hat: &Vector3<f64>, cons: &[(Vector3<f64>, f64)]) -> (Vector3<f64>, bool) {
+    #[cfg(test)]
+    tests::ENUMERATED.with(|sizes| sizes.borrow_mut().push(cons.len()));
+    let mut best: Option<(f64, Vector3<f64>)> = None;
+    candidates(u_hat, cons, |u| {
+        let d = (u - u_hat).norm_squared();
+        if best.is_none_or(|(bd, _)| d < bd) && !violated(cons, &u, tolerance(&u, u_hat)) {
+            best = Some((d, u));
+        }
+    });
+    if let Some((_, u)) = best {
+        return (u, true);
+    }
+    let mut least_bad: Option<(f64, Vector3<f64>)> = None;
+    candidates(u_hat, cons, |u| {
+        let v = worst_violation(cons, &u);
+        if !(v <= tolerance(&u, u_hat)) && least_bad.is_none_or(|(bv, _)| v < bv) {
+            least_bad = Some((v, u));
+        }
+    });
+    match least_bad {
+        Some((_, u)) => (u, false),
+        None => (*u_hat, false),
     }
 }
 
@@ -400,6 +455,214 @@ mod tests {
         /// The size of every `enumerate` call on this thread, in order: how
         /// the tests see which path `project` took.
         pub(super) static ENUMERATED: RefCell<Vec<usize>> = const { RefCell::new(Vec::new()) };
+    }
+
+    /// The solver as it was before issue 30 (commit d57bbe0), verbatim: the
+    /// bit-for-bit reference of the faster one.
+    mod reference {
+        use super::super::{signed_distance, FEAS_TOL};
+        use nalgebra::{Matrix2, Matrix3, Vector2, Vector3};
+
+        /// Largest signed distance of `u` over the constraints (−∞ for none).
+        fn worst_violation(cons: &[(Vector3<f64>, f64)], u: &Vector3<f64>) -> f64 {
+            cons.iter()
+                .map(|c| signed_distance(c, u))
+                .fold(f64::NEG_INFINITY, f64::max)
+        }
+
+        /// How far a candidate `u` of the projection of `u_hat` may sit on a
+        /// violated side and still count as feasible: FEAS_TOL relative to the
+        /// velocities' scale, so that rounding never makes a QP infeasible.
+        fn tolerance(u: &Vector3<f64>, u_hat: &Vector3<f64>) -> f64 {
+            FEAS_TOL * (1.0 + u.norm() + u_hat.norm())
+        }
+
+        /// Euclidean projection of `u_hat` onto {u : aᵀu ≤ b for all (a, b)}.
+        /// Returns the point and whether it is feasible (see the module docs).
+        ///
+        /// The active-set enumeration is O(m³) candidates, so constraints that
+        /// cannot be active are dropped first (`possibly_active`), and more than
+        /// WORKING_SET constraints are solved by cutting planes. Neither changes
+        /// the result: they keep large swarms, where most neighbours are far away,
+        /// cheap.
+        pub fn project(u_hat: &Vector3<f64>, all: &[(Vector3<f64>, f64)]) -> (Vector3<f64>, bool) {
+            if all.is_empty() || worst_violation(all, u_hat) <= tolerance(u_hat, u_hat) {
+                return (*u_hat, true);
+            }
+            let pruned = possibly_active(u_hat, all);
+            let cons = pruned.as_deref().unwrap_or(all);
+            if cons.len() <= WORKING_SET {
+                return enumerate(u_hat, cons);
+            }
+            // Cutting planes: solve on the most violated constraints, add any the
+            // result violates, repeat. The subset's region contains the full one,
+            // so a subset optimum that satisfies every constraint is the projection.
+            // The WORKING_SET most violated (ties to the lower index): a selection
+            // on precomputed distances, O(m), the same set a full sort would take
+            // (the comparison is a total order, so the partition's first
+            // WORKING_SET are exactly the WORKING_SET smallest).
+            let mut by_violation: Vec<(f64, usize)> = cons.iter().map(|c| signed_distance(c, u_hat)).zip(0..).collect();
+            by_violation.select_nth_unstable_by(WORKING_SET, |x, y| y.0.total_cmp(&x.0).then(x.1.cmp(&y.1)));
+            let mut chosen: Vec<usize> = by_violation[..WORKING_SET].iter().map(|&(_, k)| k).collect();
+            loop {
+                chosen.sort_unstable();
+                let subset: Vec<_> = chosen.iter().map(|&k| cons[k]).collect();
+                let (u, ok) = enumerate(u_hat, &subset);
+                let violated: Vec<usize> = (0..cons.len())
+                    .filter(|&k| signed_distance(&cons[k], &u) > tolerance(&u, u_hat))
+                    .collect();
+                if ok && violated.is_empty() {
+                    return (u, true);
+                }
+                if chosen.len() + violated.len() <= 3 * WORKING_SET && ok {
+                    chosen.extend(violated);
+                    continue;
+                }
+                if cons.len() <= EXACT_FALLBACK {
+                    return enumerate(u_hat, cons);
+                }
+                // A swarm's robot can keep hundreds of constraints, where the exact
+                // O(m⁴) enumeration would take minutes per step. An infeasible
+                // working set makes the whole set infeasible: return its
+                // least-violating candidate. Otherwise add the few constraints the
+                // working set's optimum violates most; each round adds at least one
+                // new constraint, so this ends, with the exact projection. There is
+                // no cap: in the worst case the set grows to all m (O(m⁵) in all);
+                // the 512- and 4096-drone CBF runs of README finish (rounds were
+                // not counted).
+                if !ok {
+                    return (u, false);
+                }
+                let mut worst = violated;
+                worst.sort_by(|&x, &y| signed_distance(&cons[y], &u).total_cmp(&signed_distance(&cons[x], &u)));
+                chosen.extend(worst.into_iter().take(GROWTH));
+            }
+        }
+
+        /// The constraints that can be active at the projection of `u_hat`, or
+        /// `None` when no bound is known. When every b ≥ 0 the origin is
+        /// feasible, so the projection lies within ρ = ‖û‖ of û, and a constraint
+        /// whose plane is farther than ρ from û (on its feasible side) holds
+        /// strictly in that whole ball: it is dropped. ρ carries a relative 1e-9
+        /// and the feasibility tolerance as margins for rounding. With some b < 0
+        /// the origin may be infeasible and no ball is known: nothing is dropped.
+        fn possibly_active(u_hat: &Vector3<f64>, all: &[(Vector3<f64>, f64)]) -> Option<Vec<(Vector3<f64>, f64)>> {
+            if !all.iter().all(|(_, b)| *b >= 0.0) {
+                return None;
+            }
+            let rho = u_hat.norm() * (1.0 + 1e-9) + tolerance(u_hat, u_hat);
+            Some(
+                all.iter()
+                    .copied()
+                    .filter(|c| signed_distance(c, u_hat) >= -rho)
+                    .collect(),
+            )
+        }
+
+        /// Constraints the exact enumeration still takes when the cutting planes
+        /// give up (O(m⁴): ≈ 5·10⁴ candidate checks at 24).
+        const EXACT_FALLBACK: usize = 3 * WORKING_SET;
+
+        /// Constraints a large problem's working set gains per round.
+        const GROWTH: usize = 3;
+
+        /// Constraints the cutting-plane loop starts from.
+        const WORKING_SET: usize = 8;
+
+        /// Exact projection by enumerating every active set of ≤ 3 constraints:
+        /// the nearest feasible candidate, or when none is feasible the one with
+        /// the least worst violation (ties: the first considered — constraint i's
+        /// plane, then i with each later j, then each triple i < j < k).
+        fn enumerate(u_hat: &Vector3<f64>, cons: &[(Vector3<f64>, f64)]) -> (Vector3<f64>, bool) {
+            let mut best: Option<(f64, Vector3<f64>)> = None;
+            let mut least_bad: Option<(f64, Vector3<f64>)> = None;
+            let mut consider = |u: Vector3<f64>| {
+                let v = worst_violation(cons, &u);
+                if v <= tolerance(&u, u_hat) {
+                    let d = (u - u_hat).norm_squared();
+                    if best.is_none_or(|(bd, _)| d < bd) {
+                        best = Some((d, u));
+                    }
+                } else if least_bad.is_none_or(|(bv, _)| v < bv) {
+                    least_bad = Some((v, u));
+                }
+            };
+            let m = cons.len();
+            for i in 0..m {
+                let (a, b) = cons[i];
+                let aa = a.norm_squared();
+                if aa > 0.0 {
+                    consider(u_hat - a * ((a.dot(u_hat) - b) / aa));
+                }
+                for j in i + 1..m {
+                    let (c, d) = cons[j];
+                    // u = û − λ₁a − λ₂c with aᵀu = b, cᵀu = d.
+                    let g = Matrix2::new(aa, a.dot(&c), a.dot(&c), c.norm_squared());
+                    if let Some(gi) = g
+                        .try_inverse()
+                        .filter(|_| g.determinant().abs() > 1e-12 * aa * g[(1, 1)])
+                    {
+                        let l = gi * Vector2::new(a.dot(u_hat) - b, c.dot(u_hat) - d);
+                        consider(u_hat - a * l.x - c * l.y);
+                    }
+                    for &(e, f) in &cons[j + 1..] {
+                        // Three independent planes meet in one point.
+                        let n = Matrix3::from_rows(&[a.transpose(), c.transpose(), e.transpose()]);
+                        let scale = a.norm() * c.norm() * e.norm();
+                        if n.determinant().abs() > 1e-12 * scale {
+                            if let Some(ni) = n.try_inverse() {
+                                consider(ni * Vector3::new(b, d, f));
+                            }
+                        }
+                    }
+                }
+            }
+            match (best, least_bad) {
+                (Some((_, u)), _) => (u, true),
+                (None, Some((_, u))) => (u, false),
+                (None, None) => (*u_hat, false),
+            }
+        }
+    }
+
+    /// The solver is the pre-issue-30 one (`reference`) to the bit, on 3,000
+    /// seeded QPs: 1–60 constraints, b ≥ 0 and some b < 0 (no pruning ball;
+    /// often infeasible), normals scaled over 1e-3…1e3, some constraints
+    /// repeated. Mutations that this catches: the early feasibility exit
+    /// testing aᵀu − b ≥ 0 instead of > 0 with ≥ tol, or the pruning's
+    /// quick drop without its 1e-6 margin… any that changes a kept set or a
+    /// chosen candidate.
+    #[test]
+    fn project_is_the_previous_solver_to_the_bit() {
+        let mut rng = ChaCha8Rng::seed_from_u64(30);
+        let (mut infeasible, mut big, mut moved) = (0, 0, 0);
+        for case in 0..3000 {
+            let m = rng.random_range(1..60);
+            let negative = rng.random_bool(0.2);
+            let u_hat = Vector3::from_fn(|_, _| rng.random_range(-3.0..3.0));
+            let mut cons: Vec<(Vector3<f64>, f64)> = (0..m)
+                .map(|_| {
+                    let scale = 10f64.powf(rng.random_range(-3.0..3.0));
+                    let a = Vector3::from_fn(|_, _| rng.random_range(-1.0..1.0)) * scale;
+                    let lo = if negative { -0.3 } else { 0.0 };
+                    (a, rng.random_range(lo..2.0) * scale)
+                })
+                .collect();
+            if m > 3 && rng.random_bool(0.2) {
+                cons[1] = cons[0];
+            }
+            let new = project(&u_hat, &cons);
+            let old = reference::project(&u_hat, &cons);
+            assert_eq!(new.0.map(f64::to_bits), old.0.map(f64::to_bits), "case {case}");
+            assert_eq!(new.1, old.1, "case {case}");
+            infeasible += usize::from(!new.1);
+            big += usize::from(m > EXACT_FALLBACK);
+            moved += usize::from(new.0 != u_hat);
+        }
+        assert!(
+            infeasible > 50 && big > 500 && moved > 1000,
+            "{infeasible} {big} {moved}"
+        );
     }
 
     /// `project` and the sizes of the enumerations it ran.
