@@ -434,7 +434,9 @@ fn enumerate(u_hat: &Vector3<f64>, cons: &[(Vector3<f64>, f64)]) -> (Vector3<f64
     let mut least_bad: Option<(f64, Vector3<f64>)> = None;
     candidates(u_hat, cons, |u| {
         let v = worst_violation(cons, &u);
-        if !(v <= tolerance(&u, u_hat)) && least_bad.is_none_or(|(bv, _)| v < bv) {
+        // Not `v > tol`: a NaN tolerance counts as violated, as before.
+        let feasible = v <= tolerance(&u, u_hat);
+        if !feasible && least_bad.is_none_or(|(bv, _)| v < bv) {
             least_bad = Some((v, u));
         }
     });
