@@ -68,9 +68,12 @@ pub struct TrialRow {
     /// The run's full-precision state hash (`summary.json`'s
     /// `trajectory_hash`): equal hashes mean bit-identical trials.
     pub trajectory_hash: String,
-    /// The run summary's measured decay rate of γ (1/s), and the theory's
-    /// over the same fit window (`theory.gamma_rate_over_fit_window`;
-    /// `None` where no model applies, e.g. with avoidance acting).
+    /// The run summary's measured decay rate of γ (1/s) and the theory's
+    /// to compare it with (`None` where no model applies, e.g. with
+    /// avoidance acting): for the integrator the whole-run fit and the
+    /// model fitted over the same window; for rigid vehicles the tail rate
+    /// (`tail_gamma_rate`) and the slowest eigenvalue (`theory.gamma_rate`),
+    /// since a whole-run fit of a rigid run mixes in the transient.
     pub fitted_rate: Option<f64>,
     pub theory_rate: Option<f64>,
     /// The rigid theory's predicted overshoot (fraction; `None` otherwise).
@@ -270,8 +273,14 @@ pub fn run_trial(suite: &Suite, spec: &TrialSpec, seed: u64) -> Result<TrialRow,
         final_gamma_ratio: if gamma0 > 0.0 { sum.gamma_final / gamma0 } else { 0.0 },
         success: completed && rr + rt == 0 && time_to_converge.is_some(),
         trajectory_hash: sum.trajectory_hash.clone(),
-        fitted_rate: sum.fitted_gamma_rate,
-        theory_rate: sum.theory.gamma_rate_over_fit_window,
+        fitted_rate: match sum.theory.axes {
+            Some(_) => sum.tail_gamma_rate.map(|t| t.rate),
+            None => sum.fitted_gamma_rate,
+        },
+        theory_rate: sum
+            .theory
+            .gamma_rate_over_fit_window
+            .or(sum.theory.axes.as_ref().and(sum.theory.gamma_rate)),
         predicted_overshoot: sum.theory.overshoot,
         inequality_21_violation: sum.inequality_21.max_violation,
         rotation_drift_deg: sum.rotation_drift_deg,

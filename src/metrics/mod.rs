@@ -2,4 +2,5 @@
 //! convergence, separations, speeds, R and connectivity.
 
 pub mod convergence;
+pub mod tail;
 pub mod tracker;

@@ -88,6 +88,12 @@ pub struct Metrics {
     /// Mean γ over the recorded rows of the last third of the planned run
     /// (`None` when the run ended before that third began).
     pub gamma_mean_last_third: Option<f64>,
+    /// γ's tail rate over the last decades before the floor
+    /// ([`super::tail`]); `None` when γ did not decay enough.
+    pub tail_fit: Option<super::tail::TailFit>,
+    /// The recorded (t, γ) rows (thinned past [`super::tail::MAX_SERIES`]),
+    /// for comparing a model's whole curve with the run's.
+    pub gamma_series: Vec<(f64, f64)>,
 }
 
 /// The samples the γ fit used.
@@ -142,6 +148,7 @@ pub struct Tracker {
     /// Keep every this-many-th fit sample (doubles when the fit is full).
     fit_stride: usize,
     fit_seen: usize,
+    series: super::tail::GammaSeries,
     min_inter: Option<(f64, usize, usize)>,
     min_target: Option<f64>,
     peak_speed: f64,
@@ -216,6 +223,7 @@ impl Tracker {
             fit_open: true,
             fit_stride: 1,
             fit_seen: 0,
+            series: Default::default(),
             min_inter: None,
             min_target: None,
             peak_speed: 0.0,
@@ -355,6 +363,7 @@ impl Tracker {
     /// reaches the floor (a moving target) keeps flat memory; runs below
     /// that many rows use every row.
     pub fn sample_for_fit(&mut self, t: f64, gamma: f64) {
+        self.series.push(t, gamma);
         let gamma0 = self.gamma0.unwrap_or(gamma);
         if self.fit_open && gamma > 0.0 && gamma >= FIT_FLOOR_RATIO * gamma0 {
             if self.fit_seen % self.fit_stride == 0 {
@@ -399,7 +408,10 @@ impl Tracker {
                 note: format!("not evaluated for more than {MAX_ROBOTS_FOR_21} robots (O(N²) per row)"),
             },
         };
+        let gamma_series = self.series.into_rows();
         Metrics {
+            tail_fit: super::tail::tail_rate(&gamma_series),
+            gamma_series,
             gamma_initial: self.gamma0.unwrap_or(0.0),
             gamma_final: self.gamma_last,
             time_to_converge: self.convergence.settled(ended_finite),

@@ -76,7 +76,19 @@ pub struct Summary {
     /// What downwash and wind did, with the models named; `None` when the
     /// world has no `aero` section (still air).
     pub aero: Option<crate::aero::field::AeroSummary>,
+    /// γ's tail rate: fitted over the last decades before the floor (through
+    /// the peaks when γ oscillates), what `theory.gamma_rate` (a slowest
+    /// eigenvalue) is compared with; `None` when γ did not decay 100-fold.
+    pub tail_gamma_rate: Option<crate::metrics::tail::TailFit>,
+    /// Measured: R stayed constant, i.e. `rotation_drift_deg` ≤
+    /// [`ROTATION_CONSTANT_DEG`] (round-off), as Prop. 1 says it does for
+    /// the integrator with K·h ≤ 1.
+    pub rotation_stayed_constant: bool,
 }
+
+/// Largest R drift (degrees) still counted as constant: round-off of the
+/// Kabsch solve is ~1e-12°.
+pub const ROTATION_CONSTANT_DEG: f64 = 1e-6;
 
 /// A finished run as the user sees it.
 #[derive(Debug)]
@@ -175,6 +187,8 @@ pub fn assemble(scenario: &Scenario, run: RunResult, expectations: Vec<Verdict>)
         warnings: scenario.warnings.clone(),
         gamma_mean_last_third: m.gamma_mean_last_third,
         aero: run.aero,
+        tail_gamma_rate: m.tail_fit,
+        rotation_stayed_constant: m.rotation_drift_deg <= ROTATION_CONSTANT_DEG,
     };
     RunReport {
         outcome: run.outcome,

@@ -39,11 +39,8 @@ pub fn format_summary(s: &Summary) -> String {
     let th = &s.theory;
     let theory = match (&th.model, th.gamma_rate) {
         (Some(model), Some(rate)) => {
-            let window = th
-                .gamma_rate_over_fit_window
-                .filter(|w| (w - rate).abs() > 1e-9 * rate)
-                .map_or(String::new(), |w| format!(", {w:.6} 1/s over the fit window"));
-            format!("theory {rate:.6} 1/s{window} [{model}]")
+            let which = if th.axes.is_some() { " (slowest eigenvalue)" } else { "" };
+            format!("theory {rate:.6} 1/s{which} [{model}]")
         }
         (Some(model), None) => format!("theory: no rate [{model}]"),
         (None, _) => "theory: none".into(),
@@ -53,6 +50,36 @@ pub fn format_summary(s: &Summary) -> String {
         "  gamma rate       fitted {}; {theory}",
         opt(s.fitted_gamma_rate, "1/s")
     );
+    if let Some(axes) = &th.axes {
+        for a in axes {
+            let _ = writeln!(
+                o,
+                "  axis             {} {}: slowest 2σ = {:.6} 1/s, ζ = {}, overshoot {:.1} %, stable for κ < {}",
+                a.axis,
+                a.states,
+                a.gamma_rate,
+                a.damping_ratio.map_or("-".into(), |z| format!("{z:.3}")),
+                100.0 * a.overshoot,
+                a.critical_kappa.map_or("1000+".into(), |k| format!("{k:.3}"))
+            );
+        }
+    }
+    if th.axes.is_some() || s.tail_gamma_rate.is_some() {
+        let tail = s.tail_gamma_rate.map_or("tail rate -".into(), |t| {
+            format!(
+                "tail rate {:.6} 1/s ({}, t = {:.2}–{:.2} s)",
+                t.rate, t.method, t.t_first, t.t_last
+            )
+        });
+        let _ = writeln!(
+            o,
+            "  rate vs model    {tail}; vs theory {}; whole-curve RMS of ln γ {}; (T2′) {}",
+            th.tail_rate_error
+                .map_or("-".into(), |e| format!("{:+.2} %", 100.0 * e)),
+            th.ln_gamma_rms_error.map_or("-".into(), |e| format!("{e:.4}")),
+            th.t2_prime_gamma_rate.map_or("-".into(), |r| format!("{r:.6} 1/s"))
+        );
+    }
     if let Some(floor) = th.gamma_floor_mean {
         let _ = writeln!(
             o,
@@ -89,8 +116,13 @@ pub fn format_summary(s: &Summary) -> String {
     }
     let _ = writeln!(
         o,
-        "  R drift          {:.4} deg (largest angle between R(t) and R(0))",
-        s.rotation_drift_deg
+        "  R drift          {:.4} deg (largest angle between R(t) and R(0)); R {}",
+        s.rotation_drift_deg,
+        if s.rotation_stayed_constant {
+            "stayed constant (measured)"
+        } else {
+            "turned (measured)"
+        }
     );
     let b = &s.inequality_21;
     let _ = writeln!(

@@ -6,6 +6,7 @@
 //! came from ([`validate::Locate`]).
 
 pub mod validate;
+mod vehicle_stability;
 pub mod world;
 
 use crate::aero::field::AeroConfig;

@@ -138,6 +138,15 @@ pub fn validate(f: &WorldFile, loc: &dyn Locate) -> Result<Scenario, InputError>
         )?,
         None => Vec::new(),
     };
+    warnings.extend(super::vehicle_stability::check(
+        &c,
+        &dynamics,
+        &controller,
+        law,
+        offsets.len(),
+        control_stride.map(|k| k as f64 * dt),
+        &avoidance,
+    )?);
     if let Some(a) = &aero {
         if a.downwash.is_some() || a.wind != crate::aero::wind::WindModel::None {
             warnings.push(format!(

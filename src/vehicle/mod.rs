@@ -2,5 +2,7 @@
 //! rotor model that turn a velocity command into a wrench.
 
 pub mod inner_loop;
+pub mod linearisation;
 pub mod mixer;
 pub mod params;
+pub mod stability;

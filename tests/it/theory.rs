@@ -98,41 +98,126 @@ fn integrator_rates_match_their_models_exactly() {
     }
 }
 
-/// Rigid: the fitted rate against the linearised loop (velocity loop plus
-/// the attitude loop as a lag), fitted over the same window. Measured:
-/// octahedron +4.4 %, line +4.2 %, formation_only (law 23, underdamped)
-/// −1.0 % (fitted vs model); the tolerance, 6 %, covers what the model neglects (rotor lag,
-/// the 10 ms control period, R turning by 12–15° in the transient, 0.4–4 %
-/// of steps at a rotor limit). The integrator's 2K would be off by 15–56 %.
+/// A stretched octahedron (semi-axes 1.5, 1, 0.7 m: distinct singular
+/// values, so A1 holds) around a static target at the origin, its start
+/// 2 cm off along one axis in a pattern orthogonal to the rotations (robots
+/// on ±x and ±y moved in z, on ±y and ±z moved in x, opposite pairs
+/// opposite ways): the cross-covariance, hence R, stays exactly the same
+/// and γ = γ₀ φ_a(t)² with φ_a that axis's response.
+fn one_axis_world(vehicle: &str, k: f64, axis: char) -> String {
+    let offs = [
+        (1.5, 0.0, 0.0),
+        (-1.5, 0.0, 0.0),
+        (0.0, 1.0, 0.0),
+        (0.0, -1.0, 0.0),
+        (0.0, 0.0, 0.7),
+        (0.0, 0.0, -0.7),
+    ];
+    let d = 0.02;
+    let push: [f64; 6] = match axis {
+        'z' => [d, d, -d, -d, 0.0, 0.0],
+        _ => [0.0, 0.0, -d, -d, d, d],
+    };
+    let robots: Vec<String> = offs
+        .iter()
+        .zip(push)
+        .map(|(o, p)| match axis {
+            'z' => format!("({}, {}, {})", o.0, o.1, o.2 + p),
+            _ => format!("({}, {}, {})", o.0 + p, o.1, o.2),
+        })
+        .collect();
+    format!(
+        r#"(name: "one_axis", duration: 20.0, dt: 0.001,
+            dynamics: Rigid(vehicle: "vehicles/{vehicle}.ron"), control_rate: 100.0,
+            controller: (gain: {k}), formation: Offsets([{}]),
+            target: Static((0.0, 0.0, 0.0)), robots: Positions([{}]),
+            record: (every: 0.01, replay: false))"#,
+        offs.iter()
+            .map(|o| format!("({}, {}, {})", o.0, o.1, o.2))
+            .collect::<Vec<_>>()
+            .join(", "),
+        robots.join(", ")
+    )
+}
+
+/// The vehicle's per-axis linearisation against unsaturated rigid runs of
+/// both vehicles at K = 0.5, 1, 2: the run's tail rate matches the axis's
+/// slowest eigenvalue within 1 % (measured −0.45 % to +0.38 %), for the
+/// slowest axis of every case (so `theory.gamma_rate` is matched) and the
+/// other axis where its tail can be read. Not read: the X500's horizontal
+/// axis at K = 1, whose slowest pair oscillates with a period of 8.2 s,
+/// longer than its decay to the floor (fewer than three peaks), so neither
+/// fit method gives its envelope. (T2′) is off by up to 22 % here.
 #[test]
-fn rigid_rates_match_the_linearised_loop() {
-    for name in ["octahedron_rigid.ron", "line_rigid.ron", "formation_only_rigid.ron"] {
-        let r = simulate(&world(name));
-        let th = &r.summary.theory;
-        assert!(th.model.as_deref().unwrap().starts_with("rigid, linearised"), "{name}");
-        let fitted = r.summary.fitted_gamma_rate.unwrap();
-        let model = th.gamma_rate_over_fit_window.unwrap();
-        eprintln!(
-            "{name}: fitted {fitted:.4}, model over the window {model:.4} ({:+.1} %)",
-            100.0 * (fitted / model - 1.0)
-        );
-        assert!(rel(fitted, model) < 0.06, "{name}: fitted {fitted}, model {model}");
-        let sat = th.saturation.unwrap();
-        assert!((0.0..=1.0).contains(&sat.rotor_fraction) && (0.0..=1.0).contains(&sat.tilt_fraction));
-        // Rigid transients turn R (measured 12° and 15°); a collinear layout's
-        // direction R c, the only unique part of R there, barely (0.05°).
-        let drift = r.summary.rotation_drift_deg;
-        if name.starts_with("line") {
-            assert!(drift < 0.5, "{name}: {drift}");
-        } else {
-            assert!(drift > 5.0, "{name}: {drift}");
+fn rigid_rates_match_the_vehicles_linearisation() {
+    for vehicle in ["crazyflie", "x500"] {
+        for k in [0.5, 1.0, 2.0] {
+            for axis in ['x', 'z'] {
+                if vehicle == "x500" && k == 1.0 && axis == 'x' {
+                    continue;
+                }
+                let r = simulate(&scenario(&one_axis_world(vehicle, k, axis)));
+                let s = &r.summary;
+                let th = &s.theory;
+                let axes = th.axes.as_ref().expect("per-axis theory");
+                let model = axes[usize::from(axis == 'z')].gamma_rate;
+                let tail = s.tail_gamma_rate.expect("a tail");
+                let sat = th.saturation.unwrap();
+                eprintln!(
+                    "{vehicle} K = {k} {axis}: tail {:.4} ({}), model {model:.4} ({:+.2} %), slowest {:.4}, (T2′) {:.4}, RMS ln γ {:?}",
+                    tail.rate,
+                    tail.method,
+                    100.0 * (tail.rate / model - 1.0),
+                    th.gamma_rate.unwrap(),
+                    th.t2_prime_gamma_rate.unwrap(),
+                    th.ln_gamma_rms_error
+                );
+                assert_eq!((sat.rotor_fraction, sat.tilt_fraction), (0.0, 0.0), "unsaturated");
+                assert!(s.rotation_stayed_constant, "{}", s.rotation_drift_deg);
+                assert!(
+                    rel(tail.rate, model) < 0.01,
+                    "{vehicle} K = {k} {axis}: tail {} vs {model}",
+                    tail.rate
+                );
+                assert!(th.gamma_rate.unwrap() <= model + 1e-12);
+            }
         }
     }
-    // Law (23) on a Crazyflie is underdamped (ζ = 0.63) and its overshoot
-    // breaks (21) by tens of centimetres (measured 0.178 m).
-    let r = simulate(&world("formation_only_rigid.ron"));
-    assert!((r.summary.theory.damping_ratio.unwrap() - 0.5 * (4.0f64 / 2.5).sqrt()).abs() < 1e-12);
-    assert!(r.summary.inequality_21.max_violation.unwrap() > 0.1);
+}
+
+/// The shipped rigid worlds: the per-axis model names itself, the tail rate
+/// and the whole curve are compared with it, and where actuators saturate
+/// the reason says so with the fractions.
+#[test]
+fn shipped_rigid_worlds_compare_tail_and_curve_with_the_model() {
+    for name in ["octahedron_rigid.ron", "line_rigid.ron", "formation_only_rigid.ron"] {
+        let r = simulate(&world(name));
+        let s = &r.summary;
+        let th = &s.theory;
+        assert!(
+            th.model
+                .as_deref()
+                .unwrap()
+                .starts_with("rigid, the vehicle's linearisation"),
+            "{name}"
+        );
+        assert_eq!(th.gamma_rate_over_fit_window, None, "{name}: deprecated for rigid");
+        let sat = th.saturation.unwrap();
+        eprintln!(
+            "{name}: tail {:?}, theory {:.4}, tail error {:?}, RMS ln γ {:?}, (T2′) {:?}, sat {sat:?}, drift {}",
+            s.tail_gamma_rate,
+            th.gamma_rate.unwrap(),
+            th.tail_rate_error,
+            th.ln_gamma_rms_error,
+            th.t2_prime_gamma_rate,
+            s.rotation_drift_deg
+        );
+        assert!(th.tail_rate_error.is_some() && th.ln_gamma_rms_error.is_some());
+        if sat.rotor_fraction > 0.0 || sat.tilt_fraction > 0.0 {
+            assert!(th.reason.as_deref().unwrap().contains("actuators at a limit"), "{name}");
+        }
+        assert!(!s.rotation_stayed_constant || name.starts_with("line"));
+    }
 }
 
 /// Moving target without feed-forward: the predicted floor γ_ss(t) =

@@ -1,0 +1,232 @@
+//! Rigid vehicles: the vehicle's own linearised closed loop, per axis
+//! (docs/theory.md §3), against the run's tail rate and whole γ curve.
+
+use super::floor::floor;
+use super::t2_prime::RigidLoop;
+use super::{Context, Saturation, Theory};
+use crate::control::enclosing::{Controller, Measurement};
+use crate::metrics::tracker::Metrics;
+use crate::scenario::Scenario;
+use crate::vehicle::linearisation::{continuous_equivalent, critical_kappa, damping, AxisModel, VehicleLinearisation};
+use crate::vehicle::params::VehicleParams;
+use nalgebra::{Complex, DVector, Vector3};
+use serde::Serialize;
+
+/// Largest κ searched for an axis's stability limit (1/s).
+const KAPPA_SEARCH_MAX: f64 = 1000.0;
+
+/// Robots × control updates above which the whole-curve model is not run.
+const MAX_CURVE_WORK: f64 = 2e6;
+
+/// One axis of the linearised closed loop.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct AxisTheory {
+    /// "horizontal (x, y)" or "vertical (z)".
+    pub axis: &'static str,
+    /// The states of the axis's model.
+    pub states: &'static str,
+    /// 2σ of its slowest mode (1/s): γ's rate if this axis were alone.
+    pub gamma_rate: f64,
+    /// ζ and |s| (rad/s) of the slowest mode.
+    pub damping_ratio: Option<f64>,
+    pub natural_frequency: Option<f64>,
+    /// Largest −φ of the position from rest (fraction of the start error).
+    pub overshoot: f64,
+    /// Of the per-period map (< 1: stable).
+    pub spectral_radius: f64,
+    /// Continuous-equivalent eigenvalues ln(λ)/h as [re, im] (1/s),
+    /// slowest first.
+    pub eigenvalues: Vec<[f64; 2]>,
+    /// Largest κ for which this axis's sampled loop is stable; `None`:
+    /// stable up to 1000 1/s.
+    pub critical_kappa: Option<f64>,
+}
+
+/// The control period of a rigid scenario (s).
+pub fn period(s: &Scenario) -> f64 {
+    s.control_stride.unwrap_or(1) as f64 * s.dt
+}
+
+fn axis_theory(axis: &'static str, model: &AxisModel, kappa: f64, h: f64, end: f64) -> AxisTheory {
+    let sampled = model.sampled(kappa, h);
+    let (sigma, slow) = sampled.slowest();
+    let mut eigenvalues: Vec<[f64; 2]> = sampled
+        .eigenvalues()
+        .into_iter()
+        .filter_map(|l| continuous_equivalent(l, h))
+        .map(|s| [s.re, s.im])
+        .collect();
+    eigenvalues.sort_by(|a, b| b[0].total_cmp(&a[0]).then(b[1].total_cmp(&a[1])));
+    let ticks = (end.max(10.0) / h).min(1e5) as usize;
+    let overshoot = sampled.response(ticks).iter().fold(0.0f64, |m, p| m.max(-p));
+    AxisTheory {
+        axis,
+        states: model.states,
+        gamma_rate: 2.0 * sigma,
+        damping_ratio: slow.map(damping),
+        natural_frequency: slow.map(|s| s.norm()),
+        overshoot,
+        spectral_radius: sampled.spectral_radius(),
+        eigenvalues,
+        critical_kappa: critical_kappa(model, h, KAPPA_SEARCH_MAX),
+    }
+}
+
+/// What the actuator limits did to the linearisation.
+fn saturation_note(saturation: Option<Saturation>) -> String {
+    match saturation {
+        Some(s) if s.rotor_fraction > 0.0 || s.tilt_fraction > 0.0 => format!(
+            "actuators at a limit in part of the run (a rotor clamped in {:.2} % and the tilt capped in {:.2} % of physics steps): the linearisation does not hold there, so the rate and curve are approximate",
+            100.0 * s.rotor_fraction,
+            100.0 * s.tilt_fraction
+        ),
+        _ => "no actuator reached a limit: the linearisation holds up to small-angle terms".into(),
+    }
+}
+
+pub(super) fn predict(
+    s: &Scenario,
+    c: &Context,
+    vehicle: &VehicleParams,
+    m: &Metrics,
+    saturation: Option<Saturation>,
+    end: f64,
+) -> Theory {
+    let h = period(s);
+    let lin = VehicleLinearisation::new(vehicle);
+    let axes = vec![
+        axis_theory("horizontal (x, y)", &lin.horizontal, c.kappa, h, end),
+        axis_theory("vertical (z)", &lin.vertical, c.kappa, h, end),
+    ];
+    let slowest = axes
+        .iter()
+        .min_by(|a, b| a.gamma_rate.total_cmp(&b.gamma_rate))
+        .expect("two axes")
+        .clone();
+    let t2 = RigidLoop {
+        kv: vehicle.velocity_gain,
+        kappa: c.kappa,
+        tau: vehicle.rate_gain / vehicle.attitude_gain,
+    };
+    let model = format!(
+        "rigid, the vehicle's linearisation at hover (Jacobian of its inner loop: rotor lag {} s, attitude loop, drag feed-forward) per axis — horizontal [p, v, θ, ω, τ], vertical [p, v, T] — around {} with the command held over h = {h} s (exact zero-order hold)",
+        vehicle.rotor_time_constant, c.law
+    );
+    let base = Theory {
+        model: Some(model),
+        damping_ratio: slowest.damping_ratio,
+        natural_frequency: slowest.natural_frequency,
+        overshoot: Some(axes.iter().map(|a| a.overshoot).fold(0.0, f64::max)),
+        saturation,
+        t2_prime_gamma_rate: Some(2.0 * t2.sigma()),
+        axes: Some(axes),
+        ..Theory::none("")
+    };
+    if c.moving {
+        // e = −H v_N per axis, H = (1 − ff·V)/(s + κV), V the velocity's
+        // response to the command (continuous-time: ωh ≪ 1).
+        let ff = if c.feedforward { 1.0 } else { 0.0 };
+        let models = lin.axes();
+        let resp = |a: usize, w: f64| {
+            let s = Complex::new(0.0, w);
+            let v = models[a].velocity_response(s);
+            let hh = (Complex::new(1.0, 0.0) - v * ff) / (s + v * c.kappa);
+            (hh.re, hh.im)
+        };
+        let fl = floor(&s.target, c.robots, end, &resp);
+        if fl.is_some_and(|f| f.0 > 0.0) {
+            return Theory {
+                gamma_floor_mean: fl.map(|f| f.0),
+                gamma_floor_mean_last_third: fl.map(|f| f.1),
+                reason: Some(format!(
+                    "no decay rate: γ settles at a floor (its filter from the same linearisation, continuous-time: ωh ≪ 1); {}",
+                    saturation_note(saturation)
+                )),
+                ..base
+            };
+        }
+    }
+    let rate = slowest.gamma_rate;
+    let notes = [
+        Some(saturation_note(saturation)),
+        Some(
+            "gamma_rate is the slowest eigenvalue with R held constant; the two axes respond differently, so R turns a little and mixes them (ln_gamma_rms_error's model includes that)"
+                .to_string(),
+        ),
+        c.noise.clone(),
+    ];
+    Theory {
+        gamma_rate: Some(rate),
+        tail_rate_error: m.tail_fit.map(|t| t.rate / rate - 1.0),
+        ln_gamma_rms_error: (!c.moving).then(|| whole_curve_error(s, &lin, h, m)).flatten(),
+        reason: Some(notes.into_iter().flatten().collect::<Vec<_>>().join("; ")),
+        ..base
+    }
+}
+
+/// γ(t) of the linearised vehicles flown by the scenario's own law (R
+/// solved at every control update from the model's positions), at the
+/// control ticks 0..=n.
+fn model_curve(s: &Scenario, lin: &VehicleLinearisation, h: f64, n: usize) -> Vec<f64> {
+    let mut ctl = Controller::new(s.controller.clone(), s.law, s.offsets.clone());
+    let gains = ctl.nominal_gains();
+    let maps: Vec<_> = lin.axes().iter().map(|a| a.sampled(0.0, h)).collect();
+    let robots = s.robot_count();
+    let mut states: Vec<[DVector<f64>; 3]> = (0..robots)
+        .map(|_| std::array::from_fn(|a| DVector::zeros(maps[a].phi.nrows())))
+        .collect();
+    let mut q = s.robots.clone();
+    let mut cmds = vec![Vector3::zeros(); robots];
+    let mut out = Vec::with_capacity(n + 1);
+    for k in 0..=n {
+        let t = k as f64 * h;
+        for (qi, (q0, x)) in q.iter_mut().zip(s.robots.iter().zip(&states)) {
+            *qi = q0 + Vector3::new(x[0][0], x[1][0], x[2][0]);
+        }
+        let target = s.target.position(t);
+        let m = Measurement {
+            robots: &q,
+            target,
+            target_velocity: s.target.velocity(t),
+        };
+        let solve = ctl.solve_and_command(&m, &gains, &mut cmds);
+        out.push(ctl.cost(&q, target, &solve.rotation.rotation));
+        for (x, u) in states.iter_mut().zip(&cmds) {
+            for a in 0..3 {
+                x[a] = &maps[a].phi * &x[a] + &maps[a].gamma * u[a];
+            }
+        }
+    }
+    out
+}
+
+/// √(mean (ln γ_model − ln γ_run)²) over the run's rows with γ ≥ 1e-12 γ₀
+/// (ln γ_model interpolated linearly between control ticks).
+fn whole_curve_error(s: &Scenario, lin: &VehicleLinearisation, h: f64, m: &Metrics) -> Option<f64> {
+    let end = m.gamma_series.last()?.0;
+    let n = (end / h + 1e-9).floor() as usize;
+    if (s.robot_count() * (n + 1)) as f64 > MAX_CURVE_WORK {
+        return None;
+    }
+    let model: Vec<f64> = model_curve(s, lin, h, n).iter().map(|g| g.ln()).collect();
+    let g0 = m.gamma_series.first()?.1;
+    let (mut sum, mut count) = (0.0, 0usize);
+    for &(t, g) in &m.gamma_series {
+        if !(g > 0.0 && g >= 1e-12 * g0) {
+            continue;
+        }
+        let x = t / h;
+        let k = (x.floor() as usize).min(n);
+        let f = x - k as f64;
+        let lm = if k < n && f > 1e-9 {
+            model[k] * (1.0 - f) + model[k + 1] * f
+        } else {
+            model[k]
+        };
+        if lm.is_finite() {
+            sum += (lm - g.ln()).powi(2);
+            count += 1;
+        }
+    }
+    (count > 0).then(|| (sum / count as f64).sqrt())
+}
