@@ -191,8 +191,9 @@ pub fn validate(f: &WorldFile, loc: &dyn Locate) -> Result<Scenario, InputError>
 /// updates the command is held, so with a period h each error of law (6)
 /// is multiplied by 1 − K h per period (law (23): 1 − K(N−1) h): that is
 /// exact for the single integrator, and a rigid vehicle only adds lag. A
-/// factor K h ≥ 2 diverges and is rejected; 1 ≤ K h < 2 converges with
-/// every error changing sign each period (R then flips), and is a warning.
+/// factor K h ≥ 2 diverges and is rejected; K h = 1 is deadbeat (noted);
+/// 1 < K h < 2 converges with every error changing sign each period, and is
+/// a warning: R's constancy then depends on the start, (21) may be lost.
 /// The largest gain counts: gain modulation with `factor` > 1 raises it;
 /// sidestep turns the multiplier complex, 1 − K_i h (1 ± iλ); cyclic
 /// pursuit adds K_p h (e^{iθ_k} − 1) on the pursuit modes θ_k = 2πk/M.
@@ -284,9 +285,14 @@ fn sampled_stability(
         }
     }
     let mut warnings = Vec::new();
-    if f >= 1.0 {
+    if f == 1.0 {
         warnings.push(format!(
-            "{}: {what}·h = {}{raised}: every error changes sign each control period (1 − {what}·h = {} ≤ 0), so R is not constant and γ decays in a zig-zag; use control_rate ≥ {} Hz for a monotone decay",
+            "{}: {what}·h = 1{raised}: deadbeat — for the single integrator every error vanishes in one control period (1 − {what}·h = 0), R stays constant and (21) holds",
+            c.loc.locate(field),
+        ));
+    } else if f > 1.0 {
+        warnings.push(format!(
+            "{}: {what}·h = {}{raised}: every error is multiplied by 1 − {what}·h = {} each control period, so it changes sign every period. Whether R stays constant then depends on the start (it can flip by 180°), and inequality (21) and connectivity may be lost; {what}·h ≤ 1 (control_rate ≥ {} Hz) keeps R provably constant and (21); summary.json's rotation_stayed_constant says what happened",
             c.loc.locate(field),
             compact(f),
             compact(1.0 - f),

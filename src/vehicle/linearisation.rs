@@ -429,7 +429,10 @@ mod tests {
             let l2 = (Complex::new(tr, 0.0) - disc) * 0.5;
             let exact = -(l1.norm().max(l2.norm())).ln() / h;
             let (sigma, _) = lin.vertical.sampled(kappa, h).slowest();
-            assert!((sigma - exact).abs() < 1e-3 * exact.abs().max(1.0), "κ {kappa}: {sigma} vs {exact}");
+            assert!(
+                (sigma - exact).abs() < 1e-3 * exact.abs().max(1.0),
+                "κ {kappa}: {sigma} vs {exact}"
+            );
         }
         let w = 3.0;
         let v = lin.vertical.velocity_response(Complex::new(0.0, w));

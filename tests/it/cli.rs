@@ -149,7 +149,7 @@ fn a_sampled_gain_beyond_the_stability_limit_is_rejected_at_load() {
         );
     }
     assert!(!out.exists(), "nothing is written for a rejected world");
-    // 1 ≤ K h < 2 loads, with a located warning in stderr and summary.json.
+    // 1 < K h < 2 loads, with a located warning in stderr and summary.json.
     std::fs::write(
         &world,
         std::fs::read_to_string(&world)
@@ -161,7 +161,12 @@ fn a_sampled_gain_beyond_the_stability_limit_is_rejected_at_load() {
     let o = dronesim(&[world.to_str().unwrap(), "--out", out.to_str().unwrap()]);
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(
-        err.contains("warning: ") && err.contains("unstable.ron:2:3: K·h = 1.5: every error changes sign"),
+        err.contains("warning: ")
+            && err.contains(
+                "unstable.ron:2:3: K·h = 1.5: every error is multiplied by 1 − K·h = -0.5 each control period"
+            )
+            && err.contains("depends on the start")
+            && err.contains("(21) and connectivity may be lost"),
         "{err}"
     );
     let summary: serde_json::Value =

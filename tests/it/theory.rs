@@ -3,6 +3,7 @@
 //! model it belongs to — checked against each model's prediction.
 
 use crate::common::*;
+use dronesim::scenario::Scenario;
 
 fn gamma_ratio_rows(r: &dronesim::report::summary::RunReport) -> Vec<(f64, f64)> {
     let g0 = r.trajectory.rows[0].gamma;
@@ -354,5 +355,56 @@ fn cyclic_pursuit_settles_where_the_derivation_says() {
             th.angular_rate
         );
         assert!((axis.into_inner() - th.axis).norm() < 1e-4, "{variant}");
+    }
+}
+
+/// The sampled law's messages, checked on the octahedron (K = 1) below and
+/// above K·h = 1.588: K·h = 1 is said to be deadbeat (and R stays constant,
+/// (21) holds); for 1 < K·h < 2 the warning says R's constancy depends on
+/// the start and (21) may be lost — and it is what happens: R constant at
+/// 1.5 and 1.588 (measured drift 0), flipped by 180° at 1.6, (21) broken by
+/// 0.245 m at 1.5. `rotation_stayed_constant` reports it.
+#[test]
+fn sampled_control_messages_match_the_octahedron_below_and_above_1_588() {
+    let src = std::fs::read_to_string(repo().join("worlds/octahedron.ron")).unwrap();
+    for (kh, constant) in [(1.0, true), (1.5, true), (1.588, true), (1.6, false)] {
+        let world = src.replace("duration: 10.0", "duration: 40.0").replace(
+            "    controller: (gain: 1.0,",
+            &format!("    control_rate: {},\n    controller: (gain: 1.0,", 1.0 / kh),
+        );
+        assert_ne!(world, src);
+        let s = Scenario::from_source(&repo().join("worlds/octahedron_sampled.ron"), &world).unwrap();
+        let warning = s.warnings.join("\n");
+        if kh == 1.0 {
+            assert!(
+                warning.contains("deadbeat") && !warning.contains("changes sign"),
+                "{warning}"
+            );
+        } else {
+            assert!(
+                warning.contains("depends on the start") && warning.contains("(21) and connectivity may be lost"),
+                "{warning}"
+            );
+        }
+        let r = simulate(&s);
+        let sum = &r.summary;
+        assert_eq!(
+            sum.rotation_stayed_constant, constant,
+            "K·h = {kh}: drift {}",
+            sum.rotation_drift_deg
+        );
+        if !constant {
+            assert!(
+                (sum.rotation_drift_deg - 180.0).abs() < 1e-6,
+                "{}",
+                sum.rotation_drift_deg
+            );
+        }
+        let v21 = sum.inequality_21.max_violation.unwrap();
+        if kh == 1.0 {
+            assert!(v21 < 1e-9, "{v21}");
+        } else if kh == 1.5 {
+            assert!((v21 - 0.245).abs() < 1e-3, "{v21}");
+        }
     }
 }
