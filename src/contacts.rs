@@ -57,6 +57,12 @@ pub trait ContactSource {
     fn for_each_candidate(&self, f: &mut dyn FnMut(Agent, Agent, f64, bool));
     /// Current surface gap of a pair (m).
     fn gap(&self, a: Agent, b: Agent) -> f64;
+    /// Robot `i`'s velocity at the start of the last step (m/s), before
+    /// any contact impulse of that step; `None` where the source does not
+    /// keep it (then the current velocity is the one to use).
+    fn velocity_before_step(&self, _robot: usize) -> Option<nalgebra::Vector3<f64>> {
+        None
+    }
 }
 
 /// A newly counted encounter; `a < b`.

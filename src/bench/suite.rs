@@ -215,6 +215,8 @@ fn cell_world(
             ..SensingFile::default()
         },
         stop_on_collision: false,
+        // By dynamics: rigid trials crash at their first contact.
+        on_contact: None,
         expect: ExpectFile::default(),
         robot_radius,
         avoidance: strat.avoidance,

@@ -82,7 +82,8 @@ pub struct TrialRow {
     pub inequality_21_violation: Option<f64>,
     /// Largest turn of R from R(0) (degrees).
     pub rotation_drift_deg: f64,
-    /// Touched and never converged: robots that met and stayed stuck.
+    /// Touched and never converged: robots that met and stayed stuck (only
+    /// with `on_contact: Continue`; a crash ends the trial instead).
     pub stuck: bool,
     /// Fraction of physics steps with a rotor clamped (`None`: no rotors).
     pub rotor_saturation_fraction: Option<f64>,
@@ -284,7 +285,10 @@ pub fn run_trial(suite: &Suite, spec: &TrialSpec, seed: u64) -> Result<TrialRow,
         predicted_overshoot: sum.theory.overshoot,
         inequality_21_violation: sum.inequality_21.max_violation,
         rotation_drift_deg: sum.rotation_drift_deg,
-        stuck: (touched || rr + rt > 0) && time_to_converge.is_none(),
+        // Only where contacts do not end the run (on_contact: Continue).
+        stuck: s.on_contact == crate::scenario::OnContact::Continue
+            && (touched || rr + rt > 0)
+            && time_to_converge.is_none(),
         rotor_saturation_fraction: sum.theory.saturation.map(|s| s.rotor_fraction),
         audit: ["straight", "rigid"].map(|label| {
             sum.avoidance

@@ -40,6 +40,12 @@ pub struct WorldFile {
     /// closer than 2r (Integrator with `robot_radius`).
     #[serde(default)]
     pub stop_on_collision: bool,
+    /// What a robot–robot or robot–target contact does: `Crash` ends the run
+    /// with outcome `crashed` (multirotors whose propellers touch fall);
+    /// `Continue` lets the bodies press on (the old behaviour, for study).
+    /// Default: `Crash` for Rigid, `Continue` for the Integrator.
+    #[serde(default)]
+    pub on_contact: Option<OnContactFile>,
     /// Scenario assertions checked after the run (exit 1 if one fails).
     #[serde(default)]
     pub expect: ExpectFile,
@@ -109,6 +115,13 @@ pub enum WindFile {
         #[serde(default)]
         seed: u64,
     },
+}
+
+/// `on_contact:` values.
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq)]
+pub enum OnContactFile {
+    Crash,
+    Continue,
 }
 
 /// `golden: (tolerance: 1e-6)`.

@@ -104,6 +104,9 @@ pub struct RigidWorld {
     tilt_limited_steps: u64,
     dt: f64,
     aero: Option<Aero>,
+    /// Each robot's velocity at the start of the last step (before the
+    /// contact solver acted), for a crash's approach speed.
+    velocities_before_step: Vec<Vector3<f64>>,
 }
 
 /// The controller's view of a rapier body.
@@ -178,6 +181,7 @@ impl RigidWorld {
             rotor_saturated_steps: 0,
             tilt_limited_steps: 0,
             dt: cfg.dt,
+            velocities_before_step: vec![Vector3::zeros(); robots.len()],
             aero: cfg.aero.map(|a| Aero {
                 model: a.model(),
                 peak: (0.0, None),
@@ -368,6 +372,7 @@ impl RigidWorld {
             // One body lookup per drone: read its state, then set its wrench.
             let rb = &mut self.world.bodies[*h];
             let body = state_of(rb);
+            self.velocities_before_step[i] = body.vel_w;
             let cmd = vel_cmds.get(i).copied().unwrap_or_else(Vector3::zeros);
             let w = inner_loop::wrench_with(&self.params, &self.loop_constants, state, &body, cmd);
             // User forces persist across rapier steps: clear, then set.
@@ -456,6 +461,10 @@ impl ContactSource for RigidWorld {
 
     fn gap(&self, a: Agent, b: Agent) -> f64 {
         RigidWorld::gap(self, a, b)
+    }
+
+    fn velocity_before_step(&self, robot: usize) -> Option<Vector3<f64>> {
+        self.velocities_before_step.get(robot).copied()
     }
 }
 

@@ -19,7 +19,7 @@ pub struct Summary {
     pub name: String,
     pub dynamics: &'static str,
     pub robots: usize,
-    /// "completed", "non_finite" or "collided".
+    /// "completed", "non_finite", "collided" or "crashed".
     pub outcome: String,
     /// Simulated time reached (s).
     pub simulated_time: f64,
@@ -84,6 +84,9 @@ pub struct Summary {
     /// [`ROTATION_CONSTANT_DEG`] (round-off), as Prop. 1 says it does for
     /// the integrator with K·h ≤ 1.
     pub rotation_stayed_constant: bool,
+    /// The crash that ended the run (`outcome: "crashed"`): when, which
+    /// pair, at what relative speed; `None` otherwise.
+    pub crash: Option<crate::sim::outcome::Crash>,
 }
 
 /// Largest R drift (degrees) still counted as constant: round-off of the
@@ -189,6 +192,7 @@ pub fn assemble(scenario: &Scenario, run: RunResult, expectations: Vec<Verdict>)
         aero: run.aero,
         tail_gamma_rate: m.tail_fit,
         rotation_stayed_constant: m.rotation_drift_deg <= ROTATION_CONSTANT_DEG,
+        crash: run.outcome.crash(),
     };
     RunReport {
         outcome: run.outcome,

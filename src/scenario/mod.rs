@@ -47,6 +47,15 @@ pub enum DynamicsModel {
     },
 }
 
+/// What a robot–robot or robot–target contact does.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum OnContact {
+    /// The run ends with outcome `crashed` at the first contact.
+    Crash,
+    /// The bodies touch and the run goes on (`stuck` is reported).
+    Continue,
+}
+
 /// Validated expectations; `None`/`false` fields are not checked.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Expectations {
@@ -96,7 +105,11 @@ pub struct Scenario {
     pub comm_radius: Option<f64>,
     /// (std in m, seed) of sensing noise, when on.
     pub sensing_noise: Option<(f64, u64)>,
+    /// End the run at the first counted contact: `stop_on_collision`, or
+    /// `on_contact: Crash`.
     pub stop_on_collision: bool,
+    /// What a contact does (the outcome it gives when it ends the run).
+    pub on_contact: OnContact,
     pub expect: Expectations,
     /// Collision avoidance; anything but `None` implies `robot_radius` is set.
     pub avoidance: Strategy,

@@ -155,6 +155,10 @@ pub fn validate(f: &WorldFile, loc: &dyn Locate) -> Result<Scenario, InputError>
             ));
         }
     }
+    let on_contact = match (f.on_contact, &dynamics) {
+        (Some(OnContactFile::Crash), _) | (None, DynamicsModel::Rigid { .. }) => super::OnContact::Crash,
+        (Some(OnContactFile::Continue), _) | (None, DynamicsModel::Integrator) => super::OnContact::Continue,
+    };
     Ok(Scenario {
         name: f.name.clone(),
         duration,
@@ -173,7 +177,8 @@ pub fn validate(f: &WorldFile, loc: &dyn Locate) -> Result<Scenario, InputError>
         replay: f.record.replay,
         comm_radius,
         sensing_noise: (noise > 0.0).then_some((noise, f.sensing.seed)),
-        stop_on_collision: f.stop_on_collision,
+        stop_on_collision: f.stop_on_collision || on_contact == super::OnContact::Crash,
+        on_contact,
         expect,
         avoidance,
         count_predictions: f.count_predictions,

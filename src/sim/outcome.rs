@@ -1,6 +1,10 @@
 //! How a run ended: a value, never a panic.
 
 use crate::agent::Agent;
+use crate::contacts::{ContactEvent, ContactSource};
+use crate::scenario::OnContact;
+use nalgebra::Vector3;
+use serde::Serialize;
 
 #[derive(Debug, Clone, PartialEq)]
 pub enum Outcome {
@@ -10,20 +14,83 @@ pub enum Outcome {
         t: f64,
         robot: usize,
     },
-    /// `stop_on_collision` and a contact happened.
+    /// `stop_on_collision` and a contact happened (`on_contact: Continue`).
     Collided {
         t: f64,
         a: Agent,
         b: Agent,
     },
+    /// `on_contact: Crash` and a contact happened: `speed` is the pair's
+    /// relative speed (m/s) at the start of the step in which they touched
+    /// (before the engine's contact impulse).
+    Crashed {
+        t: f64,
+        a: Agent,
+        b: Agent,
+        speed: f64,
+    },
+}
+
+/// A crash as `summary.json` reports it.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Crash {
+    pub t: f64,
+    pub a: Agent,
+    pub b: Agent,
+    /// Relative speed of the pair when the touch was seen (m/s).
+    pub relative_speed: f64,
 }
 
 impl Outcome {
+    /// How a run stopped by its first contact `c` ends under `policy`. The
+    /// approach speed uses the robots' velocities from before the contact
+    /// step where `source` keeps them (rigid: before the engine's impulse),
+    /// else `velocities` (the current ones); `target_velocity` is the
+    /// target's (None: at rest).
+    pub fn at_contact(
+        c: &ContactEvent,
+        policy: OnContact,
+        source: Option<&dyn ContactSource>,
+        velocities: &[Vector3<f64>],
+        target_velocity: Option<Vector3<f64>>,
+    ) -> Self {
+        let v = |a: Agent| match a {
+            Agent::Robot(i) => source
+                .and_then(|s| s.velocity_before_step(i))
+                .or_else(|| velocities.get(i).copied())
+                .unwrap_or_else(Vector3::zeros),
+            Agent::Target => target_velocity.unwrap_or_else(Vector3::zeros),
+        };
+        match policy {
+            OnContact::Continue => Outcome::Collided { t: c.t, a: c.a, b: c.b },
+            OnContact::Crash => Outcome::Crashed {
+                t: c.t,
+                a: c.a,
+                b: c.b,
+                speed: (v(c.a) - v(c.b)).norm(),
+            },
+        }
+    }
+
+    /// The crash, if the run ended in one.
+    pub fn crash(&self) -> Option<Crash> {
+        match *self {
+            Outcome::Crashed { t, a, b, speed } => Some(Crash {
+                t,
+                a,
+                b,
+                relative_speed: speed,
+            }),
+            _ => None,
+        }
+    }
+
     pub fn label(&self) -> &'static str {
         match self {
             Outcome::Completed => "completed",
             Outcome::NonFinite { .. } => "non_finite",
             Outcome::Collided { .. } => "collided",
+            Outcome::Crashed { .. } => "crashed",
         }
     }
 
@@ -36,6 +103,9 @@ impl Outcome {
             )),
             Outcome::Collided { t, a, b } => Some(format!(
                 "{a} and {b} collided at t = {t} s and the world sets stop_on_collision: true"
+            )),
+            Outcome::Crashed { t, a, b, speed } => Some(format!(
+                "{a} and {b} touched at t = {t} s at {speed:.3} m/s relative speed: a crash (on_contact: Crash, the rigid default); set `on_contact: Continue` to let the bodies press on"
             )),
         }
     }

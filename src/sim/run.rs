@@ -262,7 +262,13 @@ pub fn run_into(scenario: &Scenario, mut recorder: Recorder) -> RunResult {
                 last_row_t = t;
             }
             if let Some(c) = collided {
-                outcome = Outcome::Collided { t: c.t, a: c.a, b: c.b };
+                outcome = Outcome::at_contact(
+                    &c,
+                    scenario.on_contact,
+                    dynamics.contact_source(),
+                    &velocities,
+                    target.velocity(t),
+                );
             }
             if last {
                 break;

@@ -62,7 +62,7 @@ pub const HEAD_ON: &str = r#"(
 
 #[test]
 fn head_on_drones_produce_counted_contacts() {
-    let s = scenario(HEAD_ON);
+    let s = scenario(&HEAD_ON.replace("duration: 4.0,", "duration: 4.0, on_contact: Continue,"));
     let r0 = dronesim::control::enclosing::Controller::new(s.controller.clone(), s.law, s.offsets.clone())
         .rotation(&s.robots, s.target.position(0.0));
     assert!(
@@ -83,13 +83,42 @@ fn head_on_drones_produce_counted_contacts() {
     // drone lags its command, so the contact comes somewhat later.
     assert!(pair.first_time > 0.3 && pair.first_time < 2.0, "{pair:?}");
     assert_eq!(c.first_contact_time, Some(pair.first_time));
-    // The run goes on after the contact (no stop_on_collision).
+    // With on_contact: Continue the run goes on after the contact.
     assert_eq!(r.outcome, Outcome::Completed);
+}
+
+/// The rigid default, on_contact: Crash: the run ends at the first contact
+/// with outcome `crashed`, the pair, and their relative speed (at the start
+/// of the step they touched in, before the contact impulse); the trajectory up
+/// to there is the one `Continue` flies (same rows, bit for bit).
+#[test]
+fn a_rigid_contact_is_a_crash_by_default() {
+    let s = scenario(HEAD_ON);
+    assert_eq!(s.on_contact, dronesim::scenario::OnContact::Crash);
+    let r = simulate(&s);
+    let Outcome::Crashed { t, a, b, speed } = r.outcome else {
+        panic!("expected a crash, got {:?}", r.outcome);
+    };
+    assert_eq!((a, b), (Agent::Robot(0), Agent::Robot(1)));
+    assert_eq!(r.summary.outcome, "crashed");
+    let crash = r.summary.crash.expect("the crash in the summary");
+    assert_eq!((crash.t, crash.relative_speed), (t, speed));
+    assert!(speed > 0.05 && speed < 5.0, "{speed}");
+    assert!(r.summary.simulated_time >= t - 1e-12 && r.summary.simulated_time < t + 0.01);
+    let go_on = simulate(&scenario(
+        &HEAD_ON.replace("duration: 4.0,", "duration: 4.0, on_contact: Continue,"),
+    ));
+    assert_eq!(go_on.summary.contacts.as_ref().unwrap().first_contact_time, Some(t));
+    let n = r.trajectory.rows.len() - 1;
+    assert_eq!(r.trajectory.rows[..n], go_on.trajectory.rows[..n]);
 }
 
 #[test]
 fn stop_on_collision_ends_the_run_at_the_contact() {
-    let s = scenario(&HEAD_ON.replace("duration: 4.0,", "duration: 4.0, stop_on_collision: true,"));
+    let s = scenario(&HEAD_ON.replace(
+        "duration: 4.0,",
+        "duration: 4.0, stop_on_collision: true, on_contact: Continue,",
+    ));
     let r = simulate(&s);
     match r.outcome {
         Outcome::Collided { a, b, t } => {
