@@ -1,12 +1,12 @@
 //! Serde mirror of `worlds/*.ron`. Field names here are the file format;
-//! every default is named in [`super::defaults`] and in README.
+//! every default is named in [`super::defaults`] and in docs/reference.md.
 
 use super::defaults;
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
 pub type Vec3File = [f64; 3];
 
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct WorldFile {
     pub name: String,
@@ -74,7 +74,7 @@ pub struct WorldFile {
 /// `aero: (downwash: true, wind: Constant((1.0, 0.0, 0.0)))` — models and
 /// sources in docs/aero.md; the rotor and body numbers come from the
 /// vehicle file's `aero` section.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct AeroFile {
     /// Each drone's rotor wake pushes on the drones below it.
@@ -91,7 +91,7 @@ pub struct AeroFile {
 }
 
 /// Spatially uniform wind, felt through the vehicle's `drag_coefficient`.
-#[derive(Debug, Clone, Copy, Default, Deserialize)]
+#[derive(Debug, Clone, Copy, Default, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub enum WindFile {
     #[default]
@@ -118,14 +118,14 @@ pub enum WindFile {
 }
 
 /// `on_contact:` values.
-#[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq, Eq)]
 pub enum OnContactFile {
     Crash,
     Continue,
 }
 
 /// `golden: (tolerance: 1e-6)`.
-#[derive(Debug, Clone, Default, Deserialize)]
+#[derive(Debug, Clone, Default, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct GoldenFile {
     /// Positions absolute (m), γ and summary numbers relative; default by
@@ -136,7 +136,7 @@ pub struct GoldenFile {
 
 /// `avoidance:` — see `avoidance::strategy` for what each strategy does.
 /// Every field may be left out; defaults are in [`defaults`].
-#[derive(Debug, Clone, Copy, Default, Deserialize, PartialEq)]
+#[derive(Debug, Clone, Copy, Default, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub enum AvoidanceFile {
     #[default]
@@ -180,7 +180,7 @@ pub enum AvoidanceFile {
     },
 }
 
-#[derive(Debug, Clone, Copy, Default, Deserialize, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, Default, Deserialize, Serialize, PartialEq, Eq)]
 #[serde(deny_unknown_fields)]
 pub enum YieldPolicyFile {
     #[default]
@@ -188,7 +188,7 @@ pub enum YieldPolicyFile {
     HigherIndex,
 }
 
-#[derive(Debug, Clone, Default, Deserialize)]
+#[derive(Debug, Clone, Default, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub enum DynamicsFile {
     /// Single integrator (1): the robots move exactly as commanded.
@@ -198,7 +198,7 @@ pub enum DynamicsFile {
     Rigid { vehicle: String },
 }
 
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct ControllerFile {
     #[serde(default = "defaults::gain")]
@@ -217,10 +217,45 @@ pub struct ControllerFile {
     /// The whole pursuit term (the paper's) or its part tangent to R c_i.
     #[serde(default)]
     pub pursuit_mode: PursuitModeFile,
+    /// Which control law (default the paper's); see docs/laws.md.
+    #[serde(default)]
+    pub law: LawFile,
+}
+
+/// `controller.law`.
+#[derive(Debug, Clone, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub enum LawFile {
+    /// The paper's law (6)/(23) with cyclic pursuit etc.
+    #[default]
+    Aranda,
+    /// Distance-based (rigidity) gradient law.
+    Distance {
+        #[serde(default)]
+        graph: GraphFile,
+    },
+    /// Displacement-based (consensus) law; needs a common frame.
+    Consensus {
+        /// Run it under `frames: Local` anyway, each robot taking its own
+        /// frame for the common one (the offsets then point the wrong way).
+        #[serde(default)]
+        assume_common_frame: bool,
+    },
+}
+
+/// The distance law's graph.
+#[derive(Debug, Clone, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub enum GraphFile {
+    /// Every pair of agents (robots and the target).
+    #[default]
+    Complete,
+    /// These pairs (robots 0..M−1, the target as M).
+    Edges(Vec<(usize, usize)>),
 }
 
 /// `controller.pursuit_order`.
-#[derive(Debug, Clone, Default, Deserialize)]
+#[derive(Debug, Clone, Default, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub enum PursuitOrderFile {
     /// The shape's own order (adjacent vertices for the polyhedra; index
@@ -234,7 +269,7 @@ pub enum PursuitOrderFile {
 }
 
 /// `controller.pursuit_mode`.
-#[derive(Debug, Clone, Copy, Default, Deserialize)]
+#[derive(Debug, Clone, Copy, Default, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub enum PursuitModeFile {
     /// K_p (q_next − q_i), as in the paper.
@@ -254,11 +289,12 @@ impl Default for ControllerFile {
             frames: FramesFile::Global,
             pursuit_order: PursuitOrderFile::Shape,
             pursuit_mode: PursuitModeFile::Full,
+            law: LawFile::Aranda,
         }
     }
 }
 
-#[derive(Debug, Clone, Copy, Default, Deserialize)]
+#[derive(Debug, Clone, Copy, Default, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub enum FramesFile {
     #[default]
@@ -268,7 +304,7 @@ pub enum FramesFile {
     },
 }
 
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub enum FormationFile {
     Octahedron { radius: f64 },
@@ -280,7 +316,7 @@ pub enum FormationFile {
     Offsets(Vec<Vec3File>),
 }
 
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub enum TargetFile {
     Static(Vec3File),
@@ -302,7 +338,7 @@ pub enum TargetFile {
     None,
 }
 
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub enum RobotsFile {
     Positions(Vec<Vec3File>),
@@ -315,7 +351,7 @@ pub enum RobotsFile {
     },
 }
 
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct RecordFile {
     /// s between trajectory rows (a multiple of dt); the final state is
@@ -346,7 +382,7 @@ impl Default for RecordFile {
     }
 }
 
-#[derive(Debug, Clone, Default, Deserialize)]
+#[derive(Debug, Clone, Default, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct SensingFile {
     /// m, standard deviation of Gaussian noise added per axis to every
@@ -358,7 +394,7 @@ pub struct SensingFile {
 }
 
 /// Scenario assertions: every field is optional; unset ones are not checked.
-#[derive(Debug, Clone, Default, Deserialize)]
+#[derive(Debug, Clone, Default, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct ExpectFile {
     /// s: γ < 1e-6 γ₀ at or before this time.
@@ -387,7 +423,7 @@ pub struct ExpectFile {
 }
 
 /// `Cbf(order: …)`.
-#[derive(Debug, Clone, Copy, Default, Deserialize, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, Default, Deserialize, Serialize, PartialEq, Eq)]
 #[serde(deny_unknown_fields)]
 pub enum CbfOrderFile {
     #[default]

@@ -76,6 +76,9 @@ pub struct Summary {
     /// What downwash and wind did, with the models named; `None` when the
     /// world has no `aero` section (still air).
     pub aero: Option<crate::aero::field::AeroSummary>,
+    /// The `--set KEY=VALUE` overrides of the world file, as given (empty
+    /// when none).
+    pub overrides: Vec<String>,
     /// γ's tail rate: fitted over the last decades before the floor (through
     /// the peaks when γ oscillates), what `theory.gamma_rate` (a slowest
     /// eigenvalue) is compared with; `None` when γ did not decay 100-fold.
@@ -190,6 +193,7 @@ pub fn assemble(scenario: &Scenario, run: RunResult, expectations: Vec<Verdict>)
         warnings: scenario.warnings.clone(),
         gamma_mean_last_third: m.gamma_mean_last_third,
         aero: run.aero,
+        overrides: scenario.overrides.clone(),
         tail_gamma_rate: m.tail_fit,
         rotation_stayed_constant: m.rotation_drift_deg <= ROTATION_CONSTANT_DEG,
         crash: run.outcome.crash(),

@@ -5,14 +5,18 @@
 use super::validate::Checker;
 use super::DynamicsModel;
 use crate::avoidance::strategy::Strategy;
+use crate::control::classical::LawChoice;
 use crate::control::enclosing::{ControllerParams, Law};
 use crate::error::InputError;
 use crate::vehicle::stability::{check as check_loop, Finding};
 
 /// `Ok(Some(warning))` near the limit, `Err` when unstable; nothing for
-/// the integrator (its sampled limit is checked in `world`).
+/// the integrator (its sampled limit is checked in `world`) or for the
+/// classical laws (whose per-error rate is not κ; see `theory::laws`).
+#[allow(clippy::too_many_arguments)]
 pub fn check(
     c: &Checker,
+    control_law: &LawChoice,
     dynamics: &DynamicsModel,
     controller: &ControllerParams,
     law: Law,
@@ -20,7 +24,7 @@ pub fn check(
     h: Option<f64>,
     avoidance: &Strategy,
 ) -> Result<Option<String>, InputError> {
-    let (DynamicsModel::Rigid { vehicle, .. }, Some(h)) = (dynamics, h) else {
+    let (DynamicsModel::Rigid { vehicle, .. }, Some(h), LawChoice::Aranda) = (dynamics, h, control_law) else {
         return Ok(None);
     };
     let per_error = match law {

@@ -58,6 +58,7 @@ pub fn validate(f: &WorldFile, loc: &dyn Locate) -> Result<Scenario, InputError>
     };
     let (offsets, shape) = c.formation(&f.formation, robots.len(), target.exists())?;
     controller.pursuit_order = c.pursuit_order(&f.controller.pursuit_order, &shape, offsets.len())?;
+    let control_law = c.law(&f.controller, &offsets, target.exists())?;
     let record_stride = c.stride(
         &["record", "every"],
         "`record.every`",
@@ -140,6 +141,7 @@ pub fn validate(f: &WorldFile, loc: &dyn Locate) -> Result<Scenario, InputError>
     };
     warnings.extend(super::vehicle_stability::check(
         &c,
+        &control_law,
         &dynamics,
         &controller,
         law,
@@ -167,6 +169,7 @@ pub fn validate(f: &WorldFile, loc: &dyn Locate) -> Result<Scenario, InputError>
         dynamics,
         controller,
         law,
+        control_law,
         offsets,
         target,
         target_radius,
@@ -189,6 +192,7 @@ pub fn validate(f: &WorldFile, loc: &dyn Locate) -> Result<Scenario, InputError>
         },
         aero,
         record_aero: f.record.aero,
+        overrides: Vec::new(),
     })
 }
 
@@ -235,9 +239,10 @@ fn sampled_stability(
         return Err(c.err(
             field,
             format!(
-                "the sampled controller diverges: {what}·h = {} ≥ 2{raised}, so every error is multiplied by 1 − {what}·h = {} each control period (h = {h} s)",
+                "the sampled controller diverges: {what}·h = {} ≥ 2{raised}, so every error is multiplied by 1 − {what}·h = {} each control period (h = {} s)",
                 compact(f),
-                compact(1.0 - f)
+                compact(1.0 - f),
+                compact(h)
             ),
             &format!(
                 "use control_rate > {} Hz (≥ {} Hz for errors that do not alternate in sign), or controller.gain < {} 1/s",
@@ -282,8 +287,9 @@ fn sampled_stability(
             return Err(c.err(
                 &["controller", "cyclic_pursuit"],
                 format!(
-                    "the sampled controller with cyclic pursuit diverges: its slowest error mode is multiplied by {} ≥ 1 each control period (h = {h} s)",
-                    compact(rho)
+                    "the sampled controller with cyclic pursuit diverges: its slowest error mode is multiplied by {} ≥ 1 each control period (h = {} s)",
+                    compact(rho),
+                    compact(h)
                 ),
                 "raise control_rate or lower |cyclic_pursuit| or controller.gain",
             ));

@@ -20,6 +20,7 @@
 
 mod floor;
 mod integrator;
+pub mod laws;
 pub mod pursuit;
 mod rigid;
 mod t2_prime;
@@ -164,6 +165,9 @@ fn inapplicable(s: &Scenario) -> Option<String> {
 /// The theory for a scenario, given what its run measured.
 /// `end` is the time of the run's last recorded row (s).
 pub fn predict(s: &Scenario, m: &Metrics, saturation: Option<Saturation>, end: f64) -> Theory {
+    if let Some(t) = laws::classical(s, saturation) {
+        return t;
+    }
     if let Some(reason) = inapplicable(s) {
         return Theory {
             saturation,
