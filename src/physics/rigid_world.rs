@@ -486,6 +486,11 @@ impl ContactSource for RigidWorld {
     fn gap(&self, a: Agent, b: Agent) -> f64 {
         RigidWorld::gap(self, a, b)
     }
+
+    /// The bodies' states gathered at the start of the last step.
+    fn velocity_before_step(&self, robot: usize) -> Option<Vector3<f64>> {
+        self.scratch.bodies.get(robot).map(|b| b.vel_w)
+    }
 }
 
 #[cfg(test)]
