@@ -20,7 +20,9 @@ pub enum Error {
     /// The outputs could not be written.
     #[error("cannot write outputs to {}: {source}", dir.display())]
     Output {
+        /// The output directory.
         dir: PathBuf,
+        /// Why writing failed.
         #[source]
         source: std::io::Error,
     },
@@ -43,8 +45,11 @@ impl Error {
 /// A 1-based position inside an input file.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct SourceLocation {
+    /// The file.
     pub file: PathBuf,
+    /// 1-based line.
     pub line: usize,
+    /// 1-based column.
     pub col: usize,
 }
 
@@ -70,6 +75,7 @@ pub struct InputError {
 }
 
 impl InputError {
+    /// An error saying `message` (add a place with [`InputError::at`], advice with [`InputError::hint`]).
     pub fn new(message: impl Into<String>) -> Self {
         Self {
             location: None,
@@ -79,11 +85,13 @@ impl InputError {
         }
     }
 
+    /// Where in the input it is.
     pub fn at(mut self, location: SourceLocation) -> Self {
         self.location = Some(location);
         self
     }
 
+    /// What to do about it (the `help:` line).
     pub fn hint(mut self, hint: impl Into<String>) -> Self {
         self.hint = Some(hint.into());
         self
@@ -197,7 +205,9 @@ impl std::error::Error for InputError {}
 /// element of the list that the path has reached.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Seg<'a> {
+    /// A struct field or map key.
     Key(&'a str),
+    /// A list element.
     Index(usize),
 }
 

@@ -7,30 +7,57 @@
 //! [`metrics`] and [`contacts`] → [`checks`] → [`report`] (summary, files)
 //! → [`cli`]. Imports point the same way: each layer uses only those
 //! before it.
+//!
+//! **The API** (docs/api.md): [`Scenario`] (a validated world), [`Simulation`]
+//! (step it, read it, fly it with your own [`ControlLaw`] or your own
+//! commands), [`Observation`] (what a robot may know), [`RunReport`] (what a
+//! run measured) and [`Error`]. The other modules are the simulator's
+//! internals: public so the binary, benches and tests can reach them, but
+//! not covered by the API contract.
+#![warn(missing_docs)]
 
+#[allow(missing_docs)] // internals (pub for the binary, benches and tests)
 pub mod aero;
+#[allow(missing_docs)] // internals (pub for the binary, benches and tests)
 pub mod agent;
+#[allow(missing_docs)] // internals (pub for the binary, benches and tests)
 pub mod avoidance;
+#[allow(missing_docs)] // internals (pub for the binary, benches and tests)
 pub mod bench;
+#[allow(missing_docs)] // internals (pub for the binary, benches and tests)
 pub mod checks;
+#[cfg(feature = "cli")]
+#[allow(missing_docs)] // internals (pub for the binary, benches and tests)
 pub mod cli;
+#[allow(missing_docs)] // internals (pub for the binary, benches and tests)
 pub mod config;
+#[allow(missing_docs)] // internals (pub for the binary, benches and tests)
 pub mod contacts;
 pub mod control;
 pub mod error;
+#[allow(missing_docs)] // internals (pub for the binary, benches and tests)
 pub mod fingerprint;
+#[allow(missing_docs)] // internals (pub for the binary, benches and tests)
 pub mod formation;
+#[allow(missing_docs)] // internals (pub for the binary, benches and tests)
 pub mod geometry;
 pub mod golden;
+#[allow(missing_docs)] // internals (pub for the binary, benches and tests)
 pub mod metrics;
+#[allow(missing_docs)] // internals (pub for the binary, benches and tests)
 pub mod physics;
+#[allow(missing_docs)] // internals (pub for the binary, benches and tests)
 pub mod record;
 pub mod report;
 pub mod scenario;
+#[allow(missing_docs)] // internals (pub for the binary, benches and tests)
 pub mod sensing;
 pub mod sim;
+#[allow(missing_docs)] // internals (pub for the binary, benches and tests)
 pub mod target;
+#[allow(missing_docs)] // internals (pub for the binary, benches and tests)
 pub mod theory;
+#[allow(missing_docs)] // internals (pub for the binary, benches and tests)
 pub mod vehicle;
 
 pub use control::law::{ControlLaw, Observation, Seen};

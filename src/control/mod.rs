@@ -4,6 +4,8 @@
 
 pub mod classical;
 pub mod cost;
+#[allow(missing_docs)]
 pub mod enclosing;
+#[allow(missing_docs)]
 pub mod kabsch;
 pub mod law;

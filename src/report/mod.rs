@@ -2,9 +2,18 @@
 //! the avoidance counters and the expectation verdicts; and its forms: the
 //! printed text, `summary.json`, `trajectory.csv` and the SVG figures.
 
+#[cfg(feature = "cli")]
+#[allow(missing_docs)]
 pub mod figures;
+#[cfg(feature = "cli")]
+#[allow(missing_docs)]
 pub mod files;
+#[cfg(feature = "cli")]
+#[allow(missing_docs)]
 pub mod output_set;
+#[allow(missing_docs)]
 pub mod replay;
+#[allow(missing_docs)]
 pub mod summary;
+#[allow(missing_docs)]
 pub mod text;

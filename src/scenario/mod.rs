@@ -5,7 +5,9 @@
 //! rejects. Every rejection points at the offending field of the file it
 //! came from ([`validate::Locate`]).
 
+#[allow(missing_docs)]
 pub mod validate;
+#[allow(missing_docs)]
 pub mod world;
 
 use crate::aero::field::AeroConfig;
@@ -42,7 +44,9 @@ pub enum DynamicsModel {
     Integrator,
     /// rapier rigid bodies flying the vehicle loaded from `vehicle_path`.
     Rigid {
+        /// Where the vehicle file is.
         vehicle_path: PathBuf,
+        /// The vehicle it holds.
         vehicle: VehicleParams,
     },
 }
@@ -50,16 +54,24 @@ pub enum DynamicsModel {
 /// Validated expectations; `None`/`false` fields are not checked.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Expectations {
+    /// γ must have converged (stayed below 1e-6 γ₀) by this time (s).
     pub converged_by: Option<f64>,
+    /// γ_final / γ₀ must be below this.
     pub final_gamma_ratio_below: Option<f64>,
+    /// The closest robot pair must stay farther apart than this (m).
     pub min_separation_above: Option<f64>,
+    /// Every robot must stay farther from the target than this (m).
     pub min_target_distance_above: Option<f64>,
+    /// No contact may be counted.
     pub no_contacts: bool,
+    /// From this time (s) on the target must stay inside the robots' convex hull.
     pub target_inside_hull_after: Option<f64>,
+    /// No robot may fly faster than this (m/s).
     pub max_peak_speed: Option<f64>,
 }
 
 impl Expectations {
+    /// Whether nothing is checked.
     pub fn is_empty(&self) -> bool {
         *self == Self::default()
     }
@@ -68,6 +80,7 @@ impl Expectations {
 /// A validated, ready-to-run world.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Scenario {
+    /// The world's name (names out/<name>/).
     pub name: String,
     /// s
     pub duration: f64,
@@ -76,13 +89,17 @@ pub struct Scenario {
     /// Controller update period in physics steps; `None` = continuous (law
     /// evaluated at every RK4 stage; Integrator only).
     pub control_stride: Option<usize>,
+    /// How the robots move.
     pub dynamics: DynamicsModel,
+    /// The paper's law settings (gain, pursuit, feed-forward, speed limit, frames).
     pub controller: ControllerParams,
+    /// Whether the formation includes the target (law (6)) or not (law (23)).
     pub law: Law,
     /// Which control law flies the robots (`controller.law`).
     pub control_law: LawChoice,
     /// c_i per robot (desired position relative to the target).
     pub offsets: Vec<Vector3<f64>>,
+    /// How the target moves.
     pub target: TargetMotion,
     /// m
     pub target_radius: f64,
@@ -92,13 +109,17 @@ pub struct Scenario {
     pub robots: Vec<Vector3<f64>>,
     /// Trajectory rows every this many steps.
     pub record_stride: usize,
+    /// Record attitude columns (rigid only).
     pub record_attitude: bool,
     /// Write `replay.html` with the outputs (`record.replay`, `--no-replay`).
     pub replay: bool,
+    /// Communication radius (m) for the connectivity metrics, if set.
     pub comm_radius: Option<f64>,
     /// (std in m, seed) of sensing noise, when on.
     pub sensing_noise: Option<(f64, u64)>,
+    /// End the run at the first contact.
     pub stop_on_collision: bool,
+    /// Expectations checked after the run.
     pub expect: Expectations,
     /// Collision avoidance; anything but `None` implies `robot_radius` is set.
     pub avoidance: Strategy,
@@ -130,6 +151,7 @@ impl Scenario {
         world::validate(&file, &InFile { path, source })
     }
 
+    /// Number of robots.
     pub fn robot_count(&self) -> usize {
         self.robots.len()
     }

@@ -61,7 +61,7 @@ pub fn path_model(dynamics: &DynamicsModel) -> PathModel {
 /// # fn main() -> Result<(), dronesim::Error> {
 /// let world = "(name: \"doc\", duration: 1.0, dt: 0.01, formation: Tetrahedron(radius: 1.0),
 ///               target: Static((0.0, 0.0, 0.0)),
-///               robots: Given([(2.0, 0.0, 0.0), (0.0, 2.0, 0.0), (0.0, 0.0, 2.0), (-2.0, -2.0, 0.0)]))";
+///               robots: Positions([(2.0, 0.0, 0.0), (0.0, 2.0, 0.0), (0.0, 0.0, 2.0), (-2.0, -2.0, 0.0)]))";
 /// let scenario = Scenario::from_source("doc.ron".as_ref(), world)?;
 /// let mut sim = Simulation::new(&scenario);
 /// while sim.step_control() {
@@ -167,7 +167,7 @@ impl Simulation {
     /// # fn main() -> Result<(), dronesim::Error> {
     /// let world = "(name: \"doc\", duration: 0.5, dt: 0.01, formation: Tetrahedron(radius: 1.0),
     ///               target: Static((0.0, 0.0, 0.0)),
-    ///               robots: Given([(2.0, 0.0, 0.0), (0.0, 2.0, 0.0), (0.0, 0.0, 2.0), (-2.0, -2.0, 0.0)]))";
+    ///               robots: Positions([(2.0, 0.0, 0.0), (0.0, 2.0, 0.0), (0.0, 0.0, 2.0), (-2.0, -2.0, 0.0)]))";
     /// let scenario = Scenario::from_source("doc.ron".as_ref(), world)?;
     /// let mut sim = Simulation::with_law(&scenario, Box::new(Hover))?;
     /// while sim.step() {}
@@ -196,7 +196,7 @@ impl Simulation {
     /// # fn main() -> Result<(), dronesim::Error> {
     /// let world = "(name: \"doc\", duration: 1.0, dt: 0.01, formation: Tetrahedron(radius: 1.0),
     ///               target: Static((0.0, 0.0, 0.0)),
-    ///               robots: Given([(2.0, 0.0, 0.0), (0.0, 2.0, 0.0), (0.0, 0.0, 2.0), (-2.0, -2.0, 0.0)]))";
+    ///               robots: Positions([(2.0, 0.0, 0.0), (0.0, 2.0, 0.0), (0.0, 0.0, 2.0), (-2.0, -2.0, 0.0)]))";
     /// let scenario = Scenario::from_source("doc.ron".as_ref(), world)?;
     /// let mut sim = Simulation::external(&scenario)?;
     /// sim.set_commands(&[Vector3::x(); 4])?;
