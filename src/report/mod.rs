@@ -2,6 +2,8 @@
 //! the avoidance counters and the expectation verdicts; and its forms: the
 //! printed text, `summary.json`, `trajectory.csv` and the SVG figures.
 
+#[allow(missing_docs)]
+pub mod advice;
 #[cfg(feature = "cli")]
 #[allow(missing_docs)]
 pub mod figures;
