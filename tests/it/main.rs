@@ -11,6 +11,7 @@ mod first_five;
 mod fuzz;
 mod golden;
 mod inputs;
+mod laws;
 mod paper;
 mod prediction;
 mod replay;
