@@ -128,6 +128,9 @@ pub struct Report {
     /// Trials in this output.
     pub trials: usize,
     pub cells: Vec<CellStats>,
+    /// What `converged` means in this output: γ below this times γ₀ at a
+    /// recorded row (the bench's threshold, `trial::BENCH_CONVERGED_RATIO`).
+    pub converged_gamma_ratio: f64,
 }
 
 /// Wilson score interval for k successes in n trials.
@@ -230,6 +233,7 @@ pub fn aggregate(meta: Meta, rows: &[TrialRow]) -> Report {
         meta,
         trials: rows.len(),
         cells,
+        converged_gamma_ratio: super::trial::BENCH_CONVERGED_RATIO,
     }
 }
 

@@ -79,6 +79,10 @@ pub struct Summary {
     /// The `--set KEY=VALUE` overrides of the world file, as given (empty
     /// when none).
     pub overrides: Vec<String>,
+    /// What `time_to_converge` means: γ below this times γ₀ from then to
+    /// the end (`metrics::convergence::CONVERGED_RATIO`; the bench uses its
+    /// own, looser threshold and says so in its outputs).
+    pub converged_gamma_ratio: f64,
 }
 
 /// A finished run as the user sees it.
@@ -179,6 +183,7 @@ pub fn assemble(scenario: &Scenario, run: RunResult, expectations: Vec<Verdict>)
         gamma_mean_last_third: m.gamma_mean_last_third,
         aero: run.aero,
         overrides: scenario.overrides.clone(),
+        converged_gamma_ratio: crate::metrics::convergence::CONVERGED_RATIO,
     };
     RunReport {
         outcome: run.outcome,

@@ -140,6 +140,7 @@ fn set_overrides_a_field_and_is_recorded() {
         s["overrides"],
         serde_json::json!(["controller.gain=2", "comm_radius=5.0", "expect=(no_contacts: true)"])
     );
+    assert_eq!(s["converged_gamma_ratio"], 1e-6);
     let rate = s["fitted_gamma_rate"].as_f64().unwrap();
     assert!((rate - 4.0).abs() < 1e-4, "rate {rate}");
     assert_eq!(s["connectivity"]["comm_radius"], 5.0);
@@ -415,6 +416,7 @@ fn bench_prints_a_pooled_table_progress_and_replays_a_trial() {
         let converged = mine.iter().filter(|f| !f[col("time_to_converge")].is_empty()).count();
         assert!(cells[6].starts_with(&format!("{converged} (")), "{r}");
     }
+    assert_eq!(json(&out.join("summary.json"))["converged_gamma_ratio"], 1e-3);
     let err = stderr(&o);
     assert!(err.contains("bench: 16 trials in 8 cells on 1 worker thread"), "{err}");
     assert!(
