@@ -90,6 +90,10 @@ pub struct Summary {
     /// The crash that ended the run (`outcome: "crashed"`): when, which
     /// pair, at what relative speed; `None` otherwise.
     pub crash: Option<crate::sim::outcome::Crash>,
+    /// What `time_to_converge` means: γ below this times γ₀ from then to
+    /// the end (`metrics::convergence::CONVERGED_RATIO`; the bench uses its
+    /// own, looser threshold and says so in its outputs).
+    pub converged_gamma_ratio: f64,
 }
 
 /// Largest R drift (degrees) still counted as constant: round-off of the
@@ -197,6 +201,7 @@ pub fn assemble(scenario: &Scenario, run: RunResult, expectations: Vec<Verdict>)
         tail_gamma_rate: m.tail_fit,
         rotation_stayed_constant: m.rotation_drift_deg <= ROTATION_CONSTANT_DEG,
         crash: run.outcome.crash(),
+        converged_gamma_ratio: crate::metrics::convergence::CONVERGED_RATIO,
     };
     RunReport {
         outcome: run.outcome,
