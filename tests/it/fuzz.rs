@@ -329,7 +329,14 @@ fn gen_world(seed: u64) -> Generated {
             g.f("robot_radius", rng.random_range(0.02..0.2))
         );
     }
-    let gain = rng.random_range(0.2..3.0);
+    // A rigid vehicle's loop is stable only for K(N−1) below a limit set by
+    // its lags (≈ 12 1/s for the Crazyflie at 125 Hz, rejected at load
+    // above it): rigid gains stay well inside it, K ≤ 4/N.
+    let gain = if rigid {
+        rng.random_range(0.2..(4.0 / n as f64).max(0.3))
+    } else {
+        rng.random_range(0.2..3.0)
+    };
     let _ = write!(t, "controller: (gain: {}", g.f("controller.gain", gain));
     if target_kind != 3 && rng.random_bool(0.3) {
         let _ = write!(
@@ -586,6 +593,14 @@ pub fn assert_no_silent_non_finite(summary: &dronesim::report::summary::Summary)
         "aero",
         "aero.peak_downwash_robot",
         "aero.peak_downwash_time",
+        // The per-axis rigid theory (issue 24): absent for the integrator or
+        // when γ did not decay far enough to fit a tail.
+        "crash",
+        "tail_gamma_rate",
+        "theory.axes",
+        "theory.ln_gamma_rms_error",
+        "theory.t2_prime_gamma_rate",
+        "theory.tail_rate_error",
     ];
     fn walk(v: &serde_json::Value, path: &str, bad: &mut Vec<String>) {
         match v {
