@@ -14,6 +14,7 @@ pub mod avoidance;
 pub mod bench;
 pub mod checks;
 pub mod cli;
+pub mod comms;
 pub mod config;
 pub mod contacts;
 pub mod control;

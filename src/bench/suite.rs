@@ -100,7 +100,7 @@ impl Locate for CellLocator<'_> {
             ["controller", ..] => ("families", fam, &["target"]),
             ["formation" | "target" | "target_radius", ..] => ("families", fam, field),
             ["robots", ..] => ("families", fam, &["start"]),
-            ["avoidance", ..] => ("strategies", strat, field),
+            ["avoidance" | "comms", ..] => ("strategies", strat, field),
             _ => ("families", fam, &[]),
         };
         let mut path = vec![Seg::Key(list), Seg::Index(index)];
@@ -221,6 +221,7 @@ fn cell_world(
         count_predictions: true,
         golden: GoldenFile::default(),
         aero,
+        comms: strat.comms.clone(),
     }
 }
 

@@ -137,4 +137,7 @@ pub struct StrategyFile {
     /// Row label (letters, digits, '_' or '-').
     pub label: String,
     pub avoidance: AvoidanceFile,
+    /// What the robots of this row can know, as a world's `comms`.
+    #[serde(default)]
+    pub comms: Option<super::comms::CommsFile>,
 }

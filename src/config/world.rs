@@ -63,6 +63,9 @@ pub struct WorldFile {
     /// wind. `None` (the default): still air, no wakes.
     #[serde(default)]
     pub aero: Option<AeroFile>,
+    /// What each robot can know: sensing range, radio, relay (docs/communication.md).
+    #[serde(default)]
+    pub comms: Option<super::comms::CommsFile>,
 }
 
 /// `aero: (downwash: true, wind: Constant((1.0, 0.0, 0.0)))` — models and

@@ -5,6 +5,7 @@
 //! rejects. Every rejection points at the offending field of the file it
 //! came from ([`validate::Locate`]).
 
+pub mod comms;
 pub mod validate;
 pub mod world;
 
@@ -111,6 +112,8 @@ pub struct Scenario {
     pub aero: Option<AeroConfig>,
     /// Record each robot's downwash and wind forces.
     pub record_aero: bool,
+    /// What each robot can know (`None`: everything, exactly, at once).
+    pub comms: Option<crate::comms::params::CommsParams>,
 }
 
 impl Scenario {

@@ -146,6 +146,14 @@ pub fn validate(f: &WorldFile, loc: &dyn Locate) -> Result<Scenario, InputError>
             ));
         }
     }
+    let comms_ctx = super::comms::Context {
+        dt,
+        control_stride,
+        controller: &controller,
+        law,
+        avoidance: &avoidance,
+    };
+    let comms = super::comms::validate(&c, f.comms.as_ref(), &comms_ctx, &mut warnings)?;
     Ok(Scenario {
         name: f.name.clone(),
         duration,
@@ -175,6 +183,7 @@ pub fn validate(f: &WorldFile, loc: &dyn Locate) -> Result<Scenario, InputError>
         },
         aero,
         record_aero: f.record.aero,
+        comms,
     })
 }
 

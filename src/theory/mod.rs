@@ -15,6 +15,7 @@
 //! * moving target without feed-forward: the errors settle to the target
 //!   velocity filtered by the loop, and γ to a floor 2M‖e_ss‖² (M robots).
 
+pub mod delay;
 pub mod pursuit;
 
 use crate::avoidance::strategy::Strategy;

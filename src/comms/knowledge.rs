@@ -1,0 +1,397 @@
+//! Per-robot knowledge: for every robot i and every other robot k, the
+//! freshest relative position q_k − q_i robot i has (sensed or relayed),
+//! stamped with the time its oldest part was measured, or nothing.
+//!
+//! Everything happens at the robots' control updates, in this order:
+//! 1. **sense** — robot i measures q_ij for every j with ‖q_ij‖ ≤ the
+//!    sensing range (G_s), stamped now;
+//! 2. **receive** — every message that has arrived by now is merged: robot
+//!    j's entry for k (q_k − q_j, measured at τ_k) composed with what i
+//!    knows of j (q_j − q_i, at τ_j) gives q_k − q_i stamped min(τ_j, τ_k)
+//!    — the paper's §II relay: i knows q_ij, so it can place what j sensed
+//!    in its own frame. It replaces i's entry for k only when fresher;
+//!    a message from a robot i knows nothing of cannot be placed and is
+//!    dropped as unusable;
+//! 3. **expire** — `Flood` forgets entries older than `max_age`; `None`
+//!    keeps only what was sensed this update;
+//! 4. **broadcast** (every `broadcast_stride` updates, `Flood` with a
+//!    radio) — robot j sends its table to every robot within the radio
+//!    range (G_c); each link loses the message with the loss model's
+//!    probability, else delivers it after `latency_fixed` + U(0,
+//!    `latency_jitter`): applied at the first update at or after that.
+//!
+//! Positions are stored as world-aligned differences; a robot with its own
+//! frame (`frames: Local`) sees them rotated by its P_i, which is what
+//! composing through each relay's frame gives when the relative rotations
+//! P_i P_jᵀ are known (docs/communication.md).
+
+use super::graph::DiskGraph;
+use super::params::{CommsParams, Relay};
+use crate::config::comms::{ENTRY_BYTES, P2P_PAYLOAD_BYTES};
+use crate::sensing::SensorNoise;
+use nalgebra::Vector3;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use std::sync::Arc;
+
+/// What robot i knows of robot k: q_k − q_i (world-aligned) measured at
+/// `stamp` (s); `stamp = −∞` means nothing.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Entry {
+    pub rel: Vector3<f64>,
+    pub stamp: f64,
+}
+
+impl Entry {
+    pub const UNKNOWN: Entry = Entry {
+        rel: Vector3::new(0.0, 0.0, 0.0),
+        stamp: f64::NEG_INFINITY,
+    };
+
+    pub fn is_known(&self) -> bool {
+        self.stamp > f64::NEG_INFINITY
+    }
+}
+
+/// One broadcast link in flight.
+#[derive(Debug, Clone)]
+struct Message {
+    arrival: f64,
+    sender: usize,
+    receiver: usize,
+    entries: Arc<[(u32, Entry)]>,
+}
+
+/// Message counters over a run.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Traffic {
+    /// One per (broadcast, receiver in radio range).
+    pub sent: u64,
+    pub delivered: u64,
+    pub dropped: u64,
+    /// Delivered from a robot the receiver knew nothing of.
+    pub unusable: u64,
+    /// 60-byte peer-to-peer packets the sent messages take in all.
+    pub packets: u64,
+}
+
+/// The knowledge of every robot, and the radio between them.
+#[derive(Debug, Clone)]
+pub struct Knowledge {
+    n: usize,
+    params: CommsParams,
+    /// Row i (n entries) is robot i's table.
+    table: Vec<Entry>,
+    sensing: DiskGraph,
+    radio: DiskGraph,
+    in_flight: Vec<Message>,
+    rng: ChaCha8Rng,
+    updates: usize,
+    pub traffic: Traffic,
+    snapshot: Vec<(u32, Entry)>,
+}
+
+impl Knowledge {
+    pub fn new(n: usize, params: CommsParams) -> Self {
+        let seed = params.radio.map_or(0, |r| r.seed);
+        Self {
+            n,
+            params,
+            table: vec![Entry::UNKNOWN; n * n],
+            sensing: DiskGraph::default(),
+            radio: DiskGraph::default(),
+            in_flight: Vec::new(),
+            rng: ChaCha8Rng::seed_from_u64(seed),
+            updates: 0,
+            traffic: Traffic::default(),
+            snapshot: Vec::new(),
+        }
+    }
+
+    pub fn params(&self) -> &CommsParams {
+        &self.params
+    }
+
+    /// Robot i's table: entry k is what it knows of robot k (its own entry
+    /// is q_i − q_i = 0, stamped now).
+    pub fn row(&self, i: usize) -> &[Entry] {
+        &self.table[i * self.n..(i + 1) * self.n]
+    }
+
+    /// G_s at the last update.
+    pub fn sensing_graph(&self) -> &DiskGraph {
+        &self.sensing
+    }
+
+    /// G_c at the last broadcast (empty without a radio).
+    pub fn radio_graph(&self) -> &DiskGraph {
+        &self.radio
+    }
+
+    /// Messages in flight.
+    pub fn in_flight(&self) -> usize {
+        self.in_flight.len()
+    }
+
+    /// One control update at time `t` with the robots' true positions
+    /// (sensing noise, when on, perturbs each measured q_ij independently).
+    pub fn update(&mut self, t: f64, positions: &[Vector3<f64>], mut noise: Option<&mut SensorNoise>) {
+        let n = self.n;
+        debug_assert_eq!(positions.len(), n);
+        // 1. Sense.
+        self.sensing.rebuild(positions, self.params.sensing_range);
+        if self.params.relay == Relay::None {
+            self.table.fill(Entry::UNKNOWN);
+        }
+        for i in 0..n {
+            let row = &mut self.table[i * n..(i + 1) * n];
+            row[i] = Entry {
+                rel: Vector3::zeros(),
+                stamp: t,
+            };
+            for &j in self.sensing.neighbours(i) {
+                let mut rel = positions[j] - positions[i];
+                if let Some(noise) = noise.as_deref_mut() {
+                    noise.perturb(&mut rel);
+                }
+                row[j] = Entry { rel, stamp: t };
+            }
+        }
+        let Relay::Flood { max_age } = self.params.relay else {
+            self.updates += 1;
+            return;
+        };
+        // 2. Receive (in send order: equally fresh candidates go to the first).
+        let due = |m: &Message| m.arrival <= t + 1e-9;
+        let mut kept = Vec::with_capacity(self.in_flight.len());
+        for m in std::mem::take(&mut self.in_flight) {
+            if !due(&m) {
+                kept.push(m);
+                continue;
+            }
+            let row = &mut self.table[m.receiver * n..(m.receiver + 1) * n];
+            let via = row[m.sender];
+            if !via.is_known() {
+                self.traffic.unusable += 1;
+                continue;
+            }
+            for &(k, e) in m.entries.iter() {
+                let k = k as usize;
+                let stamp = e.stamp.min(via.stamp);
+                if k != m.receiver && stamp > row[k].stamp {
+                    row[k] = Entry {
+                        rel: via.rel + e.rel,
+                        stamp,
+                    };
+                }
+            }
+        }
+        self.in_flight = kept;
+        // 3. Expire.
+        for e in &mut self.table {
+            if t - e.stamp > max_age + 1e-9 {
+                *e = Entry::UNKNOWN;
+            }
+        }
+        // 4. Broadcast.
+        if let Some(radio) = self.params.radio {
+            if self.updates % radio.broadcast_stride == 0 {
+                self.radio.rebuild(positions, radio.range);
+                for j in 0..n {
+                    self.snapshot.clear();
+                    self.snapshot.extend(
+                        self.table[j * n..(j + 1) * n]
+                            .iter()
+                            .enumerate()
+                            .filter(|&(k, e)| k != j && e.is_known())
+                            .map(|(k, e)| (k as u32, *e)),
+                    );
+                    let packets = (self.snapshot.len() * ENTRY_BYTES).div_ceil(P2P_PAYLOAD_BYTES).max(1) as u64;
+                    let entries: Arc<[(u32, Entry)]> = Arc::from(self.snapshot.as_slice());
+                    for &i in self.radio.neighbours(j) {
+                        self.traffic.sent += 1;
+                        self.traffic.packets += packets;
+                        let d = (positions[i] - positions[j]).norm();
+                        let p = radio.loss.probability(d, radio.range);
+                        if p > 0.0 && self.rng.random::<f64>() < p {
+                            self.traffic.dropped += 1;
+                            continue;
+                        }
+                        let jitter = if radio.latency_jitter > 0.0 {
+                            radio.latency_jitter * self.rng.random::<f64>()
+                        } else {
+                            0.0
+                        };
+                        self.traffic.delivered += 1;
+                        self.in_flight.push(Message {
+                            arrival: t + radio.latency_fixed + jitter,
+                            sender: j,
+                            receiver: i,
+                            entries: entries.clone(),
+                        });
+                    }
+                }
+            }
+        }
+        self.updates += 1;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::comms::params::{KnowledgeLaw, Loss, Radio};
+
+    fn line(n: usize) -> Vec<Vector3<f64>> {
+        (0..n).map(|i| Vector3::new(i as f64, 0.0, 0.0)).collect()
+    }
+
+    fn flood(latency: f64, jitter: f64, loss: Loss, stride: usize, max_age: f64) -> CommsParams {
+        CommsParams {
+            sensing_range: 1.1,
+            sensing_delay_updates: 0,
+            radio: Some(Radio {
+                range: 1.1,
+                loss,
+                latency_fixed: latency,
+                latency_jitter: jitter,
+                broadcast_stride: stride,
+                seed: 3,
+            }),
+            relay: Relay::Flood { max_age },
+            law: KnowledgeLaw::Known,
+        }
+    }
+
+    /// A line of robots 1 m apart that sense and hear only their
+    /// neighbours: robot 0 learns of robot k through k − 1 relays, each hop
+    /// waiting for the first update at or after its latency L, so in steady
+    /// state its entry for k is (k − 1)·h·⌈L/h⌉ old (h the update period),
+    /// and exact: the composed q_k − q_0 is k metres along x.
+    #[test]
+    fn line_graph_ages_are_hops_times_the_hop_delay() {
+        let n = 6;
+        let h = 0.01;
+        let pos = line(n);
+        for (latency, hop) in [(0.01, 0.01), (0.025, 0.03), (0.03, 0.03)] {
+            let mut kn = Knowledge::new(n, flood(latency, 0.0, Loss::Bernoulli(0.0), 1, 10.0));
+            for u in 0..200 {
+                kn.update(u as f64 * h, &pos, None);
+            }
+            let t = 199.0 * h;
+            for k in 1..n {
+                let e = kn.row(0)[k];
+                let want = (k - 1) as f64 * hop;
+                assert!(
+                    (t - e.stamp - want).abs() < 1e-9,
+                    "L {latency} k {k}: age {} want {want}",
+                    t - e.stamp
+                );
+                assert!((e.rel - Vector3::new(k as f64, 0.0, 0.0)).norm() < 1e-12);
+            }
+            // One message per directed edge per update, none lost.
+            assert_eq!(kn.traffic.sent, 200 * 2 * (n as u64 - 1));
+            assert_eq!(kn.traffic.dropped, 0);
+        }
+    }
+
+    /// Without a relay a robot knows exactly its G_s neighbours, fresh.
+    #[test]
+    fn without_relay_only_sensed_robots_are_known() {
+        let params = CommsParams {
+            sensing_range: 1.5,
+            sensing_delay_updates: 0,
+            radio: None,
+            relay: Relay::None,
+            law: KnowledgeLaw::Known,
+        };
+        let mut kn = Knowledge::new(4, params);
+        kn.update(0.0, &line(4), None);
+        kn.update(0.5, &[line(3), vec![Vector3::new(10.0, 0.0, 0.0)]].concat(), None);
+        let known: Vec<bool> = kn.row(1).iter().map(Entry::is_known).collect();
+        assert_eq!(known, [true, true, true, false]);
+        assert!(kn.row(1).iter().filter(|e| e.is_known()).all(|e| e.stamp == 0.5));
+        assert_eq!(kn.traffic, Traffic::default());
+    }
+
+    /// Bernoulli(p): the dropped fraction of 2·10⁵ link messages is p
+    /// within 4 standard errors; Distance(p0, p1) on a two-robot link at
+    /// distance d loses p0 + (p1 − p0) d / range. The same seed repeats the draws.
+    #[test]
+    fn loss_matches_its_probability() {
+        for (loss, d, want) in [
+            (Loss::Bernoulli(0.3), 1.0, 0.3),
+            (Loss::Distance { p0: 0.1, at_range: 0.9 }, 0.55, 0.1 + 0.8 * 0.5),
+        ] {
+            let mut kn = Knowledge::new(2, flood(0.01, 0.0, loss, 1, 1.0));
+            let pos = vec![Vector3::zeros(), Vector3::new(d, 0.0, 0.0)];
+            for u in 0..100_000 {
+                kn.update(u as f64 * 0.01, &pos, None);
+            }
+            let tr = kn.traffic;
+            assert_eq!(tr.sent, 200_000);
+            assert_eq!(tr.sent, tr.delivered + tr.dropped);
+            let f = tr.dropped as f64 / tr.sent as f64;
+            let se = (want * (1.0 - want) / tr.sent as f64).sqrt();
+            assert!((f - want).abs() < 4.0 * se, "{loss:?}: {f} vs {want}");
+            let mut again = Knowledge::new(2, flood(0.01, 0.0, loss, 1, 1.0));
+            for u in 0..100_000 {
+                again.update(u as f64 * 0.01, &pos, None);
+            }
+            assert_eq!(again.traffic, tr);
+        }
+    }
+
+    /// Entries older than max_age are forgotten: robot 0 hears robot 2 only
+    /// through robot 1; once robot 1 leaves, robot 0's entry for 2 ages
+    /// until max_age and is then gone.
+    #[test]
+    fn stale_entries_expire_at_max_age() {
+        let h = 0.01;
+        let mut kn = Knowledge::new(3, flood(0.01, 0.0, Loss::Bernoulli(0.0), 1, 0.1));
+        for u in 0..20 {
+            kn.update(u as f64 * h, &line(3), None);
+        }
+        assert!(kn.row(0)[2].is_known());
+        let away = vec![
+            Vector3::zeros(),
+            Vector3::new(0.0, 50.0, 0.0),
+            Vector3::new(2.0, 0.0, 0.0),
+        ];
+        let mut last_heard = kn.row(0)[2].stamp;
+        let mut u = 20;
+        while kn.row(0)[2].is_known() {
+            last_heard = kn.row(0)[2].stamp;
+            kn.update(u as f64 * h, &away, None);
+            u += 1;
+            assert!(u < 100);
+        }
+        let forgot_at = (u - 1) as f64 * h;
+        assert!(forgot_at - last_heard > 0.1 && forgot_at - last_heard <= 0.1 + h + 1e-9);
+    }
+
+    /// Uniform jitter: a single hop's age, sampled over many updates,
+    /// lies in [⌈L/h⌉h, ⌈(L+J)/h⌉h] and averages near the quantised mean.
+    #[test]
+    fn jitter_spreads_the_hop_delay() {
+        let h = 0.01;
+        let mut kn = Knowledge::new(3, flood(0.008, 0.018, Loss::Bernoulli(0.0), 1, 1.0));
+        let (mut sum, mut count, mut lo, mut hi) = (0.0, 0, f64::MAX, 0.0f64);
+        for u in 0..5000 {
+            let t = u as f64 * h;
+            kn.update(t, &line(3), None);
+            if u > 10 {
+                let age = t - kn.row(0)[2].stamp;
+                sum += age;
+                count += 1;
+                lo = lo.min(age);
+                hi = hi.max(age);
+            }
+        }
+        assert!(lo >= 0.01 - 1e-9 && hi <= 0.03 + 1e-9, "{lo} {hi}");
+        // Each update the freshest of the messages in flight wins, so the
+        // mean age lies strictly between the bounds.
+        let mean = sum / count as f64;
+        assert!(mean > 0.01 && mean < 0.03, "{mean}");
+    }
+}

@@ -1,0 +1,184 @@
+//! What a run's communication did, observed at every control update and
+//! summarised for `summary.json` (`comms`), the printed summary and
+//! `trials.csv`.
+
+use super::knowledge::Knowledge;
+use super::law::Used;
+use serde::Serialize;
+
+/// λ₂ samples a run keeps at most (spread evenly over the updates).
+pub const MAX_LAMBDA2_SAMPLES: usize = 200;
+
+/// `summary.json`'s `comms`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CommsSummary {
+    pub sensing_range: f64,
+    pub radio_range: Option<f64>,
+    /// "none" or "flood".
+    pub relay: &'static str,
+    /// "known" or "neighbours".
+    pub law: &'static str,
+    /// Fraction of control updates at which G_s / G_c was connected
+    /// (G_c: at its broadcasts; `None` without a radio).
+    pub sensing_connected_fraction: f64,
+    pub radio_connected_fraction: Option<f64>,
+    pub sensing_connected_at_start: bool,
+    pub radio_connected_at_start: Option<bool>,
+    /// Algebraic connectivity λ₂ of G_s and G_c: smallest over the samples
+    /// and at the first sample at or after `time_to_converge` (`None` when
+    /// not converged, without a radio, or above 128 robots — see
+    /// `lambda2_note`).
+    pub sensing_lambda2_min: Option<f64>,
+    pub sensing_lambda2_at_convergence: Option<f64>,
+    pub radio_lambda2_min: Option<f64>,
+    pub radio_lambda2_at_convergence: Option<f64>,
+    pub lambda2_samples: usize,
+    pub lambda2_note: String,
+    pub messages_sent: u64,
+    pub messages_delivered: u64,
+    pub messages_dropped: u64,
+    /// Delivered from a robot the receiver knew nothing of (cannot be placed).
+    pub messages_unusable: u64,
+    /// 60-byte Crazyflie P2P packets the sent messages take (10 bytes a position).
+    pub packets_sent: u64,
+    /// Mean and largest age (s) of the other robots' positions the law
+    /// used, over every robot and update; `None` when none was used.
+    pub age_mean: Option<f64>,
+    pub age_max: Option<f64>,
+    /// Mean fraction of the other robots each robot knew at an update.
+    pub known_fraction_mean: f64,
+}
+
+/// One λ₂ sample: (t, λ₂ of G_s, λ₂ of G_c).
+type Lambda2Sample = (f64, Option<f64>, Option<f64>);
+
+/// The observer.
+#[derive(Debug, Clone)]
+pub struct CommsStats {
+    updates: u64,
+    lambda_stride: usize,
+    sensing_connected: u64,
+    radio_connected: u64,
+    radio_checks: u64,
+    sensing_at_start: Option<bool>,
+    radio_at_start: Option<bool>,
+    /// (t, λ₂ of G_s, λ₂ of G_c).
+    lambda2: Vec<Lambda2Sample>,
+    age_sum: f64,
+    age_entries: u64,
+    age_max: f64,
+    known_fraction_sum: f64,
+}
+
+impl CommsStats {
+    /// For a run of `updates` control updates.
+    pub fn new(updates: usize) -> Self {
+        Self {
+            updates: 0,
+            lambda_stride: updates.div_ceil(MAX_LAMBDA2_SAMPLES).max(1),
+            sensing_connected: 0,
+            radio_connected: 0,
+            radio_checks: 0,
+            sensing_at_start: None,
+            radio_at_start: None,
+            lambda2: Vec::new(),
+            age_sum: 0.0,
+            age_entries: 0,
+            age_max: 0.0,
+            known_fraction_sum: 0.0,
+        }
+    }
+
+    /// After `kn.update(t, …)` and the law's commands at the same update.
+    pub fn observe(&mut self, t: f64, kn: &Knowledge, used: &Used, broadcast: bool) {
+        let gs = kn.sensing_graph();
+        let n = gs.robot_count();
+        let s_conn = gs.is_connected();
+        self.sensing_connected += u64::from(s_conn);
+        self.sensing_at_start.get_or_insert(s_conn);
+        let has_radio = kn.params().radio.is_some();
+        if has_radio && broadcast {
+            let c_conn = kn.radio_graph().is_connected();
+            self.radio_checks += 1;
+            self.radio_connected += u64::from(c_conn);
+            self.radio_at_start.get_or_insert(c_conn);
+        }
+        if self.updates % self.lambda_stride as u64 == 0 {
+            let c = if has_radio && kn.radio_graph().robot_count() == n {
+                kn.radio_graph().algebraic_connectivity()
+            } else {
+                None
+            };
+            self.lambda2.push((t, gs.algebraic_connectivity(), c));
+        }
+        self.age_sum += used.age_sum;
+        self.age_entries += used.entries;
+        self.age_max = self.age_max.max(used.age_max);
+        if n > 1 {
+            let known: usize = (0..n)
+                .map(|i| kn.row(i).iter().filter(|e| e.is_known()).count() - 1)
+                .sum();
+            self.known_fraction_sum += known as f64 / (n * (n - 1)) as f64;
+        }
+        self.updates += 1;
+    }
+
+    pub fn finish(self, kn: &Knowledge, time_to_converge: Option<f64>) -> CommsSummary {
+        let p = kn.params();
+        let n = kn.sensing_graph().robot_count();
+        let min = |f: fn(&Lambda2Sample) -> Option<f64>| self.lambda2.iter().filter_map(f).reduce(f64::min);
+        let at = |f: fn(&Lambda2Sample) -> Option<f64>| {
+            let tc = time_to_converge?;
+            self.lambda2.iter().find(|s| s.0 >= tc - 1e-12).and_then(f)
+        };
+        let updates = self.updates.max(1) as f64;
+        let stride_s = if self.lambda2.len() > 1 {
+            self.lambda2[1].0 - self.lambda2[0].0
+        } else {
+            0.0
+        };
+        let tr = kn.traffic;
+        CommsSummary {
+            sensing_range: p.sensing_range,
+            radio_range: p.radio.map(|r| r.range),
+            relay: match p.relay {
+                super::params::Relay::None => "none",
+                super::params::Relay::Flood { .. } => "flood",
+            },
+            law: match p.law {
+                super::params::KnowledgeLaw::Known => "known",
+                super::params::KnowledgeLaw::Neighbours => "neighbours",
+            },
+            sensing_connected_fraction: self.sensing_connected as f64 / updates,
+            radio_connected_fraction: (self.radio_checks > 0)
+                .then(|| self.radio_connected as f64 / self.radio_checks as f64),
+            sensing_connected_at_start: self.sensing_at_start.unwrap_or(true),
+            radio_connected_at_start: self.radio_at_start,
+            sensing_lambda2_min: min(|s| s.1),
+            sensing_lambda2_at_convergence: at(|s| s.1),
+            radio_lambda2_min: min(|s| s.2),
+            radio_lambda2_at_convergence: at(|s| s.2),
+            lambda2_samples: self.lambda2.len(),
+            lambda2_note: if n > super::graph::LAMBDA2_MAX_ROBOTS {
+                format!(
+                    "λ₂ not computed above {} robots (dense eigen-solve); connectivity is",
+                    super::graph::LAMBDA2_MAX_ROBOTS
+                )
+            } else {
+                format!(
+                    "λ₂ of the unweighted Laplacian, sampled every {} s ({} samples)",
+                    crate::error::compact(stride_s),
+                    self.lambda2.len()
+                )
+            },
+            messages_sent: tr.sent,
+            messages_delivered: tr.delivered,
+            messages_dropped: tr.dropped,
+            messages_unusable: tr.unusable,
+            packets_sent: tr.packets,
+            age_mean: (self.age_entries > 0).then(|| self.age_sum / self.age_entries as f64),
+            age_max: (self.age_entries > 0).then_some(self.age_max),
+            known_fraction_mean: self.known_fraction_sum / updates,
+        }
+    }
+}
