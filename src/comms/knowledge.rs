@@ -89,6 +89,7 @@ pub struct Knowledge {
     updates: usize,
     pub traffic: Traffic,
     snapshot: Vec<(u32, Entry)>,
+    broadcast: bool,
 }
 
 impl Knowledge {
@@ -105,6 +106,7 @@ impl Knowledge {
             updates: 0,
             traffic: Traffic::default(),
             snapshot: Vec::new(),
+            broadcast: false,
         }
     }
 
@@ -128,6 +130,11 @@ impl Knowledge {
         &self.radio
     }
 
+    /// The last update rebuilt G_c (a broadcast, or its slot without a relay).
+    pub fn radio_sampled(&self) -> bool {
+        self.broadcast
+    }
+
     /// Messages in flight.
     pub fn in_flight(&self) -> usize {
         self.in_flight.len()
@@ -135,9 +142,23 @@ impl Knowledge {
 
     /// One control update at time `t` with the robots' true positions
     /// (sensing noise, when on, perturbs each measured q_ij independently).
-    pub fn update(&mut self, t: f64, positions: &[Vector3<f64>], mut noise: Option<&mut SensorNoise>) {
+    pub fn update(&mut self, t: f64, positions: &[Vector3<f64>], noise: Option<&mut SensorNoise>) {
+        self.update_measured(t, t, positions, noise);
+    }
+
+    /// The same for positions measured at `measured` ≤ `t` (a sensing
+    /// delay): sensed entries are stamped `measured`, and the radio uses
+    /// the same positions for its link lengths.
+    pub fn update_measured(
+        &mut self,
+        t: f64,
+        measured: f64,
+        positions: &[Vector3<f64>],
+        mut noise: Option<&mut SensorNoise>,
+    ) {
         let n = self.n;
         debug_assert_eq!(positions.len(), n);
+        self.broadcast = false;
         // 1. Sense.
         self.sensing.rebuild(positions, self.params.sensing_range);
         if self.params.relay == Relay::None {
@@ -154,10 +175,17 @@ impl Knowledge {
                 if let Some(noise) = noise.as_deref_mut() {
                     noise.perturb(&mut rel);
                 }
-                row[j] = Entry { rel, stamp: t };
+                row[j] = Entry { rel, stamp: measured };
             }
         }
         let Relay::Flood { max_age } = self.params.relay else {
+            // No relay: the radio graph is still measured.
+            if let Some(radio) = self.params.radio {
+                if self.updates % radio.broadcast_stride == 0 {
+                    self.radio.rebuild(positions, radio.range);
+                    self.broadcast = true;
+                }
+            }
             self.updates += 1;
             return;
         };
@@ -197,6 +225,7 @@ impl Knowledge {
         if let Some(radio) = self.params.radio {
             if self.updates % radio.broadcast_stride == 0 {
                 self.radio.rebuild(positions, radio.range);
+                self.broadcast = true;
                 for j in 0..n {
                     self.snapshot.clear();
                     self.snapshot.extend(

@@ -7,4 +7,5 @@ pub mod graph;
 pub mod knowledge;
 pub mod law;
 pub mod params;
+pub mod run;
 pub mod stats;

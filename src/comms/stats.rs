@@ -47,6 +47,44 @@ pub struct CommsSummary {
     pub age_max: Option<f64>,
     /// Mean fraction of the other robots each robot knew at an update.
     pub known_fraction_mean: f64,
+    /// The delayed model (`theory::delay`) when measurements are delayed.
+    pub delay_theory: Option<DelayTheory>,
+}
+
+/// e'(t) = −K e(t − d), and its sampled form e[k+1] = e[k] − K h e[k−m].
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct DelayTheory {
+    /// s, d = m h.
+    pub delay: f64,
+    /// m, control periods.
+    pub periods: usize,
+    pub k_d: f64,
+    /// π/2: the continuous model is stable iff K d is below it.
+    pub k_d_limit: f64,
+    /// Decay rate of γ (1/s) of the continuous model, −2 Re W₀(−K d)/d.
+    pub continuous_gamma_rate: Option<f64>,
+    pub k_h: f64,
+    /// 2 sin(π/(4m+2)): the sampled model is stable iff K h is below it.
+    pub k_h_limit: f64,
+    /// Decay rate of γ (1/s) of the sampled model, −2 ln ρ / h.
+    pub sampled_gamma_rate: Option<f64>,
+}
+
+impl DelayTheory {
+    pub fn new(gain: f64, h: f64, m: usize) -> Self {
+        use crate::theory::delay;
+        let d = m as f64 * h;
+        Self {
+            delay: d,
+            periods: m,
+            k_d: gain * d,
+            k_d_limit: std::f64::consts::FRAC_PI_2,
+            continuous_gamma_rate: delay::continuous_gamma_rate(gain, d),
+            k_h: gain * h,
+            k_h_limit: delay::sampled_limit(m),
+            sampled_gamma_rate: delay::sampled_gamma_rate(gain, h, m),
+        }
+    }
 }
 
 /// One λ₂ sample: (t, λ₂ of G_s, λ₂ of G_c).
@@ -123,7 +161,12 @@ impl CommsStats {
         self.updates += 1;
     }
 
-    pub fn finish(self, kn: &Knowledge, time_to_converge: Option<f64>) -> CommsSummary {
+    pub fn finish(
+        self,
+        kn: &Knowledge,
+        time_to_converge: Option<f64>,
+        delay_theory: Option<DelayTheory>,
+    ) -> CommsSummary {
         let p = kn.params();
         let n = kn.sensing_graph().robot_count();
         let min = |f: fn(&Lambda2Sample) -> Option<f64>| self.lambda2.iter().filter_map(f).reduce(f64::min);
@@ -179,6 +222,45 @@ impl CommsStats {
             age_mean: (self.age_entries > 0).then(|| self.age_sum / self.age_entries as f64),
             age_max: (self.age_entries > 0).then_some(self.age_max),
             known_fraction_mean: self.known_fraction_sum / updates,
+            delay_theory,
         }
+    }
+}
+
+/// The run's `theory` under limited knowledge: the delayed model replaces
+/// the undelayed one when measurements are delayed (integrator); the
+/// neighbour-only law and delayed rigid runs have no prediction.
+pub fn adjust_theory(t: crate::theory::Theory, rigid: bool, c: &CommsSummary) -> crate::theory::Theory {
+    use crate::theory::Theory;
+    let none = |reason: String| Theory {
+        model: None,
+        gamma_rate: None,
+        gamma_rate_over_fit_window: None,
+        reason: Some(reason),
+        ..t.clone()
+    };
+    if c.law == "neighbours" {
+        return none("neighbour-only law: its rate depends on the sensing graph G_s (docs/theory.md, limited knowledge); no closed form".into());
+    }
+    match &c.delay_theory {
+        Some(_) if rigid => none("rigid dynamics with delayed measurements: no model (theory::delay is for the integrator)".into()),
+        Some(d) => Theory {
+            model: Some(format!(
+                "integrator, zero-order hold at h = {} s, measurements m = {} periods old, law (6): e[k+1] = e[k] − K h e[k−m]",
+                crate::error::compact(d.delay / d.periods as f64),
+                d.periods
+            )),
+            gamma_rate: d.sampled_gamma_rate,
+            gamma_rate_over_fit_window: d.sampled_gamma_rate,
+            reason: Some("the asymptotic rate of the slowest root; the fit window's rate matches it once the faster roots have decayed".into()),
+            ..t
+        },
+        None => Theory {
+            reason: Some(match &t.reason {
+                Some(r) => format!("{r}; limited knowledge: assumes every robot's own R_i stays constant"),
+                None => "limited knowledge: assumes every robot's own R_i stays constant (Prop. 1 per robot)".into(),
+            }),
+            ..t
+        },
     }
 }

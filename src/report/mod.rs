@@ -2,6 +2,7 @@
 //! the avoidance counters and the expectation verdicts; and its forms: the
 //! printed text, `summary.json`, `trajectory.csv` and the SVG figures.
 
+pub mod comms_text;
 pub mod figures;
 pub mod files;
 pub mod output_set;

@@ -76,6 +76,10 @@ pub struct Summary {
     /// What downwash and wind did, with the models named; `None` when the
     /// world has no `aero` section (still air).
     pub aero: Option<crate::aero::field::AeroSummary>,
+    /// What each robot knew and exchanged; absent (not null) for worlds
+    /// without `comms`, whose summary is unchanged.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub comms: Option<crate::comms::stats::CommsSummary>,
 }
 
 /// A finished run as the user sees it.
@@ -122,7 +126,11 @@ pub struct Scene {
 
 /// The report of a run of `scenario`.
 pub fn assemble(scenario: &Scenario, run: RunResult, expectations: Vec<Verdict>) -> RunReport {
-    let theory = theory::predict(scenario, &run.metrics, run.saturation, run.simulated_time);
+    let mut theory = theory::predict(scenario, &run.metrics, run.saturation, run.simulated_time);
+    if let Some(c) = &run.comms {
+        let rigid = matches!(scenario.dynamics, DynamicsModel::Rigid { .. });
+        theory = crate::comms::stats::adjust_theory(theory, rigid, c);
+    }
     let vehicle = match &scenario.dynamics {
         DynamicsModel::Rigid { vehicle, .. } => Some(vehicle),
         DynamicsModel::Integrator => None,
@@ -175,6 +183,7 @@ pub fn assemble(scenario: &Scenario, run: RunResult, expectations: Vec<Verdict>)
         warnings: scenario.warnings.clone(),
         gamma_mean_last_third: m.gamma_mean_last_third,
         aero: run.aero,
+        comms: run.comms,
     };
     RunReport {
         outcome: run.outcome,

@@ -164,6 +164,9 @@ pub fn format_summary(s: &Summary) -> String {
             let _ = writeln!(o, "    {}-{}: {} at {:.3} s", p.a, p.b, p.count, p.first_time);
         }
     }
+    if let Some(c) = &s.comms {
+        crate::report::comms_text::write(&mut o, c);
+    }
     if let Some(a) = &s.aero {
         let _ = writeln!(o, "  aero             {} (docs/aero.md)", a.model);
         if let (Some(r), Some(t)) = (a.peak_downwash_robot, a.peak_downwash_time) {

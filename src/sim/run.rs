@@ -50,6 +50,8 @@ pub struct RunResult {
     /// Contacts and new predictions in time order, at most
     /// [`MAX_VIEW_EVENTS`], kept when the recorder wants row views.
     pub events: Vec<ViewEvent>,
+    /// What the robots knew and exchanged (worlds with `comms`).
+    pub comms: Option<crate::comms::stats::CommsSummary>,
 }
 
 /// Runs a scenario to the end (or to its first failure), keeping every row.
@@ -133,6 +135,8 @@ pub fn run_into(scenario: &Scenario, mut recorder: Recorder) -> RunResult {
     // The controller's R at a tick is the metrics' R too when it was solved
     // from the true positions (no sensing noise).
     let tick_rotation_is_truth = noise.is_none();
+    // With `comms`, each robot commands from what it knows (crate::comms).
+    let mut comms = crate::comms::run::CommsRun::for_scenario(scenario);
 
     let mut last_row_t = 0.0;
     let mut pos = vec![Vector3::zeros(); n];
@@ -160,7 +164,10 @@ pub fn run_into(scenario: &Scenario, mut recorder: Recorder) -> RunResult {
         // Control: continuously (every step; RK4 evaluates the stages
         // itself) or at control ticks, on possibly noisy measurements.
         let mut tick_rotation = None;
-        if control_tick && k < steps {
+        if let (Some(c), Some(q_n)) = (comms.as_mut().filter(|_| control_tick && k < steps), target_now) {
+            c.tick(t, &pos, q_n, target.velocity(t), &gains.gains, &mut cmds);
+        }
+        if control_tick && k < steps && comms.is_none() {
             measured.copy_from_slice(&pos);
             let mut target_meas = target_now;
             if let Some(noise) = &mut noise {
@@ -310,7 +317,9 @@ pub fn run_into(scenario: &Scenario, mut recorder: Recorder) -> RunResult {
             .collect();
         metrics.gamma_mean_last_third = (!tail.is_empty()).then(|| tail.iter().sum::<f64>() / tail.len() as f64);
     }
+    let comms = comms.map(|c| c.finish(metrics.time_to_converge));
     RunResult {
+        comms,
         outcome,
         dynamics: dynamics.label(),
         steps: k,
