@@ -6,6 +6,7 @@ mod bench;
 mod browser;
 mod cli;
 mod common;
+mod comms;
 mod determinism;
 mod fuzz;
 mod golden;
