@@ -3,7 +3,6 @@
 //! `trials.csv`.
 
 use super::knowledge::Knowledge;
-use super::law::Used;
 use serde::Serialize;
 
 /// λ₂ samples a run keeps at most (spread evenly over the updates).
@@ -85,6 +84,15 @@ impl DelayTheory {
             sampled_gamma_rate: delay::sampled_gamma_rate(gain, h, m),
         }
     }
+}
+
+/// The age statistics of what the law used at one update.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Used {
+    /// Σ age over (robot, other robot) entries used, their count and the largest age (s).
+    pub age_sum: f64,
+    pub entries: u64,
+    pub age_max: f64,
 }
 
 /// One λ₂ sample: (t, λ₂ of G_s, λ₂ of G_c).

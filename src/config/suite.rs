@@ -140,4 +140,8 @@ pub struct StrategyFile {
     /// What the robots of this row can know, as a world's `comms`.
     #[serde(default)]
     pub comms: Option<super::comms::CommsFile>,
+    /// The control law of this row (default the paper's), as a world's
+    /// `controller.law`.
+    #[serde(default)]
+    pub law: super::world::LawFile,
 }

@@ -20,6 +20,8 @@ pub struct Context<'a> {
     pub controller: &'a ControllerParams,
     pub law: Law,
     pub avoidance: &'a Strategy,
+    /// `controller.law` is the paper's (the one `comms` implements).
+    pub paper_law: bool,
 }
 
 /// Validates `comms` (absent: `None`, the all-to-all instantaneous
@@ -43,6 +45,13 @@ pub fn validate(
             &["comms"],
             "`comms` is implemented for the enclosing law (6), but this world has `target: None` (law 23)".into(),
             "give the world a target, or remove `comms`",
+        ));
+    }
+    if !ctx.paper_law {
+        return Err(c.err(
+            &["comms"],
+            "`comms` runs the paper's law (or its neighbour-only variant, `comms.law`) on what each robot knows; another `controller.law` is not modelled with it".into(),
+            "remove `controller.law`, or `comms`",
         ));
     }
     if *ctx.avoidance != Strategy::None {

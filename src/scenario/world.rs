@@ -58,6 +58,7 @@ pub fn validate(f: &WorldFile, loc: &dyn Locate) -> Result<Scenario, InputError>
     };
     let (offsets, shape) = c.formation(&f.formation, robots.len(), target.exists())?;
     controller.pursuit_order = c.pursuit_order(&f.controller.pursuit_order, &shape, offsets.len())?;
+    let control_law = c.law(&f.controller, &offsets, target.exists())?;
     let record_stride = c.stride(
         &["record", "every"],
         "`record.every`",
@@ -152,6 +153,7 @@ pub fn validate(f: &WorldFile, loc: &dyn Locate) -> Result<Scenario, InputError>
         controller: &controller,
         law,
         avoidance: &avoidance,
+        paper_law: matches!(control_law, crate::control::classical::LawChoice::Aranda),
     };
     let comms = super::comms::validate(&c, f.comms.as_ref(), &comms_ctx, &mut warnings)?;
     Ok(Scenario {
@@ -162,6 +164,7 @@ pub fn validate(f: &WorldFile, loc: &dyn Locate) -> Result<Scenario, InputError>
         dynamics,
         controller,
         law,
+        control_law,
         offsets,
         target,
         target_radius,

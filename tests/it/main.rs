@@ -11,6 +11,7 @@ mod determinism;
 mod fuzz;
 mod golden;
 mod inputs;
+mod laws;
 mod paper;
 mod prediction;
 mod replay;
