@@ -238,6 +238,26 @@ pub fn aggregate(meta: Meta, rows: &[TrialRow]) -> Report {
 const TRIALS_HEADER_V1: &str = "index,family,dynamics,strategy,k,robots,outcome,collisions_robot_robot,collisions_robot_target,predicted,touched,min_separation,min_target_distance,time_to_converge,final_gamma_ratio,success,trajectory_hash";
 const TRIALS_HEADER: &str = "index,family,dynamics,strategy,k,robots,outcome,collisions_robot_robot,collisions_robot_target,predicted,touched,min_separation,min_target_distance,time_to_converge,final_gamma_ratio,success,trajectory_hash,fitted_rate,theory_rate,predicted_overshoot,inequality_21_violation,rotation_drift_deg,stuck,rotor_saturation_fraction,audit_straight_n,audit_straight_distance_bias,audit_straight_distance_sd,audit_straight_time_bias,audit_straight_time_sd,audit_rigid_n,audit_rigid_distance_bias,audit_rigid_distance_sd,audit_rigid_time_bias,audit_rigid_time_sd";
 
+/// Appended after [`TRIALS_HEADER`] when some trial has `comms`.
+const TRIALS_COMMS_COLUMNS: &str = ",comms_known_fraction,comms_age_mean,comms_age_max,comms_messages_sent,comms_messages_dropped,comms_sensing_lambda2_min,comms_radio_lambda2_min,comms_sensing_connected_fraction";
+
+fn comms_cells(c: &Option<super::trial::CommsCells>) -> String {
+    match c {
+        None => ",,,,,,,".into(),
+        Some(c) => format!(
+            ",{},{},{},{},{},{},{},{}",
+            c.known_fraction,
+            opt(c.age_mean),
+            opt(c.age_max),
+            c.messages_sent,
+            c.messages_dropped,
+            opt(c.sensing_lambda2_min),
+            opt(c.radio_lambda2_min),
+            c.sensing_connected_fraction
+        ),
+    }
+}
+
 fn opt(v: Option<f64>) -> String {
     v.map_or(String::new(), |x| x.to_string())
 }
@@ -257,9 +277,13 @@ fn audit_cells(a: &AuditCells) -> String {
 /// form (so reading them back is exact).
 pub fn trials_csv(rows: &[TrialRow]) -> String {
     let mut o = String::from(TRIALS_HEADER);
+    let with_comms = rows.iter().any(|r| r.comms.is_some());
+    if with_comms {
+        o.push_str(TRIALS_COMMS_COLUMNS);
+    }
     o.push('\n');
     for r in rows {
-        let _ = writeln!(
+        let _ = write!(
             o,
             "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             r.index,
@@ -289,6 +313,10 @@ pub fn trials_csv(rows: &[TrialRow]) -> String {
             audit_cells(&r.audit[0]),
             audit_cells(&r.audit[1])
         );
+        if with_comms {
+            o.push_str(&comms_cells(&r.comms));
+        }
+        o.push('\n');
     }
     o
 }
@@ -296,7 +324,11 @@ pub fn trials_csv(rows: &[TrialRow]) -> String {
 /// Parses `trials.csv` back.
 pub fn parse_trials_csv(text: &str) -> Result<Vec<TrialRow>, String> {
     let mut lines = text.lines();
-    let fields = match lines.next() {
+    let comms_header = format!("{TRIALS_HEADER}{TRIALS_COMMS_COLUMNS}");
+    let header = lines.next();
+    let with_comms = header == Some(comms_header.as_str());
+    let fields = match header {
+        _ if with_comms => 42,
         Some(TRIALS_HEADER) => 34,
         Some(TRIALS_HEADER_V1) => 17,
         _ => return Err("not a dronesim trials.csv (unexpected header)".into()),
@@ -362,6 +394,21 @@ pub fn parse_trials_csv(text: &str) -> Result<Vec<TrialRow>, String> {
                         })
                     };
                     [cells(24)?, cells(29)?]
+                },
+                comms: if with_comms && !f[34].is_empty() {
+                    let u = |i: usize, w: &str| f[i].parse::<u64>().map_err(|_| bad(w));
+                    Some(super::trial::CommsCells {
+                        known_fraction: fl(34, "comms_known_fraction")?,
+                        age_mean: of(35, "comms_age_mean")?,
+                        age_max: of(36, "comms_age_max")?,
+                        messages_sent: u(37, "comms_messages_sent")?,
+                        messages_dropped: u(38, "comms_messages_dropped")?,
+                        sensing_lambda2_min: of(39, "comms_sensing_lambda2_min")?,
+                        radio_lambda2_min: of(40, "comms_radio_lambda2_min")?,
+                        sensing_connected_fraction: fl(41, "comms_sensing_connected_fraction")?,
+                    })
+                } else {
+                    None
                 },
             })
         })

@@ -87,6 +87,22 @@ pub struct TrialRow {
     /// [(20), rigid path model], each (predictions followed, mean and sd of
     /// predicted − flown closest distance (m), mean and sd of its time (s)).
     pub audit: [AuditCells; 2],
+    /// Worlds with `comms` (`summary.json` `comms`): what the robots knew.
+    pub comms: Option<CommsCells>,
+}
+
+/// A trial's communication numbers (trials.csv's `comms_*` columns,
+/// written only by suites with a `comms` row).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct CommsCells {
+    pub known_fraction: f64,
+    pub age_mean: Option<f64>,
+    pub age_max: Option<f64>,
+    pub messages_sent: u64,
+    pub messages_dropped: u64,
+    pub sensing_lambda2_min: Option<f64>,
+    pub radio_lambda2_min: Option<f64>,
+    pub sensing_connected_fraction: f64,
 }
 
 /// One predictor's audit in a trial row (empty cells where it did not run).
@@ -229,6 +245,10 @@ pub fn scenario(suite: &Suite, spec: &TrialSpec, seed: u64) -> Result<Scenario, 
     if let Some((std, _)) = s.sensing_noise {
         s.sensing_noise = Some((std, mix(start_seed(seed, spec.family, spec.k))));
     }
+    // Radio loss and jitter: likewise per start (the row's seed mixed in).
+    if let Some(radio) = s.comms.as_mut().and_then(|c| c.radio.as_mut()) {
+        radio.seed = mix(mix(start_seed(seed, spec.family, spec.k)) ^ radio.seed);
+    }
     Ok(s)
 }
 
@@ -277,6 +297,16 @@ pub fn run_trial(suite: &Suite, spec: &TrialSpec, seed: u64) -> Result<TrialRow,
         rotation_drift_deg: sum.rotation_drift_deg,
         stuck: (touched || rr + rt > 0) && time_to_converge.is_none(),
         rotor_saturation_fraction: sum.theory.saturation.map(|s| s.rotor_fraction),
+        comms: sum.comms.as_ref().map(|c| CommsCells {
+            known_fraction: c.known_fraction_mean,
+            age_mean: c.age_mean,
+            age_max: c.age_max,
+            messages_sent: c.messages_sent,
+            messages_dropped: c.messages_dropped,
+            sensing_lambda2_min: c.sensing_lambda2_min,
+            radio_lambda2_min: c.radio_lambda2_min,
+            sensing_connected_fraction: c.sensing_connected_fraction,
+        }),
         audit: ["straight", "rigid"].map(|label| {
             sum.avoidance
                 .as_ref()
