@@ -120,6 +120,12 @@ impl Knowledge {
         &self.table[i * self.n..(i + 1) * self.n]
     }
 
+    /// The robots robot i can know at all: its G_s neighbours without a
+    /// relay; `None` (any robot) with one.
+    pub fn knowable(&self, i: usize) -> Option<&[usize]> {
+        (self.params.relay == Relay::None).then(|| self.sensing.neighbours(i))
+    }
+
     /// G_s at the last update.
     pub fn sensing_graph(&self) -> &DiskGraph {
         &self.sensing
@@ -159,11 +165,16 @@ impl Knowledge {
         let n = self.n;
         debug_assert_eq!(positions.len(), n);
         self.broadcast = false;
-        // 1. Sense.
-        self.sensing.rebuild(positions, self.params.sensing_range);
+        // 1. Sense. Without a relay a robot knows only what it senses now:
+        // forget the last update's (the only known entries), O(edges).
         if self.params.relay == Relay::None {
-            self.table.fill(Entry::UNKNOWN);
+            for i in 0..self.sensing.robot_count() {
+                for &j in self.sensing.neighbours(i) {
+                    self.table[i * n + j] = Entry::UNKNOWN;
+                }
+            }
         }
+        self.sensing.rebuild(positions, self.params.sensing_range);
         for i in 0..n {
             let row = &mut self.table[i * n..(i + 1) * n];
             row[i] = Entry {

@@ -67,7 +67,7 @@ impl ControlLaw for LimitedLaw {
             set.push((Vector3::zeros(), target.vector));
             set.push((ci, Vector3::zeros()));
             let others: &[usize] = match self.kind {
-                KnowledgeLaw::Known => &all,
+                KnowledgeLaw::Known => obs.knowable(i).unwrap_or(&all),
                 KnowledgeLaw::Neighbours => obs.sensed(i).unwrap_or(&all),
             };
             for &k in others {

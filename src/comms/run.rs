@@ -138,7 +138,10 @@ impl CommsRun {
                 }
             };
             match kn.params().law {
-                KnowledgeLaw::Known => (0..n).for_each(&mut add),
+                KnowledgeLaw::Known => match kn.knowable(i) {
+                    Some(list) => list.iter().for_each(|&k| add(k)),
+                    None => (0..n).for_each(&mut add),
+                },
                 KnowledgeLaw::Neighbours => kn.sensing_graph().neighbours(i).iter().for_each(|&k| add(k)),
             }
         }

@@ -140,6 +140,13 @@ impl<'a> Observation<'a> {
         self
     }
 
+    /// The only robots robot i can know at this update, when that is a
+    /// short list (without a relay: the ones it senses); `None`: any robot
+    /// may be known (ask [`Observation::relative`] for each).
+    pub fn knowable(&self, i: usize) -> Option<&'a [usize]> {
+        self.knowledge.and_then(|k| k.table.knowable(i))
+    }
+
     /// The robots robot i senses directly at this update (its neighbours
     /// in the sensing graph G_s, increasing order); `None` when every robot
     /// senses every robot (no `comms`).
