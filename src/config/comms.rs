@@ -22,7 +22,7 @@
 //!   ([`P2P_PAYLOAD_BYTES`]), each relative position taking
 //!   [`ENTRY_BYTES`].
 
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
 /// m, ARGoS range-and-bearing range.
 pub const SENSING_RANGE: f64 = 3.0;
@@ -56,7 +56,7 @@ pub fn max_age() -> f64 {
 }
 
 /// `comms: (sensing_range: 2.0, radio: Some((range: 4.0)), relay: Flood())`.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct CommsFile {
     /// m: robot i measures q_ij directly only when ‖q_ij‖ ≤ this (G_s).
@@ -80,7 +80,7 @@ pub struct CommsFile {
     pub law: KnowledgeLawFile,
 }
 
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct RadioFile {
     /// m: robots closer than this can hear each other (G_c).
@@ -100,7 +100,7 @@ pub struct RadioFile {
 }
 
 /// Probability that one message on one link is lost.
-#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub enum LossFile {
     /// The same p on every link.
@@ -116,7 +116,7 @@ impl Default for LossFile {
 }
 
 /// One hop's latency: `fixed` + U(0, `jitter`) seconds.
-#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct LatencyFile {
     #[serde(default = "latency_fixed")]
@@ -141,7 +141,7 @@ impl Default for LatencyFile {
     }
 }
 
-#[derive(Debug, Clone, Copy, Default, PartialEq, Deserialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub enum RelayFile {
     /// A robot knows only what it senses.
@@ -156,7 +156,7 @@ pub enum RelayFile {
     },
 }
 
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub enum KnowledgeLawFile {
     /// Law (6) on the robot's known set: its own Kabsch over every robot

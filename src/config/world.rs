@@ -1,12 +1,12 @@
 //! Serde mirror of `worlds/*.ron`. Field names here are the file format;
-//! every default is named in [`super::defaults`] and in README.
+//! every default is named in [`super::defaults`] and in docs/reference.md.
 
 use super::defaults;
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
 pub type Vec3File = [f64; 3];
 
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct WorldFile {
     pub name: String,
@@ -71,7 +71,7 @@ pub struct WorldFile {
 /// `aero: (downwash: true, wind: Constant((1.0, 0.0, 0.0)))` — models and
 /// sources in docs/aero.md; the rotor and body numbers come from the
 /// vehicle file's `aero` section.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct AeroFile {
     /// Each drone's rotor wake pushes on the drones below it.
@@ -88,7 +88,7 @@ pub struct AeroFile {
 }
 
 /// Spatially uniform wind, felt through the vehicle's `drag_coefficient`.
-#[derive(Debug, Clone, Copy, Default, Deserialize)]
+#[derive(Debug, Clone, Copy, Default, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub enum WindFile {
     #[default]
@@ -115,7 +115,7 @@ pub enum WindFile {
 }
 
 /// `golden: (tolerance: 1e-6)`.
-#[derive(Debug, Clone, Default, Deserialize)]
+#[derive(Debug, Clone, Default, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct GoldenFile {
     /// Positions absolute (m), γ and summary numbers relative; default by
@@ -126,7 +126,7 @@ pub struct GoldenFile {
 
 /// `avoidance:` — see `avoidance::strategy` for what each strategy does.
 /// Every field may be left out; defaults are in [`defaults`].
-#[derive(Debug, Clone, Copy, Default, Deserialize, PartialEq)]
+#[derive(Debug, Clone, Copy, Default, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub enum AvoidanceFile {
     #[default]
@@ -170,7 +170,7 @@ pub enum AvoidanceFile {
     },
 }
 
-#[derive(Debug, Clone, Copy, Default, Deserialize, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, Default, Deserialize, Serialize, PartialEq, Eq)]
 #[serde(deny_unknown_fields)]
 pub enum YieldPolicyFile {
     #[default]
@@ -178,7 +178,7 @@ pub enum YieldPolicyFile {
     HigherIndex,
 }
 
-#[derive(Debug, Clone, Default, Deserialize)]
+#[derive(Debug, Clone, Default, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub enum DynamicsFile {
     /// Single integrator (1): the robots move exactly as commanded.
@@ -188,7 +188,7 @@ pub enum DynamicsFile {
     Rigid { vehicle: String },
 }
 
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct ControllerFile {
     #[serde(default = "defaults::gain")]
@@ -213,7 +213,7 @@ pub struct ControllerFile {
 }
 
 /// `controller.law`.
-#[derive(Debug, Clone, Default, Deserialize)]
+#[derive(Debug, Clone, Default, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub enum LawFile {
     /// The paper's law (6)/(23) with cyclic pursuit etc.
@@ -234,7 +234,7 @@ pub enum LawFile {
 }
 
 /// The distance law's graph.
-#[derive(Debug, Clone, Default, Deserialize)]
+#[derive(Debug, Clone, Default, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub enum GraphFile {
     /// Every pair of agents (robots and the target).
@@ -245,7 +245,7 @@ pub enum GraphFile {
 }
 
 /// `controller.pursuit_order`.
-#[derive(Debug, Clone, Default, Deserialize)]
+#[derive(Debug, Clone, Default, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub enum PursuitOrderFile {
     /// The shape's own order (adjacent vertices for the polyhedra; index
@@ -259,7 +259,7 @@ pub enum PursuitOrderFile {
 }
 
 /// `controller.pursuit_mode`.
-#[derive(Debug, Clone, Copy, Default, Deserialize)]
+#[derive(Debug, Clone, Copy, Default, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub enum PursuitModeFile {
     /// K_p (q_next − q_i), as in the paper.
@@ -284,7 +284,7 @@ impl Default for ControllerFile {
     }
 }
 
-#[derive(Debug, Clone, Copy, Default, Deserialize)]
+#[derive(Debug, Clone, Copy, Default, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub enum FramesFile {
     #[default]
@@ -294,7 +294,7 @@ pub enum FramesFile {
     },
 }
 
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub enum FormationFile {
     Octahedron { radius: f64 },
@@ -306,7 +306,7 @@ pub enum FormationFile {
     Offsets(Vec<Vec3File>),
 }
 
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub enum TargetFile {
     Static(Vec3File),
@@ -328,7 +328,7 @@ pub enum TargetFile {
     None,
 }
 
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub enum RobotsFile {
     Positions(Vec<Vec3File>),
@@ -341,7 +341,7 @@ pub enum RobotsFile {
     },
 }
 
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct RecordFile {
     /// s between trajectory rows (a multiple of dt); the final state is
@@ -372,7 +372,7 @@ impl Default for RecordFile {
     }
 }
 
-#[derive(Debug, Clone, Default, Deserialize)]
+#[derive(Debug, Clone, Default, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct SensingFile {
     /// m, standard deviation of Gaussian noise added per axis to every
@@ -384,7 +384,7 @@ pub struct SensingFile {
 }
 
 /// Scenario assertions: every field is optional; unset ones are not checked.
-#[derive(Debug, Clone, Default, Deserialize)]
+#[derive(Debug, Clone, Default, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct ExpectFile {
     /// s: γ < 1e-6 γ₀ at or before this time.
@@ -413,7 +413,7 @@ pub struct ExpectFile {
 }
 
 /// `Cbf(order: …)`.
-#[derive(Debug, Clone, Copy, Default, Deserialize, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, Default, Deserialize, Serialize, PartialEq, Eq)]
 #[serde(deny_unknown_fields)]
 pub enum CbfOrderFile {
     #[default]

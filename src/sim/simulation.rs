@@ -61,7 +61,7 @@ pub fn path_model(dynamics: &DynamicsModel) -> PathModel {
 /// # fn main() -> Result<(), dronesim::Error> {
 /// let world = "(name: \"doc\", duration: 1.0, dt: 0.01, formation: Tetrahedron(radius: 1.0),
 ///               target: Static((0.0, 0.0, 0.0)),
-///               robots: Given([(2.0, 0.0, 0.0), (0.0, 2.0, 0.0), (0.0, 0.0, 2.0), (-2.0, -2.0, 0.0)]))";
+///               robots: Positions([(2.0, 0.0, 0.0), (0.0, 2.0, 0.0), (0.0, 0.0, 2.0), (-2.0, -2.0, 0.0)]))";
 /// let scenario = Scenario::from_source("doc.ron".as_ref(), world)?;
 /// let mut sim = Simulation::new(&scenario);
 /// while sim.step_control() {
@@ -172,7 +172,7 @@ impl Simulation {
     /// # fn main() -> Result<(), dronesim::Error> {
     /// let world = "(name: \"doc\", duration: 0.5, dt: 0.01, formation: Tetrahedron(radius: 1.0),
     ///               target: Static((0.0, 0.0, 0.0)),
-    ///               robots: Given([(2.0, 0.0, 0.0), (0.0, 2.0, 0.0), (0.0, 0.0, 2.0), (-2.0, -2.0, 0.0)]))";
+    ///               robots: Positions([(2.0, 0.0, 0.0), (0.0, 2.0, 0.0), (0.0, 0.0, 2.0), (-2.0, -2.0, 0.0)]))";
     /// let scenario = Scenario::from_source("doc.ron".as_ref(), world)?;
     /// let mut sim = Simulation::with_law(&scenario, Box::new(Hover))?;
     /// while sim.step() {}
@@ -201,7 +201,7 @@ impl Simulation {
     /// # fn main() -> Result<(), dronesim::Error> {
     /// let world = "(name: \"doc\", duration: 1.0, dt: 0.01, formation: Tetrahedron(radius: 1.0),
     ///               target: Static((0.0, 0.0, 0.0)),
-    ///               robots: Given([(2.0, 0.0, 0.0), (0.0, 2.0, 0.0), (0.0, 0.0, 2.0), (-2.0, -2.0, 0.0)]))";
+    ///               robots: Positions([(2.0, 0.0, 0.0), (0.0, 2.0, 0.0), (0.0, 0.0, 2.0), (-2.0, -2.0, 0.0)]))";
     /// let scenario = Scenario::from_source("doc.ron".as_ref(), world)?;
     /// let mut sim = Simulation::external(&scenario)?;
     /// sim.set_commands(&[Vector3::x(); 4])?;
@@ -306,8 +306,11 @@ impl Simulation {
         }
     }
 
-    /// Sends the recorded rows to `recorder` (before the first step).
-    pub(crate) fn with_recorder(mut self, recorder: Recorder) -> Self {
+    /// Sends the recorded rows to `recorder` (a builder step: before the
+    /// first step). `Recorder::keep_all_with_view()` keeps what the figures
+    /// and replay need to write the CLI's files from memory (the Python
+    /// binding's `write_outputs`).
+    pub fn with_recorder(mut self, recorder: Recorder) -> Self {
         self.view = recorder.wants_view();
         self.recorder = recorder;
         self

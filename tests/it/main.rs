@@ -8,6 +8,7 @@ mod cli;
 mod common;
 mod comms;
 mod determinism;
+mod first_five;
 mod fuzz;
 mod golden;
 mod inputs;
