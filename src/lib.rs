@@ -30,6 +30,8 @@ pub mod checks;
 #[allow(missing_docs)] // internals (pub for the binary, benches and tests)
 pub mod cli;
 #[allow(missing_docs)] // internals (pub for the binary, benches and tests)
+pub mod comms;
+#[allow(missing_docs)] // internals (pub for the binary, benches and tests)
 pub mod config;
 #[allow(missing_docs)] // internals (pub for the binary, benches and tests)
 pub mod contacts;

@@ -137,6 +137,9 @@ pub struct StrategyFile {
     /// Row label (letters, digits, '_' or '-').
     pub label: String,
     pub avoidance: AvoidanceFile,
+    /// What the robots of this row can know, as a world's `comms`.
+    #[serde(default)]
+    pub comms: Option<super::comms::CommsFile>,
     /// The control law of this row (default the paper's), as a world's
     /// `controller.law`.
     #[serde(default)]

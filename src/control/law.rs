@@ -91,6 +91,20 @@ pub struct Observation<'a> {
     cost: &'a FormationCost,
     /// R of the snapshot in the common frame, computed at most once per update.
     rotation: &'a OnceCell<Kabsch>,
+    /// Worlds with `comms`: what each robot knows instead of the snapshot.
+    knowledge: Option<Known<'a>>,
+}
+
+/// Per-robot, possibly partial and aged knowledge (worlds with `comms`,
+/// built by `crate::comms`): relative positions come from each robot's
+/// table, the target from each robot's own (possibly delayed) measurement.
+#[derive(Clone, Copy)]
+pub(crate) struct Known<'a> {
+    pub table: &'a crate::comms::knowledge::Knowledge,
+    /// q_N − q_i as robot i measured it (common-frame axes).
+    pub target_rel: &'a [Vector3<f64>],
+    /// s, the age of those target measurements.
+    pub target_age: f64,
 }
 
 impl<'a> Observation<'a> {
@@ -116,7 +130,28 @@ impl<'a> Observation<'a> {
             gains,
             cost,
             rotation,
+            knowledge: None,
         }
+    }
+
+    /// The same observation, with each robot knowing what `known` says.
+    pub(crate) fn with_knowledge(mut self, known: Known<'a>) -> Self {
+        self.knowledge = Some(known);
+        self
+    }
+
+    /// The only robots robot i can know at this update, when that is a
+    /// short list (without a relay: the ones it senses); `None`: any robot
+    /// may be known (ask [`Observation::relative`] for each).
+    pub fn knowable(&self, i: usize) -> Option<&'a [usize]> {
+        self.knowledge.and_then(|k| k.table.knowable(i))
+    }
+
+    /// The robots robot i senses directly at this update (its neighbours
+    /// in the sensing graph G_s, increasing order); `None` when every robot
+    /// senses every robot (no `comms`).
+    pub fn sensed(&self, i: usize) -> Option<&'a [usize]> {
+        self.knowledge.map(|k| k.table.sensing_graph().neighbours(i))
     }
 
     /// Simulated time of the update (s).
@@ -143,6 +178,13 @@ impl<'a> Observation<'a> {
     /// Robot j's position relative to robot i, q_j − q_i, in robot i's frame;
     /// `None` when robot i does not know it.
     pub fn relative(&self, i: usize, j: usize) -> Option<Seen> {
+        if let Some(k) = &self.knowledge {
+            let e = k.table.row(i)[j];
+            return e.is_known().then(|| Seen {
+                vector: self.to_frame(i, e.rel),
+                age: self.t - e.stamp,
+            });
+        }
         Some(Seen {
             vector: self.to_frame(i, self.robots[j] - self.robots[i]),
             age: 0.0,
@@ -152,6 +194,12 @@ impl<'a> Observation<'a> {
     /// The target's position relative to robot i in robot i's frame; `None`
     /// without a target (or when robot i does not know it).
     pub fn target_from(&self, i: usize) -> Option<Seen> {
+        if let Some(k) = &self.knowledge {
+            return self.target.map(|_| Seen {
+                vector: self.to_frame(i, k.target_rel[i]),
+                age: k.target_age,
+            });
+        }
         self.target.map(|p| Seen {
             vector: self.to_frame(i, p - self.robots[i]),
             age: 0.0,
@@ -171,6 +219,15 @@ impl<'a> Observation<'a> {
     pub fn view(&self, i: usize, out: &mut Vec<Vector3<f64>>) -> bool {
         let qi = self.robots[i];
         out.clear();
+        if self.knowledge.is_some() {
+            let mut complete = true;
+            for j in 0..self.robots.len() {
+                let seen = self.relative(i, j);
+                complete &= seen.is_some_and(|s| s.age == 0.0);
+                out.push(seen.map_or(Vector3::zeros(), |s| s.vector));
+            }
+            return complete;
+        }
         match self.frames.get(i) {
             Some(p) => out.extend(self.robots.iter().map(|q| p * (q - qi))),
             None => out.extend(self.robots.iter().map(|q| q - qi)),
@@ -182,7 +239,7 @@ impl<'a> Observation<'a> {
     /// everything freshly and all frames agree (`frames: Global`); `None`
     /// otherwise.
     pub fn common_frame(&self) -> Option<CommonFrame<'a>> {
-        self.frames.is_empty().then_some(CommonFrame {
+        (self.frames.is_empty() && self.knowledge.is_none()).then_some(CommonFrame {
             robots: self.robots,
             target: self.target,
             target_velocity: self.target_velocity,

@@ -4,6 +4,8 @@
 
 #[allow(missing_docs)]
 pub mod advice;
+#[allow(missing_docs)]
+pub mod comms_text;
 #[cfg(feature = "cli")]
 #[allow(missing_docs)]
 pub mod figures;

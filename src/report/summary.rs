@@ -94,6 +94,10 @@ pub struct Summary {
     /// the end (`metrics::convergence::CONVERGED_RATIO`; the bench uses its
     /// own, looser threshold and says so in its outputs).
     pub converged_gamma_ratio: f64,
+    /// What each robot knew and exchanged; absent (not null) for worlds
+    /// without `comms`, whose summary is unchanged.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub comms: Option<crate::comms::stats::CommsSummary>,
 }
 
 /// Largest R drift (degrees) still counted as constant: round-off of the
@@ -144,7 +148,11 @@ pub struct Scene {
 
 /// The report of a run of `scenario`.
 pub fn assemble(scenario: &Scenario, run: RunResult, expectations: Vec<Verdict>) -> RunReport {
-    let theory = theory::predict(scenario, &run.metrics, run.saturation, run.simulated_time);
+    let mut theory = theory::predict(scenario, &run.metrics, run.saturation, run.simulated_time);
+    if let Some(c) = &run.comms {
+        let rigid = matches!(scenario.dynamics, DynamicsModel::Rigid { .. });
+        theory = crate::comms::stats::adjust_theory(theory, rigid, c);
+    }
     let vehicle = match &scenario.dynamics {
         DynamicsModel::Rigid { vehicle, .. } => Some(vehicle),
         DynamicsModel::Integrator => None,
@@ -202,6 +210,7 @@ pub fn assemble(scenario: &Scenario, run: RunResult, expectations: Vec<Verdict>)
         rotation_stayed_constant: m.rotation_drift_deg <= ROTATION_CONSTANT_DEG,
         crash: run.outcome.crash(),
         converged_gamma_ratio: crate::metrics::convergence::CONVERGED_RATIO,
+        comms: run.comms,
     };
     RunReport {
         outcome: run.outcome,

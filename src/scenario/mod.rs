@@ -6,6 +6,8 @@
 //! came from ([`validate::Locate`]).
 
 #[allow(missing_docs)]
+pub mod comms;
+#[allow(missing_docs)]
 pub mod overrides;
 #[allow(missing_docs)]
 pub mod validate;
@@ -153,6 +155,8 @@ pub struct Scenario {
     /// The `--set KEY=VALUE` overrides this scenario was built with, as
     /// written (kept in `summary.json`).
     pub overrides: Vec<String>,
+    /// What each robot can know (`None`: everything, exactly, at once).
+    pub comms: Option<crate::comms::params::CommsParams>,
 }
 
 impl Scenario {

@@ -161,6 +161,15 @@ pub fn validate(f: &WorldFile, loc: &dyn Locate) -> Result<Scenario, InputError>
         (Some(OnContactFile::Crash), _) | (None, DynamicsModel::Rigid { .. }) => super::OnContact::Crash,
         (Some(OnContactFile::Continue), _) | (None, DynamicsModel::Integrator) => super::OnContact::Continue,
     };
+    let comms_ctx = super::comms::Context {
+        dt,
+        control_stride,
+        controller: &controller,
+        law,
+        avoidance: &avoidance,
+        paper_law: matches!(control_law, crate::control::classical::LawChoice::Aranda),
+    };
+    let comms = super::comms::validate(&c, f.comms.as_ref(), &comms_ctx, &mut warnings)?;
     Ok(Scenario {
         name: f.name.clone(),
         duration,
@@ -193,6 +202,7 @@ pub fn validate(f: &WorldFile, loc: &dyn Locate) -> Result<Scenario, InputError>
         aero,
         record_aero: f.record.aero,
         overrides: Vec::new(),
+        comms,
     })
 }
 

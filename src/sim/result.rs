@@ -38,4 +38,6 @@ pub struct RunResult {
     /// Contacts and new predictions in time order, at most
     /// [`crate::record::MAX_VIEW_EVENTS`], kept when the recorder wants row views.
     pub events: Vec<ViewEvent>,
+    /// What the robots knew and exchanged (worlds with `comms`).
+    pub comms: Option<crate::comms::stats::CommsSummary>,
 }

@@ -90,6 +90,8 @@ pub struct Simulation {
     tick_accelerations: Vec<Vector3<f64>>,
     tracker: Option<Tracker>,
     noise: Option<SensorNoise>,
+    /// What each robot knows (worlds with `comms`).
+    comms: Option<crate::comms::run::CommsRun>,
     /// The R of a tick is the metrics' R too when it was solved from the
     /// true positions (no sensing noise).
     tick_rotation_is_truth: bool,
@@ -113,6 +115,9 @@ const _: () = {
 
 /// The law a world file chose (`controller.law`).
 fn world_law(s: &Scenario) -> Box<dyn ControlLaw> {
+    if let Some(law) = crate::comms::run::CommsRun::world_law(s) {
+        return Box::new(law);
+    }
     let extras = Extras {
         max_speed: s.controller.max_speed,
         target_feedforward: s.controller.target_feedforward,
@@ -264,6 +269,7 @@ impl Simulation {
         let tracker = Tracker::new(&scenario.offsets, scenario.target.exists(), scenario.comm_radius)
             .with_row_checks(scenario.expect.target_inside_hull_after, steps as f64 * scenario.dt);
         let noise = scenario.sensing_noise.map(|(std, seed)| SensorNoise::new(std, seed));
+        let comms = crate::comms::run::CommsRun::for_scenario(scenario);
         let frames = match scenario.controller.frames {
             Frames::Global => Vec::new(),
             Frames::Local { seed } => random_rotations(n, seed),
@@ -283,8 +289,9 @@ impl Simulation {
             tick_accelerations: tick_velocities.clone(),
             tick_velocities,
             tracker: Some(tracker),
-            tick_rotation_is_truth: noise.is_none(),
+            tick_rotation_is_truth: noise.is_none() && comms.is_none(),
             noise,
+            comms,
             recorder: Recorder::keep_all(),
             last_row_t: 0.0,
             pos: vec![Vector3::zeros(); n],
@@ -452,7 +459,9 @@ impl Simulation {
                 .collect();
             metrics.gamma_mean_last_third = (!tail.is_empty()).then(|| tail.iter().sum::<f64>() / tail.len() as f64);
         }
+        let comms = self.comms.map(|c| c.finish(metrics.time_to_converge));
         RunResult {
+            comms,
             outcome: self.outcome,
             dynamics: self.dynamics.label(),
             steps: self.k,
@@ -539,9 +548,12 @@ impl Simulation {
                     keep_event(&mut self.events, self.view, e);
                 }
             }
+            if let Some(c) = &mut self.comms {
+                c.sense(t, &self.pos, target_now);
+            }
             match &mut self.commander {
                 Commander::Law(law) => {
-                    let obs = Observation::snapshot(
+                    let mut obs = Observation::snapshot(
                         t,
                         &self.measured,
                         target_meas,
@@ -551,6 +563,9 @@ impl Simulation {
                         &self.cost,
                         &rotation,
                     );
+                    if let Some(c) = &self.comms {
+                        obs = obs.with_knowledge(c.known());
+                    }
                     law.commands(&obs, &mut self.cmds);
                     to_world(&self.frames, &mut self.cmds);
                 }

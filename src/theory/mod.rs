@@ -20,6 +20,7 @@
 
 mod floor;
 mod integrator;
+pub mod delay;
 pub mod laws;
 pub mod pursuit;
 mod rigid;
