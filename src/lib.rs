@@ -37,6 +37,7 @@ pub use control::law::{ControlLaw, Observation, Seen};
 pub use error::{Error, InputError};
 pub use report::summary::RunReport;
 pub use scenario::Scenario;
+pub use sim::batch::Batch;
 pub use sim::simulation::Simulation;
 
 /// Runs a scenario, checks its expectations and assembles the report,

@@ -1,5 +1,6 @@
 //! The simulation loop and the dynamics behind it.
 
+pub mod batch;
 pub mod dynamics;
 pub mod integrator;
 pub mod models;
