@@ -19,7 +19,7 @@ pub struct Summary {
     pub name: String,
     pub dynamics: &'static str,
     pub robots: usize,
-    /// "completed", "non_finite" or "collided".
+    /// "completed", "non_finite", "collided" or "crashed".
     pub outcome: String,
     /// Simulated time reached (s).
     pub simulated_time: f64,
@@ -79,7 +79,26 @@ pub struct Summary {
     /// The `--set KEY=VALUE` overrides of the world file, as given (empty
     /// when none).
     pub overrides: Vec<String>,
+    /// γ's tail rate: fitted over the last decades before the floor (through
+    /// the peaks when γ oscillates), what `theory.gamma_rate` (a slowest
+    /// eigenvalue) is compared with; `None` when γ did not decay 100-fold.
+    pub tail_gamma_rate: Option<crate::metrics::tail::TailFit>,
+    /// Measured: R stayed constant, i.e. `rotation_drift_deg` ≤
+    /// [`ROTATION_CONSTANT_DEG`] (round-off), as Prop. 1 says it does for
+    /// the integrator with K·h ≤ 1.
+    pub rotation_stayed_constant: bool,
+    /// The crash that ended the run (`outcome: "crashed"`): when, which
+    /// pair, at what relative speed; `None` otherwise.
+    pub crash: Option<crate::sim::outcome::Crash>,
+    /// What `time_to_converge` means: γ below this times γ₀ from then to
+    /// the end (`metrics::convergence::CONVERGED_RATIO`; the bench uses its
+    /// own, looser threshold and says so in its outputs).
+    pub converged_gamma_ratio: f64,
 }
+
+/// Largest R drift (degrees) still counted as constant: round-off of the
+/// Kabsch solve is ~1e-12°.
+pub const ROTATION_CONSTANT_DEG: f64 = 1e-6;
 
 /// A finished run as the user sees it.
 #[derive(Debug)]
@@ -179,6 +198,10 @@ pub fn assemble(scenario: &Scenario, run: RunResult, expectations: Vec<Verdict>)
         gamma_mean_last_third: m.gamma_mean_last_third,
         aero: run.aero,
         overrides: scenario.overrides.clone(),
+        tail_gamma_rate: m.tail_fit,
+        rotation_stayed_constant: m.rotation_drift_deg <= ROTATION_CONSTANT_DEG,
+        crash: run.outcome.crash(),
+        converged_gamma_ratio: crate::metrics::convergence::CONVERGED_RATIO,
     };
     RunReport {
         outcome: run.outcome,

@@ -36,6 +36,7 @@ impl Batch {
         self.sims.len()
     }
 
+    /// Whether the batch has no members.
     pub fn is_empty(&self) -> bool {
         self.sims.is_empty()
     }

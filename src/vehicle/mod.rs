@@ -4,7 +4,9 @@
 pub mod builtin;
 pub mod inner_loop;
 pub mod lanes;
+pub mod linearisation;
 pub mod mixer;
 pub mod params;
 #[doc(hidden)]
 pub mod reference;
+pub mod stability;
