@@ -1,5 +1,6 @@
 //! The simulation loop and the dynamics behind it.
 
+pub mod batch;
 #[allow(missing_docs)]
 pub mod dynamics;
 #[allow(missing_docs)]

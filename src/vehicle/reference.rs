@@ -23,6 +23,7 @@ pub struct Constants {
 }
 
 impl Constants {
+    /// The old `LoopConstants::new`.
     pub fn new(params: &VehicleParams, dt: f64) -> Self {
         let yaw_ratio = (params.yaw_gain / params.attitude_gain).sqrt();
         Self {
