@@ -5,8 +5,12 @@
 //! rejects. Every rejection points at the offending field of the file it
 //! came from ([`validate::Locate`]).
 
+#[allow(missing_docs)]
 pub mod overrides;
+#[allow(missing_docs)]
 pub mod validate;
+mod vehicle_stability;
+#[allow(missing_docs)]
 pub mod world;
 
 use crate::aero::field::AeroConfig;
@@ -43,24 +47,43 @@ pub enum DynamicsModel {
     Integrator,
     /// rapier rigid bodies flying the vehicle loaded from `vehicle_path`.
     Rigid {
+        /// Where the vehicle file is.
         vehicle_path: PathBuf,
+        /// The vehicle it holds.
         vehicle: VehicleParams,
     },
+}
+
+/// What a robot–robot or robot–target contact does.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum OnContact {
+    /// The run ends with outcome `crashed` at the first contact.
+    Crash,
+    /// The bodies touch and the run goes on (`stuck` is reported).
+    Continue,
 }
 
 /// Validated expectations; `None`/`false` fields are not checked.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Expectations {
+    /// γ must have converged (stayed below 1e-6 γ₀) by this time (s).
     pub converged_by: Option<f64>,
+    /// γ_final / γ₀ must be below this.
     pub final_gamma_ratio_below: Option<f64>,
+    /// The closest robot pair must stay farther apart than this (m).
     pub min_separation_above: Option<f64>,
+    /// Every robot must stay farther from the target than this (m).
     pub min_target_distance_above: Option<f64>,
+    /// No contact may be counted.
     pub no_contacts: bool,
+    /// From this time (s) on the target must stay inside the robots' convex hull.
     pub target_inside_hull_after: Option<f64>,
+    /// No robot may fly faster than this (m/s).
     pub max_peak_speed: Option<f64>,
 }
 
 impl Expectations {
+    /// Whether nothing is checked.
     pub fn is_empty(&self) -> bool {
         *self == Self::default()
     }
@@ -69,6 +92,7 @@ impl Expectations {
 /// A validated, ready-to-run world.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Scenario {
+    /// The world's name (names out/<name>/).
     pub name: String,
     /// s
     pub duration: f64,
@@ -77,13 +101,17 @@ pub struct Scenario {
     /// Controller update period in physics steps; `None` = continuous (law
     /// evaluated at every RK4 stage; Integrator only).
     pub control_stride: Option<usize>,
+    /// How the robots move.
     pub dynamics: DynamicsModel,
+    /// The paper's law settings (gain, pursuit, feed-forward, speed limit, frames).
     pub controller: ControllerParams,
+    /// Whether the formation includes the target (law (6)) or not (law (23)).
     pub law: Law,
     /// Which control law flies the robots (`controller.law`).
     pub control_law: LawChoice,
     /// c_i per robot (desired position relative to the target).
     pub offsets: Vec<Vector3<f64>>,
+    /// How the target moves.
     pub target: TargetMotion,
     /// m
     pub target_radius: f64,
@@ -93,13 +121,20 @@ pub struct Scenario {
     pub robots: Vec<Vector3<f64>>,
     /// Trajectory rows every this many steps.
     pub record_stride: usize,
+    /// Record attitude columns (rigid only).
     pub record_attitude: bool,
     /// Write `replay.html` with the outputs (`record.replay`, `--no-replay`).
     pub replay: bool,
+    /// Communication radius (m) for the connectivity metrics, if set.
     pub comm_radius: Option<f64>,
     /// (std in m, seed) of sensing noise, when on.
     pub sensing_noise: Option<(f64, u64)>,
+    /// End the run at the first counted contact: `stop_on_collision`, or
+    /// `on_contact: Crash`.
     pub stop_on_collision: bool,
+    /// What a contact does (the outcome it gives when it ends the run).
+    pub on_contact: OnContact,
+    /// Expectations checked after the run.
     pub expect: Expectations,
     /// Collision avoidance; anything but `None` implies `robot_radius` is set.
     pub avoidance: Strategy,
@@ -161,6 +196,7 @@ impl Scenario {
         ron::ser::to_string_pretty(&file, pretty).map_err(|e| InputError::new(format!("cannot print the world: {e}")))
     }
 
+    /// Number of robots.
     pub fn robot_count(&self) -> usize {
         self.robots.len()
     }
