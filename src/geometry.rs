@@ -90,7 +90,7 @@ mod tests {
 }
 
 /// Whether `p` lies inside the convex hull of `points`, or within `tol`
-/// (m) of it. A degenerate hull (all points within [`PLANE_TOL`] of one plane)
+/// (m) of it. A degenerate hull (all points within `PLANE_TOL` of one plane)
 /// has no interior and contains nothing. O(n) per GJK iteration
 /// ([`crate::physics::queries::distance_to_hull`]), so it is affordable at
 /// every recorded row of a 4096-drone run; the facet enumeration it

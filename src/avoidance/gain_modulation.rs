@@ -16,7 +16,7 @@
 //! does not turn at all.
 //!
 //! **Improved variant: `sidestep` λ > 0.** The yielding robot's gain
-//! becomes the matrix K_i (I + λ[n]×) instead of the scalar: its error
+//! becomes the matrix K_i (I + λ\[n\]×) instead of the scalar: its error
 //! e_i = q_i − q_N − R c_i still decays as e^{−K_i t} (the symmetric part
 //! of the gain is K_i I), but turns about the unit axis n while it
 //! shrinks, so the relative vector spirals around its goal R c_ij instead
@@ -57,7 +57,7 @@ pub struct GainModulation {
     /// m added to the contact distance when predicting.
     pub margin: f64,
     pub yield_policy: YieldPolicy,
-    /// λ ≥ 0 of the skew gain K_i (I + λ[n]×); 0 = plain scalar modulation.
+    /// λ ≥ 0 of the skew gain K_i (I + λ\[n\]×); 0 = plain scalar modulation.
     pub sidestep: f64,
 }
 

@@ -11,7 +11,7 @@
 //! to collide when that segment comes within `contact` = r_i + r_j + margin
 //! of the origin. We ask parry3d two questions about the segment:
 //!
-//! * the closest point to the origin ([`Segment`] point projection with its
+//! * the closest point to the origin (`Segment` point projection with its
 //!   barycentric location) gives the minimum predicted distance and the s at
 //!   which it occurs;
 //! * a ball shape-cast of radius `contact` moved along the segment against

@@ -1,4 +1,5 @@
 //! Command-line arguments (clap only).
+#![allow(rustdoc::invalid_html_tags)] // clap help text: `<name>` is meant literally
 
 use crate::scenario::overrides::SetArg;
 use clap::{Parser, Subcommand};

@@ -141,7 +141,7 @@ pub enum AvoidanceFile {
         /// `Both` (default) or `HigherIndex`.
         #[serde(default)]
         yield_policy: YieldPolicyFile,
-        /// λ of the skew gain K (I + λ[n]×) (default 0: the paper's plain version).
+        /// λ of the skew gain K (I + λ\[n\]×) (default 0: the paper's plain version).
         #[serde(default = "defaults::gm_sidestep")]
         sidestep: f64,
     },

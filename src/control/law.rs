@@ -36,7 +36,7 @@ pub struct GainSchedule {
     /// K_i (1/s).
     pub gains: Vec<f64>,
     /// ω_i per robot (dimensionless, common frame): the law term becomes
-    /// K_i (I + [ω_i]×)(q_N − q_i + R c_i). Its symmetric part K_i I is
+    /// K_i (I + \[ω_i\]×)(q_N − q_i + R c_i). Its symmetric part K_i I is
     /// positive definite, so for a constant R each robot's error still
     /// decays as e^{−K_i t}, now turning about ω_i as it shrinks; zero
     /// unless collision avoidance sidesteps (see `avoidance::gain_modulation`).

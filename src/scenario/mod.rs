@@ -82,7 +82,7 @@ impl Expectations {
 /// A validated, ready-to-run world.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Scenario {
-    /// The world's name (names out/<name>/).
+    /// The world's name (names `out/<name>/`).
     pub name: String,
     /// s
     pub duration: f64,
