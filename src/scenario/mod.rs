@@ -9,6 +9,7 @@
 pub mod overrides;
 #[allow(missing_docs)]
 pub mod validate;
+mod vehicle_stability;
 #[allow(missing_docs)]
 pub mod world;
 
@@ -51,6 +52,15 @@ pub enum DynamicsModel {
         /// The vehicle it holds.
         vehicle: VehicleParams,
     },
+}
+
+/// What a robot–robot or robot–target contact does.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum OnContact {
+    /// The run ends with outcome `crashed` at the first contact.
+    Crash,
+    /// The bodies touch and the run goes on (`stuck` is reported).
+    Continue,
 }
 
 /// Validated expectations; `None`/`false` fields are not checked.
@@ -119,8 +129,11 @@ pub struct Scenario {
     pub comm_radius: Option<f64>,
     /// (std in m, seed) of sensing noise, when on.
     pub sensing_noise: Option<(f64, u64)>,
-    /// End the run at the first contact.
+    /// End the run at the first counted contact: `stop_on_collision`, or
+    /// `on_contact: Crash`.
     pub stop_on_collision: bool,
+    /// What a contact does (the outcome it gives when it ends the run).
+    pub on_contact: OnContact,
     /// Expectations checked after the run.
     pub expect: Expectations,
     /// Collision avoidance; anything but `None` implies `robot_radius` is set.

@@ -578,7 +578,13 @@ impl Simulation {
                 return false;
             }
             if let Some(c) = collided {
-                self.outcome = Outcome::Collided { t: c.t, a: c.a, b: c.b };
+                self.outcome = Outcome::at_contact(
+                    &c,
+                    self.scenario.on_contact,
+                    self.dynamics.contact_source(),
+                    &self.velocities,
+                    self.scenario.target.velocity(t),
+                );
             }
             if last {
                 return false;
