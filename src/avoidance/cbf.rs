@@ -266,7 +266,7 @@ fn tolerance(u: &Vector3<f64>, u_hat: &Vector3<f64>) -> f64 {
 /// WORKING_SET constraints are solved by cutting planes. Neither changes
 /// the result: they keep large swarms, where most neighbours are far away,
 /// cheap. The violation tests skip the signed distance's square root and
-/// division wherever its sign decides ([`exceeds`]; issue 30): the same
+/// division wherever its sign decides (`exceeds`; issue 30): the same
 /// result to the bit as before (test `project_is_the_previous_solver_to_the_bit`).
 pub fn project(u_hat: &Vector3<f64>, all: &[(Vector3<f64>, f64)]) -> (Vector3<f64>, bool) {
     if all.is_empty() || !violated(all, u_hat, tolerance(u_hat, u_hat)) {

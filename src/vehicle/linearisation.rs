@@ -110,7 +110,7 @@ fn jacobian(p: &VehicleParams) -> (DMatrix<f64>, DMatrix<f64>) {
     (&t * a * &t_inv, t * b)
 }
 
-/// One axis of the linearised vehicle: ẋ = A x + B u, x[0] the position.
+/// One axis of the linearised vehicle: ẋ = A x + B u, x\[0\] the position.
 #[derive(Debug, Clone)]
 pub struct AxisModel {
     /// "horizontal" or "vertical".
