@@ -18,9 +18,9 @@
 //! * moving target without feed-forward: the errors settle to the target
 //!   velocity filtered by the loop, and γ to a floor 2M‖e_ss‖² (M robots).
 
+pub mod delay;
 mod floor;
 mod integrator;
-pub mod delay;
 pub mod laws;
 pub mod pursuit;
 mod rigid;
