@@ -130,7 +130,7 @@ impl Chart<'_> {
             .draw()
             .map_err(err)?;
         for (i, s) in self.series.iter().enumerate() {
-            let color = Palette99::pick(i).to_rgba();
+            let color = robot_colour(i).to_rgba();
             let drawn = chart
                 .draw_series(LineSeries::new(s.iter().copied(), color.stroke_width(2)))
                 .map_err(err)?;
@@ -142,7 +142,7 @@ impl Chart<'_> {
         }
         for (y, colour, label) in self.dashed {
             let style = match colour {
-                Some(i) => Palette99::pick(*i).stroke_width(1),
+                Some(i) => robot_colour(*i).stroke_width(1),
                 None => BLACK.stroke_width(1),
             };
             let drawn = chart
@@ -406,7 +406,7 @@ fn draw_grouped<DB: DrawingBackend>(
         .map_err(err)?;
     for (g, s) in series {
         chart
-            .draw_series(LineSeries::new(s.iter().copied(), Palette99::pick(*g).stroke_width(1)))
+            .draw_series(LineSeries::new(s.iter().copied(), robot_colour(*g).stroke_width(1)))
             .map_err(err)?;
     }
     for (y, _, label) in dashed {
@@ -504,7 +504,7 @@ fn paths(name: &str, t: &Trajectory) -> Result<String> {
                 .map_err(err)?;
             let proj = |p: &Vector3<f64>| (p.x, p[axis]);
             for i in 0..n {
-                let color = Palette99::pick(i).to_rgba();
+                let color = robot_colour(i).to_rgba();
                 let drawn = chart
                     .draw_series(LineSeries::new(
                         t.rows.iter().map(|r| proj(&r.robots[i])),
@@ -594,7 +594,7 @@ fn paths3d(name: &str, t: &Trajectory) -> Result<String> {
             .draw()
             .map_err(err)?;
         for i in 0..n {
-            let color = Palette99::pick(i).to_rgba();
+            let color = robot_colour(i).to_rgba();
             let drawn = chart
                 .draw_series(LineSeries::new(
                     t.rows.iter().map(|r| w(&r.robots[i])),
@@ -646,4 +646,10 @@ fn paths3d(name: &str, t: &Trajectory) -> Result<String> {
         root.present().map_err(err)?;
     }
     Ok(svg)
+}
+
+/// Robot (or series) i's colour: `palette::ROBOT_COLOURS`, as on the replay page.
+fn robot_colour(i: usize) -> RGBColor {
+    let (r, g, b) = super::palette::robot(i);
+    RGBColor(r, g, b)
 }

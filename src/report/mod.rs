@@ -5,6 +5,7 @@
 pub mod figures;
 pub mod files;
 pub mod output_set;
+pub mod palette;
 pub mod replay;
 pub mod summary;
 pub mod text;

@@ -11,7 +11,6 @@ use super::summary::{RunReport, Scene};
 use crate::agent::Agent;
 use crate::record::Row;
 use nalgebra::Vector3;
-use std::fmt::Write as _;
 
 /// The page's template (HTML, CSS and the renderer); `replay.rs` fills in
 /// the title and the data.
@@ -98,15 +97,10 @@ pub fn escape_html(s: &str) -> String {
     out
 }
 
-/// A JSON string literal that is also safe inside `<script>` (no `<`, so
-/// no `</script>`), and without U+2028/9.
+/// A JSON string literal that is also safe inside `<script>`.
+#[cfg(test)]
 fn json_str(s: &str) -> String {
-    let j = serde_json::to_string(s).unwrap_or_else(|_| "\"\"".into());
-    j.replace('<', "\\u003c")
-        .replace('>', "\\u003e")
-        .replace('&', "\\u0026")
-        .replace('\u{2028}', "\\u2028")
-        .replace('\u{2029}', "\\u2029")
+    script_safe(&serde_json::to_string(s).unwrap_or_else(|_| "\"\"".into()))
 }
 
 /// Standard base64 (RFC 4648, padded).
@@ -131,15 +125,6 @@ fn base64(bytes: &[u8]) -> String {
 fn f32s(values: &[f32]) -> String {
     let bytes: Vec<u8> = values.iter().flat_map(|v| v.to_le_bytes()).collect();
     base64(&bytes)
-}
-
-/// A finite f64 as JSON number text (non-finite → null).
-fn num(x: f64) -> String {
-    if x.is_finite() {
-        format!("{x}")
-    } else {
-        "null".into()
-    }
 }
 
 fn agent_index(a: Agent) -> i64 {
@@ -170,133 +155,187 @@ pub fn render(report: &RunReport) -> Option<String> {
     )
 }
 
+/// The stored frames as flat Float32 arrays (what the page interpolates).
+struct FrameArrays {
+    time: Vec<f32>,
+    /// Shown robots' positions, frame-major, xyz.
+    pos: Vec<f32>,
+    /// The ghost's centre per frame.
+    centre: Vec<f32>,
+    /// Row-major R per frame.
+    rot: Vec<f32>,
+    /// log10 γ per frame.
+    lg: Vec<f32>,
+    /// Shown robots' quaternions (w, x, y, z), when every frame has them.
+    quat: Vec<f32>,
+}
+
+impl FrameArrays {
+    fn collect(frames: &[&Row], robots: &[usize], has_target: bool, attitude: bool, floor: f64) -> Self {
+        let mut a = FrameArrays {
+            time: Vec::with_capacity(frames.len()),
+            pos: Vec::with_capacity(frames.len() * robots.len() * 3),
+            centre: Vec::with_capacity(frames.len() * 3),
+            rot: Vec::with_capacity(frames.len() * 9),
+            lg: Vec::with_capacity(frames.len()),
+            quat: Vec::new(),
+        };
+        for r in frames {
+            a.time.push(r.t as f32);
+            for &i in robots {
+                a.pos.extend(r.robots[i].iter().map(|&x| x as f32));
+            }
+            // The ghost's centre: the target, or without one the centroid of
+            // all robots (law (23): q_i = q̄ + R(c_i − c̄)).
+            let centre = match (has_target, r.target) {
+                (true, Some(p)) => p,
+                _ => r.robots.iter().sum::<Vector3<f64>>() / r.robots.len().max(1) as f64,
+            };
+            a.centre.extend(centre.iter().map(|&x| x as f32));
+            for row in 0..3 {
+                for col in 0..3 {
+                    a.rot.push(r.rotation[(row, col)] as f32);
+                }
+            }
+            a.lg.push(log_gamma(r.gamma, floor));
+            if let (true, Some(att)) = (attitude, &r.view.attitude) {
+                for &i in robots {
+                    a.quat.extend(att[i].quaternion.iter().map(|&x| x as f32));
+                }
+            }
+        }
+        a
+    }
+}
+
+/// log10 γ, floored (γ = 0 exactly would be −∞).
+fn log_gamma(gamma: f64, floor: f64) -> f32 {
+    gamma.max(floor).max(f64::MIN_POSITIVE).log10() as f32
+}
+
+/// Events as `[t, a, b, kind, t*]` (kind 0 contact, 1 prediction; agent −1
+/// is the target; t* null when only asymptotic).
+fn events_json(events: &[crate::record::ViewEvent]) -> serde_json::Value {
+    events
+        .iter()
+        .map(|e| {
+            let (kind, tstar) = match e.predicted {
+                None => (0, None),
+                Some(t) => (1, t),
+            };
+            serde_json::json!([e.t, agent_index(e.a), agent_index(e.b), kind, tstar])
+        })
+        .collect()
+}
+
+/// Most robots for which the page draws every pair when the world has no
+/// `comm_radius` (and so no desired graph).
+pub const MAX_ROBOTS_ALL_EDGES: usize = 12;
+
+/// Most shown robots for which the page draws the desired graph (its edges
+/// stay within the data budget: at most 2,016 pairs).
+pub const MAX_ROBOTS_EDGES: usize = 64;
+
+/// The formation's edges among the shown robots, as indices into the shown
+/// list: the desired graph (pairs whose desired offsets are within
+/// `comm_radius`, §V-B) of at most [`MAX_ROBOTS_EDGES`] robots, or every
+/// pair of at most [`MAX_ROBOTS_ALL_EDGES`] robots when there is no
+/// communication radius; none for more.
+fn formation_edges(offsets: &[Vector3<f64>], shown: &[usize], comm_radius: Option<f64>) -> Vec<[usize; 2]> {
+    let limit = if comm_radius.is_some() {
+        MAX_ROBOTS_EDGES
+    } else {
+        MAX_ROBOTS_ALL_EDGES
+    };
+    if shown.len() > limit {
+        return Vec::new();
+    }
+    let mut edges = Vec::new();
+    for (a, &i) in shown.iter().enumerate() {
+        for (b, &j) in shown.iter().enumerate().skip(a + 1) {
+            if comm_radius.is_none_or(|r| (offsets[i] - offsets[j]).norm() <= r) {
+                edges.push([a, b]);
+            }
+        }
+    }
+    edges
+}
+
 /// The page's data: metadata as JSON, frames as base64 Float32 arrays.
 fn data_json(report: &RunReport, th: &Thinning, attitude: bool) -> String {
+    use serde_json::json;
     let rows = &report.trajectory.rows;
     let scene: &Scene = &report.scene;
     let s = &report.summary;
     let frames: Vec<&Row> = th.rows.iter().map(|&k| &rows[k]).collect();
     let has_target = frames.iter().all(|r| r.target.is_some());
-    let mut time = Vec::with_capacity(frames.len());
-    let mut pos = Vec::with_capacity(frames.len() * th.robots.len() * 3);
-    let mut target = Vec::new();
-    let mut rot = Vec::with_capacity(frames.len() * 9);
-    let mut lg = Vec::with_capacity(frames.len());
-    let mut quat = Vec::new();
     let floor = first_positive(rows.iter().map(|r| r.gamma)) * 1e-16;
-    for r in &frames {
-        time.push(r.t as f32);
-        for &i in &th.robots {
-            pos.extend(r.robots[i].iter().map(|&x| x as f32));
-        }
-        // The ghost's centre: the target, or without one the centroid of
-        // all robots (law (23): q_i = q̄ + R(c_i − c̄)).
-        let centre = match (has_target, r.target) {
-            (true, Some(p)) => p,
-            _ => r.robots.iter().sum::<Vector3<f64>>() / r.robots.len().max(1) as f64,
-        };
-        target.extend(centre.iter().map(|&x| x as f32));
-        // Row-major R.
-        for a in 0..3 {
-            for b in 0..3 {
-                rot.push(r.rotation[(a, b)] as f32);
-            }
-        }
-        lg.push(r.gamma.max(floor).max(f64::MIN_POSITIVE).log10() as f32);
-        if attitude {
-            if let Some(att) = &r.view.attitude {
-                for &i in &th.robots {
-                    quat.extend(att[i].quaternion.iter().map(|&x| x as f32));
-                }
-            }
-        }
-    }
+    let a = FrameArrays::collect(&frames, &th.robots, has_target, attitude, floor);
     // γ for the plot: its own series, denser than the frames.
     let plotted = pick(rows.len(), GAMMA_POINTS);
     let gamma_t: Vec<f32> = plotted.iter().map(|&k| rows[k].t as f32).collect();
-    let gamma_l: Vec<f32> = plotted
-        .iter()
-        .map(|&k| rows[k].gamma.max(floor).max(f64::MIN_POSITIVE).log10() as f32)
-        .collect();
+    let gamma_l: Vec<f32> = plotted.iter().map(|&k| log_gamma(rows[k].gamma, floor)).collect();
     let offsets: Vec<f32> = th
         .robots
         .iter()
         .flat_map(|&i| scene.offsets[i].iter().map(|&x| x as f32))
         .collect();
-    let mut events = String::from("[");
-    for (k, e) in scene.events.iter().enumerate() {
-        if k > 0 {
-            events.push(',');
-        }
-        let (kind, tstar) = match e.predicted {
-            None => (0, "null".to_string()),
-            Some(t) => (1, t.map_or("null".into(), num)),
-        };
-        let _ = write!(
-            events,
-            "[{},{},{},{kind},{tstar}]",
-            num(e.t),
-            agent_index(e.a),
-            agent_index(e.b)
-        );
-    }
-    events.push(']');
-    let extent = scene_extent(&frames, &th.robots);
     let mean = scene.offsets.iter().sum::<Vector3<f64>>() / scene.offsets.len().max(1) as f64;
-    let mut j = String::new();
-    let _ = write!(
-        j,
-        "{{\"name\":{},\"dynamics\":{},\"outcome\":{},\"robots\":{},\"shown\":{},\"robotStride\":{},\
-         \"rows\":{},\"frames\":{},\"maxFrames\":{},\"streamThinned\":{},\"attitude\":{},\"hasTarget\":{},\
-         \"robotRadius\":{},\"targetRadius\":{},\"armLength\":{},\"extent\":{},\"gammaInitial\":{},\
-         \"gammaFinal\":{},\"converged\":{},\"duration\":{},\"offsetMean\":[{},{},{}],\"events\":{},\
-         \"eventsCapped\":{},\"time\":\"{}\",\"pos\":\"{}\",\"target\":\"{}\",\"rot\":\"{}\",\"lg\":\"{}\",\
-         \"quat\":\"{}\",\"gammaT\":\"{}\",\"gammaL\":\"{}\",\"offsets\":\"{}\",\"wake\":{}}}",
-        json_str(&s.name),
-        json_str(s.dynamics),
-        json_str(&s.outcome),
-        s.robots,
-        th.robots.len(),
-        th.robot_stride,
-        rows.len(),
-        frames.len(),
-        MAX_FRAMES,
-        report.thinned,
-        attitude,
-        has_target,
-        scene.robot_radius.map_or("null".into(), num),
-        num(scene.target_radius),
-        scene.arm_length.map_or("null".into(), num),
-        num(extent),
-        num(s.gamma_initial),
-        num(s.gamma_final),
-        s.time_to_converge.map_or("null".into(), num),
-        num(s.simulated_time),
-        num(mean.x),
-        num(mean.y),
-        num(mean.z),
-        events,
-        scene.events.len() >= crate::record::MAX_VIEW_EVENTS,
-        f32s(&time),
-        f32s(&pos),
-        f32s(&target),
-        f32s(&rot),
-        f32s(&lg),
-        f32s(&quat),
-        f32s(&gamma_t),
-        f32s(&gamma_l),
-        f32s(&offsets),
-        scene
-            .wake
-            .filter(|_| attitude)
-            .map_or("null".into(), |[b0, k, range]| format!(
-                "[{},{},{}]",
-                num(b0),
-                num(k),
-                num(range)
-            )),
-    );
-    j
+    let comm_radius = s.connectivity.as_ref().map(|c| c.comm_radius);
+    let palette: Vec<[u8; 3]> = super::palette::ROBOT_COLOURS
+        .iter()
+        .map(|&(r, g, b)| [r, g, b])
+        .collect();
+    let data = json!({
+        "name": s.name,
+        "dynamics": s.dynamics,
+        "outcome": s.outcome,
+        "robots": s.robots,
+        "shown": th.robots.len(),
+        "robotStride": th.robot_stride,
+        "rows": rows.len(),
+        "frames": frames.len(),
+        "maxFrames": MAX_FRAMES,
+        "streamThinned": report.thinned,
+        "attitude": attitude,
+        "hasTarget": has_target,
+        "robotRadius": scene.robot_radius,
+        "targetRadius": scene.target_radius,
+        "armLength": scene.arm_length,
+        "extent": scene_extent(&frames, &th.robots),
+        "gammaInitial": s.gamma_initial,
+        "gammaFinal": s.gamma_final,
+        "converged": s.time_to_converge,
+        "duration": s.simulated_time,
+        "offsetMean": [mean.x, mean.y, mean.z],
+        "events": events_json(&scene.events),
+        "eventsCapped": scene.events.len() >= crate::record::MAX_VIEW_EVENTS,
+        "commRadius": comm_radius,
+        "edges": formation_edges(&scene.offsets, &th.robots, comm_radius),
+        "palette": palette,
+        "time": f32s(&a.time),
+        "pos": f32s(&a.pos),
+        "target": f32s(&a.centre),
+        "rot": f32s(&a.rot),
+        "lg": f32s(&a.lg),
+        "quat": f32s(&a.quat),
+        "gammaT": f32s(&gamma_t),
+        "gammaL": f32s(&gamma_l),
+        "offsets": f32s(&offsets),
+        "wake": scene.wake.filter(|_| attitude),
+    });
+    script_safe(&data.to_string())
+}
+
+/// JSON text that is also safe inside `<script>` (no `<`, so no
+/// `</script>`; no U+2028/9). These characters occur in JSON only inside
+/// strings, where the escapes mean the same characters.
+fn script_safe(json: &str) -> String {
+    json.replace('<', "\\u003c")
+        .replace('>', "\\u003e")
+        .replace('&', "\\u0026")
+        .replace('\u{2028}', "\\u2028")
+        .replace('\u{2029}', "\\u2029")
 }
 
 fn first_positive(v: impl Iterator<Item = f64>) -> f64 {
@@ -347,10 +386,17 @@ mod tests {
         let t = thin(1001, 6, false, 0);
         assert_eq!(t.rows.len(), 1001);
         assert_eq!((t.rows[0], *t.rows.last().unwrap()), (0, 1000));
-        for (robots, rigid) in [(512, false), (512, true), (5000, false), (100_000, true)] {
+        // (100, false): the budget, not MAX_FRAMES, sets the frames (≈ 980).
+        for (robots, rigid) in [(100, false), (512, false), (512, true), (5000, false), (100_000, true)] {
             let t = thin(2001, robots, rigid, 10_000);
             let shown = t.robots.len();
-            let floats = t.rows.len() * floats_per_frame(shown, rigid) + 10_000 * 14 + 2001 * 2 + shown * 3;
+            // Counted here from what a frame stores (not with the code's
+            // own accounting): time, target (3), R (9) and log10 γ, then
+            // per robot its position (3) and, rigid, its quaternion (4);
+            // plus each event (14 floats' worth), the γ plot's (t, γ)
+            // pairs and the shown robots' offsets.
+            let per_frame = 1 + 3 + 9 + 1 + shown * if rigid { 3 + 4 } else { 3 };
+            let floats = t.rows.len() * per_frame + 10_000 * 14 + 2001 * 2 + shown * 3;
             assert!(floats <= MAX_DATA_FLOATS, "{robots}: {floats}");
             assert!(t.rows.len() >= 2 && *t.rows.last().unwrap() == 2000);
             assert!(
@@ -361,5 +407,24 @@ mod tests {
         }
         assert_eq!(thin(2001, 512, false, 0).robot_stride, 1);
         assert!(thin(2001, 100_000, false, 0).robot_stride > 1);
+    }
+
+    /// The desired graph: pairs within comm_radius (§V-B) among the shown
+    /// robots, indexed in the shown list; every pair without a radius.
+    #[test]
+    fn formation_edges_are_the_desired_graph() {
+        let c = [
+            Vector3::new(0.0, 0.0, 0.0),
+            Vector3::new(1.0, 0.0, 0.0),
+            Vector3::new(3.0, 0.0, 0.0),
+        ];
+        assert_eq!(formation_edges(&c, &[0, 1, 2], Some(2.0)), vec![[0, 1], [1, 2]]);
+        assert_eq!(formation_edges(&c, &[0, 2], Some(2.0)), Vec::<[usize; 2]>::new());
+        assert_eq!(formation_edges(&c, &[0, 2], Some(3.0)), vec![[0, 1]]);
+        assert_eq!(formation_edges(&c, &[0, 1, 2], None).len(), 3);
+        let many = vec![Vector3::zeros(); MAX_ROBOTS_ALL_EDGES + 1];
+        let shown: Vec<usize> = (0..many.len()).collect();
+        assert!(formation_edges(&many, &shown, None).is_empty());
+        assert_eq!(formation_edges(&many, &shown, Some(1.0)).len(), 13 * 12 / 2);
     }
 }

@@ -141,13 +141,21 @@ fn head_on_contact_and_prediction_are_events_and_gains_get_a_figure() {
         (first.t, Some(first.time_of_contact))
     );
     let page = replay::render(&r).unwrap();
+    // The page's events, parsed: [t, a, b, kind (0 contact, 1 prediction), t*].
+    let data = crate::browser::page_data(&page);
+    let events = data["events"].as_array().unwrap();
+    let ev = |t: f64, kind: u64, tstar: serde_json::Value| {
+        events
+            .iter()
+            .any(|e| e[0].as_f64() == Some(t) && e[1] == 0 && e[2] == 1 && e[3].as_u64() == Some(kind) && e[4] == tstar)
+    };
     assert!(
-        page.contains(&format!("[0,0,1,1,{}]", first.time_of_contact.unwrap())),
-        "prediction not in the page"
+        ev(first.t, 1, serde_json::json!(first.time_of_contact.unwrap())),
+        "prediction not in the page: {events:?}"
     );
     assert!(
-        page.contains(&format!("[{},0,1,0,null]", contact.t)),
-        "contact not in the page"
+        ev(contact.t, 0, serde_json::Value::Null),
+        "contact not in the page: {events:?}"
     );
 
     let g = dronesim::simulate_into(
