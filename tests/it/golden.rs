@@ -262,3 +262,80 @@ fn the_world_files_tolerance_is_the_default_for_its_check() {
     assert!(store::tolerance_for(&s, "integrator", &exact).exact);
     let _: PathBuf = w;
 }
+
+/// `compare::summary` against hand-made differences of a real summary:
+/// equal passes; a number past the tolerance, a nested number, a list
+/// element, a changed outcome and a missing field each fail naming their
+/// path; inside the tolerance passes; one ulp fails only under --exact, as
+/// does a different trajectory hash; verdict texts are not compared. (An
+/// "always match" `summary` passed every test before this one.)
+#[test]
+fn golden_summary_comparison_sees_each_kind_of_difference() {
+    let r = simulate(&world("octahedron.ron").with_duration(0.5).unwrap());
+    let want = serde_json::to_value(&r.summary).unwrap();
+    let tol = Tolerance {
+        value: 1e-9,
+        exact: false,
+    };
+    let exact = Tolerance {
+        value: 0.0,
+        exact: true,
+    };
+    let cmp = |got: &serde_json::Value, tol: &Tolerance| compare::summary("summary", got, &want, tol);
+    assert_eq!(cmp(&want, &tol), None);
+    assert_eq!(cmp(&want, &exact), None);
+    let edit = |f: &dyn Fn(&mut serde_json::Value)| {
+        let mut v = want.clone();
+        f(&mut v);
+        v
+    };
+    let g0 = want["gamma_initial"].as_f64().unwrap();
+    assert!(g0 > 1.0, "relative and absolute tolerances agree above 1: {g0}");
+    for (what, got, path) in [
+        (
+            "gamma 1e-6 off",
+            edit(&|v| v["gamma_initial"] = (g0 * (1.0 + 1e-6)).into()),
+            "summary.gamma_initial",
+        ),
+        (
+            "nested",
+            edit(&|v| v["theory"]["gamma_rate"] = 2.5.into()),
+            "summary.theory.gamma_rate",
+        ),
+        (
+            "list element",
+            edit(&|v| v["min_inter_robot_pair"][1] = 5.into()),
+            "summary.min_inter_robot_pair[1]",
+        ),
+        (
+            "outcome",
+            edit(&|v| v["outcome"] = "collided".into()),
+            "summary.outcome",
+        ),
+        (
+            "missing",
+            edit(&|v| drop(v.as_object_mut().unwrap().remove("peak_speed"))),
+            "summary.peak_speed",
+        ),
+        (
+            "null for a number",
+            edit(&|v| v["peak_speed"] = serde_json::Value::Null),
+            "summary.peak_speed",
+        ),
+    ] {
+        let msg = cmp(&got, &tol).unwrap_or_else(|| panic!("{what}: not seen"));
+        assert!(msg.starts_with(path), "{what}: {msg}");
+        assert!(cmp(&got, &exact).is_some(), "{what}: not seen under --exact");
+    }
+    // Within the tolerance: passes; one ulp: only --exact sees it.
+    let near = edit(&|v| v["gamma_initial"] = (g0 * (1.0 + 1e-10)).into());
+    assert_eq!(cmp(&near, &tol), None);
+    let ulp = edit(&|v| v["gamma_initial"] = f64::from_bits(g0.to_bits() + 1).into());
+    assert_eq!(cmp(&ulp, &tol), None);
+    assert!(cmp(&ulp, &exact).unwrap().starts_with("summary.gamma_initial"));
+    let hash = edit(&|v| v["trajectory_hash"] = "0000000000000000".into());
+    assert_eq!(cmp(&hash, &tol), None);
+    assert!(cmp(&hash, &exact).is_some());
+    let detail = edit(&|v| v["expectations"][0]["detail"] = "other words".into());
+    assert_eq!(cmp(&detail, &exact), None);
+}

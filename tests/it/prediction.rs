@@ -137,3 +137,76 @@ fn the_rigid_predictor_follows_simulated_rigid_pairs() {
     );
     assert!(worst_rigid < 0.08, "{worst_rigid}");
 }
+
+/// The rigid model's robot–target contact distance is r + r_N + margin
+/// (not the robot–robot 2r + margin): a robot at rest 1 m from the target
+/// with its goal 1 m beyond it, along x, crosses the target on the x axis,
+/// so its first contact is when its own 1-D path reaches x = r + r_N. That
+/// path is integrated here (RK4, 0.1 ms) from the loop's ODE
+/// τ e‴ + ë + K_v ė + K_v κ e = 0 (docs/theory.md §3), independently of
+/// the code's matrix exponential; the predicted t* must match it well
+/// within the shift a wrong contact distance makes (≈ 50 ms here).
+#[test]
+fn rigid_robot_target_contact_uses_both_radii() {
+    use dronesim::avoidance::path_model::PathModel;
+    use dronesim::avoidance::predict::{predict_all, PredictInput};
+    use nalgebra::{Matrix3, Vector3};
+    let (kv, tau, kappa) = (4.0, 0.05, 1.0);
+    let (r, rn) = (0.125, 0.075);
+    let crossing = |contact: f64| {
+        // e = x − goal, goal x = −1: starts at 2, at rest.
+        let (mut x, dt) = ([2.0f64, 0.0, 0.0], 1e-4);
+        let f = |s: [f64; 3]| [s[1], s[2], -(s[2] + kv * s[1] + kv * kappa * s[0]) / tau];
+        let mut t = 0.0;
+        while x[0] - 1.0 > contact {
+            let k1 = f(x);
+            let k2 = f(std::array::from_fn(|i| x[i] + 0.5 * dt * k1[i]));
+            let k3 = f(std::array::from_fn(|i| x[i] + 0.5 * dt * k2[i]));
+            let k4 = f(std::array::from_fn(|i| x[i] + dt * k3[i]));
+            x = std::array::from_fn(|i| x[i] + dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]));
+            t += dt;
+            assert!(t < 20.0, "never reached {contact}");
+        }
+        t
+    };
+    let (want, wrong) = (crossing(r + rn), crossing(2.0 * r));
+    assert!(
+        wrong - want < -0.03,
+        "the two distances must be told apart: {want} vs {wrong}"
+    );
+    let robots = [Vector3::new(1.0, 0.0, 0.0)];
+    let offsets = [Vector3::new(-1.0, 0.0, 0.0)];
+    let zero = [Vector3::zeros()];
+    let inp = PredictInput {
+        t0: 0.0,
+        robots: &robots,
+        target: Some(Vector3::zeros()),
+        rotation: &Matrix3::identity(),
+        offsets: &offsets,
+        gains: &[kappa],
+        rate_factor: 1.0,
+        robot_radius: r,
+        target_radius: rn,
+        margin: 0.0,
+        model: PathModel::Rigid {
+            velocity_gain: kv,
+            lag: tau,
+        },
+        velocities: &zero,
+        accelerations: &zero,
+        target_velocity: None,
+    };
+    let mut out = Vec::new();
+    predict_all(&inp, &mut out);
+    let p = out
+        .iter()
+        .find(|p| p.b == dronesim::agent::Agent::Target)
+        .expect("robot–target prediction");
+    assert!(p.collision(), "{p:?}");
+    let got = p.time_of_contact.unwrap();
+    assert!(
+        (got - want).abs() < 0.01,
+        "t* = {got} s; the path reaches r + r_N = {} m at {want} s (2r at {wrong} s)",
+        r + rn
+    );
+}
