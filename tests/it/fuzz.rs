@@ -329,7 +329,8 @@ fn gen_world(seed: u64) -> Generated {
             g.f("robot_radius", rng.random_range(0.02..0.2))
         );
     }
-    let gain = rng.random_range(0.2..3.0);
+    // Rigid: K(N − 1) ≤ 8.4 1/s, inside the Crazyflie's linearised limit (≈ 12).
+    let gain = rng.random_range(0.2..if rigid { 1.2 } else { 3.0 });
     let _ = write!(t, "controller: (gain: {}", g.f("controller.gain", gain));
     if target_kind != 3 && rng.random_bool(0.3) {
         let _ = write!(
@@ -586,6 +587,12 @@ pub fn assert_no_silent_non_finite(summary: &dronesim::report::summary::Summary)
         "aero",
         "aero.peak_downwash_robot",
         "aero.peak_downwash_time",
+        "tail_gamma_rate",
+        "crash",
+        "theory.axes",
+        "theory.tail_rate_error",
+        "theory.ln_gamma_rms_error",
+        "theory.t2_prime_gamma_rate",
     ];
     fn walk(v: &serde_json::Value, path: &str, bad: &mut Vec<String>) {
         match v {
