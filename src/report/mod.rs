@@ -15,6 +15,7 @@ pub mod files;
 #[cfg(feature = "cli")]
 #[allow(missing_docs)]
 pub mod output_set;
+pub mod palette;
 #[allow(missing_docs)]
 pub mod replay;
 #[allow(missing_docs)]
