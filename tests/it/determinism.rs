@@ -58,10 +58,14 @@ fn separate_processes_write_identical_outputs() {
     let world = dir.path().join("head_on.ron");
     std::fs::write(
         &world,
-        HEAD_ON.replace(
-            "vehicles/crazyflie.ron",
-            &repo().join("vehicles/crazyflie.ron").display().to_string(),
-        ),
+        // The pair touches: Continue keeps flying after it (a crash would
+        // end both runs at the contact, which this test is not about).
+        HEAD_ON
+            .replace(
+                "vehicles/crazyflie.ron",
+                &repo().join("vehicles/crazyflie.ron").display().to_string(),
+            )
+            .replace("duration: 4.0,", "duration: 4.0, on_contact: Continue,"),
     )
     .unwrap();
     let mut outputs = Vec::new();
@@ -84,6 +88,8 @@ fn separate_processes_write_identical_outputs() {
         "the scene must exercise contacts"
     );
     // And the process matches the in-process run.
-    let r = simulate(&scenario(HEAD_ON));
+    let r = simulate(&scenario(
+        &HEAD_ON.replace("duration: 4.0,", "duration: 4.0, on_contact: Continue,"),
+    ));
     assert_eq!(outputs[0].1["trajectory_hash"], r.summary.trajectory_hash.as_str());
 }

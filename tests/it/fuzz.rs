@@ -329,7 +329,15 @@ fn gen_world(seed: u64) -> Generated {
             g.f("robot_radius", rng.random_range(0.02..0.2))
         );
     }
-    let gain = rng.random_range(0.2..3.0);
+    let gain: f64 = rng.random_range(0.2..3.0);
+    // A rigid world must keep the vehicle's loop stable (rejected at load
+    // otherwise): law (23)'s per-error rate K·N stays below the
+    // Crazyflie's 9.7 1/s (its limit 12.2 over the gain margin 1.25).
+    let gain = if rigid && target_kind == 3 {
+        gain.min(9.0 / n as f64)
+    } else {
+        gain
+    };
     let _ = write!(t, "controller: (gain: {}", g.f("controller.gain", gain));
     if target_kind != 3 && rng.random_bool(0.3) {
         let _ = write!(
@@ -586,6 +594,15 @@ pub fn assert_no_silent_non_finite(summary: &dronesim::report::summary::Summary)
         "aero",
         "aero.peak_downwash_robot",
         "aero.peak_downwash_time",
+        "tail_gamma_rate",
+        "crash",
+        "theory.axes",
+        "theory.axes[].damping_ratio",
+        "theory.axes[].natural_frequency",
+        "theory.axes[].critical_kappa",
+        "theory.tail_rate_error",
+        "theory.ln_gamma_rms_error",
+        "theory.t2_prime_gamma_rate",
     ];
     fn walk(v: &serde_json::Value, path: &str, bad: &mut Vec<String>) {
         match v {

@@ -93,7 +93,7 @@ fn a_64_drone_swarm_stays_finite_and_bounded_for_ten_minutes() {
     }
     let s = scenario(&format!(
         "(name: \"swarm64\", duration: 600.0, dt: 0.001, dynamics: Rigid(vehicle: \"vehicles/crazyflie.ron\"),
-          controller: (gain: 1.0, max_speed: 2.0),
+          controller: (gain: 1.0, max_speed: 2.0), on_contact: Continue,
           formation: Offsets([{}]),
           target: Sinusoid(center: (0.0, 0.0, 5.0), amplitude: (3.0, 2.0, 1.0), omega: (0.05, 0.07, 0.03)),
           robots: Random(count: 64, seed: 17, center: (0.0, 0.0, 5.0), half_extent: (6.0, 6.0, 6.0)),
