@@ -58,13 +58,13 @@ fn separate_processes_write_identical_outputs() {
     let world = dir.path().join("head_on.ron");
     std::fs::write(
         &world,
+        // The pair touches: Continue keeps flying after it (a crash would
+        // end both runs at the contact, which this test is not about).
         HEAD_ON
             .replace(
                 "vehicles/crazyflie.ron",
                 &repo().join("vehicles/crazyflie.ron").display().to_string(),
             )
-            // The bodies keep pressing after their contact (rigid worlds
-            // crash at it by default and exit 1).
             .replace("duration: 4.0,", "duration: 4.0, on_contact: Continue,"),
     )
     .unwrap();
