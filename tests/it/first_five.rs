@@ -512,8 +512,9 @@ fn readme_is_a_short_guide_that_links_what_moved() {
     let readme = std::fs::read_to_string(repo().join("README.md")).unwrap();
     let lines = readme.lines().count();
     // The issue's budget is ~300 lines; the slack is for the short sections
-    // other issues add (Python, control laws, communication, performance).
-    assert!(lines <= 330, "README.md has {lines} lines: move detail to docs/");
+    // other issues add (a 20-line own-law example, a 10-line Python example,
+    // communication, rigid theory) beside the CI jobs quoted verbatim.
+    assert!(lines <= 340, "README.md has {lines} lines: move detail to docs/");
     assert!(readme.starts_with("# dronesim\n"));
     assert!(readme.contains("cargo run --release -- worlds/octahedron.ron") && readme.contains("cargo test --release"));
     assert!(readme.contains("cargo install --locked --path ."));
