@@ -12,25 +12,41 @@ use serde::Serialize;
 pub struct Verdict {
     /// The world-file field name.
     pub name: &'static str,
+    /// Evaluated and met; an expectation that could not be evaluated has
+    /// not passed.
     pub passed: bool,
-    /// What was required and what was measured.
+    /// What was required and what was measured (or why nothing could be).
     pub detail: String,
+    /// `false`: the run gave nothing to evaluate it on (it ended non-finite,
+    /// or the measure does not exist, e.g. a separation with one robot).
+    pub evaluated: bool,
 }
 
 /// What a run produced that expectations look at.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 pub struct Observed<'a> {
     pub metrics: &'a Metrics,
     pub contacts: Option<&'a Contacts>,
     /// s
     pub simulated_time: f64,
+    /// Why the run's state cannot be trusted (it ended non-finite at
+    /// some t): then no expectation is evaluated.
+    pub diverged: Option<String>,
 }
 
 /// Checks every set expectation against the run.
 pub fn evaluate(e: &Expectations, r: &Observed) -> Vec<Verdict> {
+    let mut unmeasured: Vec<(&'static str, &'static str)> = Vec::new();
     let s = r.metrics;
     let mut out = Vec::new();
-    let mut push = |name, passed, detail: String| out.push(Verdict { name, passed, detail });
+    let mut push = |name, passed, detail: String| {
+        out.push(Verdict {
+            name,
+            passed,
+            detail,
+            evaluated: true,
+        })
+    };
     if let Some(t) = e.converged_by {
         let detail = match s.time_to_converge {
             Some(tc) => format!("settle (γ < 1e-6 γ₀ from then to the end) by {t} s: settled at {tc} s"),
@@ -59,20 +75,30 @@ pub fn evaluate(e: &Expectations, r: &Observed) -> Vec<Verdict> {
         );
     }
     if let Some(d) = e.min_separation_above {
-        let got = s.min_inter_robot_distance.unwrap_or(f64::INFINITY);
-        push(
-            "min_separation_above",
-            got > d,
-            format!("min robot–robot distance > {d} m: got {got} m"),
-        );
+        match s.min_inter_robot_distance {
+            Some(got) => push(
+                "min_separation_above",
+                got > d,
+                format!("min robot–robot distance > {d} m: got {got} m"),
+            ),
+            None => unmeasured.push((
+                "min_separation_above",
+                "no robot–robot distance was measured (fewer than two robots, or no recorded row)",
+            )),
+        }
     }
     if let Some(d) = e.min_target_distance_above {
-        let got = s.min_robot_target_distance.unwrap_or(f64::INFINITY);
-        push(
-            "min_target_distance_above",
-            got > d,
-            format!("min robot–target distance > {d} m: got {got} m"),
-        );
+        match s.min_robot_target_distance {
+            Some(got) => push(
+                "min_target_distance_above",
+                got > d,
+                format!("min robot–target distance > {d} m: got {got} m"),
+            ),
+            None => unmeasured.push((
+                "min_target_distance_above",
+                "no robot–target distance was measured (no recorded row)",
+            )),
+        }
     }
     if e.no_contacts {
         let (rr, rt) = r.contacts.map_or((0, 0), |c| (c.robot_robot, c.robot_target));
@@ -97,5 +123,25 @@ pub fn evaluate(e: &Expectations, r: &Observed) -> Vec<Verdict> {
             format!("peak speed ≤ {v} m/s: got {} m/s", s.peak_speed),
         );
     }
+    out.extend(
+        unmeasured
+            .into_iter()
+            .map(|(name, why)| not_evaluated(name, why.to_string())),
+    );
+    if let Some(why) = &r.diverged {
+        // Whatever was measured before the state went bad is not the run's.
+        for v in &mut out {
+            *v = not_evaluated(v.name, format!("the run {why}"));
+        }
+    }
     out
+}
+
+fn not_evaluated(name: &'static str, why: String) -> Verdict {
+    Verdict {
+        name,
+        passed: false,
+        detail: format!("not evaluated: {why}"),
+        evaluated: false,
+    }
 }

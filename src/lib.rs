@@ -49,6 +49,12 @@ pub fn simulate_into(scenario: &scenario::Scenario, recorder: record::Recorder) 
             metrics: &run.metrics,
             contacts: run.contacts.as_ref(),
             simulated_time: run.simulated_time,
+            diverged: match run.outcome {
+                sim::outcome::Outcome::NonFinite { t, .. } => {
+                    Some(format!("ended non_finite at t = {} s", error::num(t)))
+                }
+                _ => None,
+            },
         },
     );
     report::summary::assemble(scenario, run, verdicts)

@@ -125,14 +125,18 @@ impl RowHasher {
 
 /// The CSV header for rows like `first`.
 pub fn csv_header(first: &Row) -> String {
+    csv_header_for(first.robots.len(), first.attitude.is_some(), first.aero.is_some())
+}
+
+/// The CSV header for `n` robots, with the attitude and aero columns or not.
+pub fn csv_header_for(n: usize, attitude: bool, aero: bool) -> String {
     let mut s = String::new();
-    let n = first.robots.len();
     s.push_str("t,target_x,target_y,target_z");
     for i in 0..n {
         let _ = write!(s, ",r{i}_x,r{i}_y,r{i}_z");
     }
     s.push_str(",gamma");
-    if first.attitude.is_some() {
+    if attitude {
         for i in 0..n {
             let _ = write!(
                 s,
@@ -140,7 +144,7 @@ pub fn csv_header(first: &Row) -> String {
             );
         }
     }
-    if first.aero.is_some() {
+    if aero {
         for i in 0..n {
             let _ = write!(
                 s,
@@ -245,6 +249,9 @@ pub struct Stream {
     kept: Vec<Row>,
     last: Option<Row>,
     hasher: RowHasher,
+    /// Written when the run recorded no row, so the file still says what
+    /// it would hold.
+    empty_header: Option<String>,
 }
 
 /// What a recorder leaves: the kept rows, the hash and count of all rows,
@@ -290,7 +297,17 @@ impl Recorder {
             kept: Vec::new(),
             last: None,
             hasher: RowHasher::default(),
+            empty_header: None,
         }))
+    }
+
+    /// A streamed CSV that gets no row still gets `header` (a run that
+    /// fails at t = 0 leaves a file with its columns, never 0 bytes).
+    pub fn header_when_empty(mut self, header: String) -> Self {
+        if let Recorder::Streaming(s) = &mut self {
+            s.empty_header = Some(header);
+        }
+        self
     }
 
     pub fn push(&mut self, row: Row) {
@@ -337,6 +354,9 @@ impl Recorder {
                 use std::io::Write as _;
                 let mut s = *s;
                 let mut error = s.error.take();
+                if let (0, None, Some(h)) = (s.index, &error, &s.empty_header) {
+                    error = s.csv.write_all(h.as_bytes()).err();
+                }
                 if error.is_none() {
                     error = s.csv.flush().and_then(|_| s.csv.get_ref().sync_all()).err();
                 }

@@ -85,7 +85,12 @@ fn run_world(args: RunArgs) -> Result<(), Error> {
         source,
     })?;
     let recorder =
-        crate::record::Recorder::streaming(csv, crate::sim::run::expected_rows(&scenario), scenario.robot_count());
+        crate::record::Recorder::streaming(csv, crate::sim::run::expected_rows(&scenario), scenario.robot_count())
+            .header_when_empty(crate::record::csv_header_for(
+                scenario.robot_count(),
+                scenario.record_attitude,
+                scenario.record_aero,
+            ));
     let report = crate::simulate_into(&scenario, recorder);
     let written = files::finish_streamed(set, &report).map_err(|source| Error::Output { dir, source })?;
     if !args.quiet {

@@ -42,6 +42,15 @@ pub struct AttitudeSample {
 }
 
 /// Fixed numbers of a rigid world.
+/// Why a drone's body is not in a state to go on from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum BodyFault {
+    NonFiniteVelocity,
+    NonFiniteForce,
+    /// At one of the engine's speed caps (it clips speeds silently).
+    SpeedCapped,
+}
+
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RigidConfig {
     /// Physics and control step (s).
@@ -390,6 +399,40 @@ impl RigidWorld {
             self.world.bodies[h].set_next_kinematic_translation(to_glam(&p));
         }
         self.world.step();
+    }
+
+    /// The first drone whose body the engine cannot go on from: a
+    /// non-finite velocity or body rate, a non-finite force or torque, or a
+    /// speed at rapier's caps (`max_linear_velocity`, and π/4 rad per step
+    /// for the body rate), which rapier clips silently.
+    pub fn first_unphysical(&self) -> Option<(usize, BodyFault)> {
+        let params = &self.world.integration_parameters;
+        // Just under the caps: a clipped speed lands on them up to rounding.
+        let max_lin = params.max_linear_velocity() * (1.0 - 1e-9);
+        let max_ang = std::f64::consts::FRAC_PI_4 / params.dt * (1.0 - 1e-9);
+        let (ix, iy, iz) = self.params.inertia;
+        let min_inertia = ix.min(iy).min(iz);
+        self.robots.iter().enumerate().find_map(|(i, h)| {
+            let b = &self.world.bodies[*h];
+            let (v, w) = (to_na(b.linvel()), to_na(b.angvel()));
+            let (f, tq) = (to_na(b.user_force()), to_na(b.user_torque()));
+            let finite = |x: &Vector3<f64>| x.iter().all(|c| c.is_finite());
+            if !(finite(&v) && finite(&w)) {
+                Some((i, BodyFault::NonFiniteVelocity))
+            } else if !(finite(&f) && finite(&tq)) {
+                Some((i, BodyFault::NonFiniteForce))
+            } else if v.norm() >= max_lin
+                || w.norm() >= max_ang
+                || f.norm() * params.dt / self.params.mass >= max_lin
+                || tq.norm() * params.dt / min_inertia >= max_ang
+            {
+                // At a cap, or pushed past one within a step (rapier then
+                // clips the speed, or zeroes it when its norm overflows).
+                Some((i, BodyFault::SpeedCapped))
+            } else {
+                None
+            }
+        })
     }
 
     /// Fractions of the steps so far in which any drone clamped a rotor

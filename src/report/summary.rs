@@ -76,6 +76,9 @@ pub struct Summary {
     /// What downwash and wind did, with the models named; `None` when the
     /// world has no `aero` section (still air).
     pub aero: Option<crate::aero::field::AeroSummary>,
+    /// Why the run failed (`outcome` other than "completed"), with what to
+    /// do; `None` for a completed run.
+    pub outcome_detail: Option<String>,
 }
 
 /// A finished run as the user sees it.
@@ -175,6 +178,7 @@ pub fn assemble(scenario: &Scenario, run: RunResult, expectations: Vec<Verdict>)
         warnings: scenario.warnings.clone(),
         gamma_mean_last_third: m.gamma_mean_last_third,
         aero: run.aero,
+        outcome_detail: run.outcome.message(),
     };
     RunReport {
         outcome: run.outcome,

@@ -149,7 +149,13 @@ pub fn format_summary(s: &Summary) -> String {
             o,
             "  expect {:<26} {}: {}",
             v.name,
-            if v.passed { "ok" } else { "FAILED" },
+            if v.passed {
+                "ok"
+            } else if v.evaluated {
+                "FAILED"
+            } else {
+                "NOT EVALUATED"
+            },
             v.detail
         );
     }

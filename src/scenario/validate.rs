@@ -25,6 +25,17 @@ use std::path::{Path, PathBuf};
 /// Offsets must sum to zero within this tolerance times their largest norm.
 const OFFSET_SUM_TOL: f64 = 1e-9;
 
+/// Largest |coordinate| of a start position, a target position or a
+/// waypoint (m): 1000 km, far beyond any flight, and small enough that γ
+/// (sums of squared distances over all pairs) stays finite and a metre
+/// still has 10 significant digits.
+pub const MAX_COORDINATE: f64 = 1e6;
+
+/// Largest wind speed a world may set (m/s, per component of a mean,
+/// amplitude or turbulence intensity): above the strongest measured gusts
+/// (~110 m/s), below which drag forces stay physical.
+pub const MAX_WIND_SPEED: f64 = 120.0;
+
 /// Where a world-file field is in the file being read. A world file is
 /// read as itself ([`InFile`]); a benchmark cell maps each world field to
 /// the suite entry that sets it.
@@ -71,6 +82,55 @@ impl Checker<'_> {
                 "set a positive value",
             ))
         }
+    }
+
+    /// A position: finite and within ±[`MAX_COORDINATE`] on every axis.
+    pub fn position3(&self, field: &[&str], name: &str, v: &Vec3File) -> Result<Vector3<f64>, InputError> {
+        self.bounded3(
+            field,
+            name,
+            v,
+            MAX_COORDINATE,
+            "m",
+            "positions are metres from the origin; move the scene near it",
+        )
+    }
+
+    /// Finite, and |x| ≤ `max` on every axis.
+    fn bounded3(
+        &self,
+        field: &[&str],
+        name: &str,
+        v: &Vec3File,
+        max: f64,
+        unit: &str,
+        hint: &str,
+    ) -> Result<Vector3<f64>, InputError> {
+        let p = self.finite3(field, name, v)?;
+        if let Some(x) = p.iter().find(|x| x.abs() > max) {
+            return Err(self.err(
+                field,
+                format!(
+                    "`{name}` must be within ±{} {unit} on every axis, got {}",
+                    num(max),
+                    num(*x)
+                ),
+                hint,
+            ));
+        }
+        Ok(p)
+    }
+
+    /// A wind vector: finite, every component within ±[`MAX_WIND_SPEED`].
+    fn wind3(&self, field: &[&str], name: &str, v: &Vec3File) -> Result<Vector3<f64>, InputError> {
+        self.bounded3(
+            field,
+            name,
+            v,
+            MAX_WIND_SPEED,
+            "m/s",
+            "wind speeds in m/s; a strong gale is 25 m/s",
+        )
     }
 
     pub fn finite3(&self, field: &[&str], name: &str, v: &Vec3File) -> Result<Vector3<f64>, InputError> {
@@ -284,7 +344,7 @@ impl Checker<'_> {
                         "give one (x, y, z) per robot",
                     ));
                 }
-                ps.iter().map(|p| self.finite3(field, "robots position", p)).collect()
+                ps.iter().map(|p| self.position3(field, "robots position", p)).collect()
             }
             RobotsFile::Random {
                 count,
@@ -299,8 +359,8 @@ impl Checker<'_> {
                         "set the number of robots",
                     ));
                 }
-                let c = self.finite3(&["robots", "center"], "robots.center", center)?;
-                let h = self.finite3(&["robots", "half_extent"], "robots.half_extent", half_extent)?;
+                let c = self.position3(&["robots", "center"], "robots.center", center)?;
+                let h = self.position3(&["robots", "half_extent"], "robots.half_extent", half_extent)?;
                 if h.iter().any(|x| *x < 0.0) {
                     return Err(self.err(
                         &["robots", "half_extent"],
@@ -319,7 +379,7 @@ impl Checker<'_> {
     pub fn target(&self, t: &TargetFile) -> Result<TargetMotion, InputError> {
         Ok(match t {
             TargetFile::None => TargetMotion::None,
-            TargetFile::Static(p) => TargetMotion::Static(self.finite3(&["target"], "target", p)?),
+            TargetFile::Static(p) => TargetMotion::Static(self.position3(&["target"], "target", p)?),
             TargetFile::Sinusoid {
                 center,
                 drift,
@@ -327,7 +387,7 @@ impl Checker<'_> {
                 omega,
                 phase,
             } => TargetMotion::Sinusoid {
-                center: self.finite3(&["target", "center"], "target.center", center)?,
+                center: self.position3(&["target", "center"], "target.center", center)?,
                 drift: self.finite3(&["target", "drift"], "target.drift", drift)?,
                 amplitude: self.finite3(&["target", "amplitude"], "target.amplitude", amplitude)?,
                 omega: self.finite3(&["target", "omega"], "target.omega", omega)?,
@@ -344,7 +404,7 @@ impl Checker<'_> {
                 TargetMotion::Waypoints {
                     points: points
                         .iter()
-                        .map(|p| self.finite3(&["target", "points"], "target.points", p))
+                        .map(|p| self.position3(&["target", "points"], "target.points", p))
                         .collect::<Result<_, _>>()?,
                     speed: self.positive(&["target", "speed"], "target.speed", "m/s", *speed)?,
                 }
@@ -468,7 +528,13 @@ impl Checker<'_> {
 
     /// The `aero` section of a rigid world flying `vehicle` (loaded from
     /// `vehicle_path`, which must have an `aero` section for downwash).
-    pub fn aero(&self, a: &AeroFile, vehicle_path: &Path, vehicle: &VehicleParams) -> Result<AeroConfig, InputError> {
+    pub fn aero(
+        &self,
+        a: &AeroFile,
+        vehicle_path: &Path,
+        vehicle: &VehicleParams,
+        dt: f64,
+    ) -> Result<AeroConfig, InputError> {
         let air_density = self.positive(&["aero", "air_density"], "aero.air_density", "kg/m³", a.air_density)?;
         let range = self.positive(
             &["aero", "downwash_range"],
@@ -499,15 +565,15 @@ impl Checker<'_> {
         };
         let wind = match &a.wind {
             WindFile::None => WindModel::None,
-            WindFile::Constant(w) => WindModel::Constant(self.finite3(&["aero", "wind"], "aero.wind", w)?),
+            WindFile::Constant(w) => WindModel::Constant(self.wind3(&["aero", "wind"], "aero.wind", w)?),
             WindFile::Gust {
                 mean,
                 amplitude,
                 period,
             } => WindModel::Gust {
-                mean: self.finite3(&["aero", "wind", "mean"], "aero.wind.mean", mean)?,
-                amplitude: self.finite3(&["aero", "wind", "amplitude"], "aero.wind.amplitude", amplitude)?,
-                period: self.positive(&["aero", "wind", "period"], "aero.wind.period", "s", *period)?,
+                mean: self.wind3(&["aero", "wind", "mean"], "aero.wind.mean", mean)?,
+                amplitude: self.wind3(&["aero", "wind", "amplitude"], "aero.wind.amplitude", amplitude)?,
+                period: self.at_least_dt(&["aero", "wind", "period"], "aero.wind.period", *period, dt)?,
             },
             WindFile::Dryden {
                 mean,
@@ -515,7 +581,7 @@ impl Checker<'_> {
                 scale_length,
                 seed,
             } => {
-                let mean = self.finite3(&["aero", "wind", "mean"], "aero.wind.mean", mean)?;
+                let mean = self.wind3(&["aero", "wind", "mean"], "aero.wind.mean", mean)?;
                 if mean.norm() == 0.0 {
                     return Err(self.err(
                         &["aero", "wind", "mean"],
@@ -529,6 +595,9 @@ impl Checker<'_> {
                     for x in v {
                         self.positive(&path, &name, unit, *x)?;
                     }
+                    if field == "intensity" {
+                        self.wind3(&path, &name, v)?;
+                    }
                     Ok(Vector3::from(*v))
                 };
                 WindModel::Dryden(DrydenParams {
@@ -540,6 +609,55 @@ impl Checker<'_> {
             }
         };
         Ok(AeroConfig { downwash, wind })
+    }
+
+    /// A period that must span at least one step: finite, ≥ dt (a shorter
+    /// one is aliased by the step and means nothing).
+    fn at_least_dt(&self, field: &[&str], name: &str, v: f64, dt: f64) -> Result<f64, InputError> {
+        let v = self.positive(field, name, "s", v)?;
+        if v < dt {
+            return Err(self.err(
+                field,
+                format!(
+                    "`{name}` must be at least the step dt = {} s, got {} s",
+                    num(dt),
+                    num(v)
+                ),
+                "a period shorter than one step is aliased by it; use a longer period or a smaller dt",
+            ));
+        }
+        Ok(v)
+    }
+
+    /// A rigid vehicle's linear drag must be resolved by the step: its time
+    /// constant m/c at least dt (the engine integrates F = −c·v explicitly,
+    /// which diverges or freezes for c·dt/m ≥ 2).
+    pub fn drag_fits_step(
+        &self,
+        field: &[&str],
+        vehicle_path: &Path,
+        v: &VehicleParams,
+        dt: f64,
+    ) -> Result<(), InputError> {
+        let rate = v.drag_coefficient / v.mass;
+        if rate * dt > 1.0 {
+            return Err(self.err(
+                field,
+                format!(
+                    "{}: `drag_coefficient` {} N·s/m on {} kg gives a drag time constant m/c = {} s, shorter than the step dt = {} s",
+                    vehicle_path.display(),
+                    num(v.drag_coefficient),
+                    num(v.mass),
+                    crate::error::compact(1.0 / rate),
+                    num(dt)
+                ),
+                &format!(
+                    "lower drag_coefficient to at most {} N·s/m (m/dt), or dt",
+                    crate::error::compact(v.mass / dt)
+                ),
+            ));
+        }
+        Ok(())
     }
 
     /// duration and dt: both > 0, dt ≤ duration, at most [`MAX_STEPS`] steps.

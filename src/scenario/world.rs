@@ -37,6 +37,7 @@ pub fn validate(f: &WorldFile, loc: &dyn Locate) -> Result<Scenario, InputError>
         DynamicsFile::Integrator => DynamicsModel::Integrator,
         DynamicsFile::Rigid { vehicle } => {
             let (vehicle_path, vehicle) = c.vehicle(&["dynamics", "vehicle"], vehicle)?;
+            c.drag_fits_step(&["dynamics", "vehicle"], &vehicle_path, &vehicle, dt)?;
             DynamicsModel::Rigid { vehicle_path, vehicle }
         }
     };
@@ -115,7 +116,7 @@ pub fn validate(f: &WorldFile, loc: &dyn Locate) -> Result<Scenario, InputError>
                 "remove `aero` or switch to rigid dynamics (e.g. a *_rigid.ron world)",
             ))
         }
-        (Some(a), DynamicsModel::Rigid { vehicle_path, vehicle }) => Some(c.aero(a, vehicle_path, vehicle)?),
+        (Some(a), DynamicsModel::Rigid { vehicle_path, vehicle }) => Some(c.aero(a, vehicle_path, vehicle, dt)?),
     };
     if f.record.aero && aero.is_none() {
         return Err(c.err(

@@ -38,6 +38,45 @@ pub struct Step<'a, 'f> {
     pub law: Option<&'a mut VelocityField<'f>>,
 }
 
+/// Why a run cannot go on: the state is not a physical one.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Diverged {
+    /// A position is NaN or infinite.
+    Position,
+    /// The cost γ overflowed (positions finite but astronomically far apart).
+    Cost,
+    /// A velocity or body rate is NaN or infinite.
+    Velocity,
+    /// A force or torque on a body is NaN or infinite.
+    Force,
+    /// The engine capped a speed (rapier holds bodies to its limits, so the
+    /// run would go on with frozen or clipped physics).
+    EngineCap,
+}
+
+impl Diverged {
+    /// What became unphysical, for the outcome's message.
+    pub fn what(self) -> &'static str {
+        match self {
+            Diverged::Position => "position became non-finite",
+            Diverged::Cost => "distance to the others overflowed the cost γ",
+            Diverged::Velocity => "velocity or body rate became non-finite",
+            Diverged::Force => "applied force or torque became non-finite",
+            Diverged::EngineCap => "speed reached the physics engine's cap (the engine clips it, so the physics is frozen or clipped from here)",
+        }
+    }
+
+    /// What to do about it.
+    pub fn hint(self) -> &'static str {
+        match self {
+            Diverged::Position | Diverged::Cost => "the controller diverged: try a smaller dt, a lower gain, or a higher control_rate",
+            Diverged::Velocity | Diverged::Force | Diverged::EngineCap => {
+                "a physical parameter is beyond what the step resolves: check the vehicle's gains and drag and the wind against docs/vehicles.md (ranges), or use a smaller dt"
+            }
+        }
+    }
+}
+
 pub trait Dynamics {
     /// "integrator" or "rigid" (`summary.json`'s `dynamics`).
     fn label(&self) -> &'static str;
@@ -60,4 +99,9 @@ pub trait Dynamics {
     fn aero_summary(&self) -> Option<AeroSummary>;
     /// How long actuators were at a limit, for models that have actuators.
     fn saturation(&self) -> Option<Saturation>;
+    /// The first robot whose state (beyond its position) is unphysical:
+    /// non-finite velocities or forces, or a speed the engine capped.
+    fn unphysical(&self) -> Option<(usize, Diverged)> {
+        None
+    }
 }

@@ -2,9 +2,9 @@
 //! dynamics seam. Robots track the velocity commands through the vehicle
 //! model; contacts are the engine's.
 
-use super::dynamics::{Dynamics, Observation, Step};
+use super::dynamics::{Diverged, Dynamics, Observation, Step};
 use crate::contacts::ContactSource;
-use crate::physics::rigid_world::RigidWorld;
+use crate::physics::rigid_world::{BodyFault, RigidWorld};
 use crate::record::{RobotAero, RobotAttitude};
 use crate::theory::Saturation;
 use nalgebra::Vector3;
@@ -61,6 +61,17 @@ impl Dynamics for RigidWorld {
 
     fn aero_summary(&self) -> Option<crate::aero::field::AeroSummary> {
         RigidWorld::aero_summary(self)
+    }
+
+    fn unphysical(&self) -> Option<(usize, Diverged)> {
+        self.first_unphysical().map(|(i, fault)| {
+            let what = match fault {
+                BodyFault::NonFiniteVelocity => Diverged::Velocity,
+                BodyFault::NonFiniteForce => Diverged::Force,
+                BodyFault::SpeedCapped => Diverged::EngineCap,
+            };
+            (i, what)
+        })
     }
 
     fn saturation(&self) -> Option<Saturation> {

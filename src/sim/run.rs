@@ -151,8 +151,8 @@ pub fn run_into(scenario: &Scenario, mut recorder: Recorder) -> RunResult {
         let observe = every_step || control_tick || k % scenario.record_stride == 0 || last;
         if observe {
             dynamics.positions(&mut pos);
-            if let Some(robot) = pos.iter().position(|p| !p.iter().all(|x| x.is_finite())) {
-                outcome = Outcome::NonFinite { t, robot };
+            if let Some(diverged) = super::outcome::diverged(&*dynamics, &pos, t) {
+                outcome = diverged;
                 break;
             }
         }
@@ -217,7 +217,11 @@ pub fn run_into(scenario: &Scenario, mut recorder: Recorder) -> RunResult {
                 let robot = (0..n)
                     .max_by(|&a, &b| pos[a].norm().total_cmp(&pos[b].norm()))
                     .unwrap_or(0);
-                outcome = Outcome::NonFinite { t, robot };
+                outcome = Outcome::NonFinite {
+                    t,
+                    robot,
+                    what: super::dynamics::Diverged::Cost,
+                };
                 break;
             }
             dynamics.velocities(&cmds, &mut velocities);

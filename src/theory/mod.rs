@@ -137,8 +137,10 @@ impl RigidLoop {
     }
 
     /// φ at the times `ts` (increasing), φ(0) = 1 from rest: RK4 on the
-    /// state (e, ė, ë) (or (e, ė) for τ = 0).
-    fn phi(&self, ts: &[f64]) -> Vec<f64> {
+    /// state (e, ė, ë) (or (e, ė) for τ = 0). `None` when that would take
+    /// more than [`MAX_PHI_STEPS`] steps (a lag τ far shorter than the
+    /// window): bounded in time by construction.
+    fn phi(&self, ts: &[f64]) -> Option<Vec<f64>> {
         let (kv, k2, tau) = (self.kv, self.kv * self.kappa, self.tau);
         let f = |x: [f64; 3]| -> [f64; 3] {
             if tau == 0.0 {
@@ -148,6 +150,11 @@ impl RigidLoop {
             }
         };
         let h = if tau == 0.0 { 1e-3 } else { (tau / 20.0).min(1e-3) };
+        let span = ts.last().copied().unwrap_or(0.0).max(0.0);
+        let steps = span / h + ts.len() as f64;
+        if steps.is_nan() || steps > MAX_PHI_STEPS {
+            return None;
+        }
         let (mut x, mut t) = ([1.0, 0.0, 0.0], 0.0);
         let mut out = Vec::with_capacity(ts.len());
         for &target in ts {
@@ -165,7 +172,7 @@ impl RigidLoop {
             }
             out.push(x[0]);
         }
-        out
+        Some(out)
     }
 
     /// H(iω) (re, im) of the error's response to the target velocity:
@@ -179,6 +186,9 @@ impl RigidLoop {
         (h.re, h.im)
     }
 }
+
+/// Most RK4 steps [`RigidLoop::phi`] takes (about 0.1 s of arithmetic).
+pub const MAX_PHI_STEPS: f64 = 4e6;
 
 /// Just enough complex arithmetic for the cubic's roots.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -496,7 +506,13 @@ pub fn predict(s: &Scenario, m: &Metrics, saturation: Option<Saturation>, end: f
                     .collect(),
                 None => (0..=2000).map(|k| k as f64 * 0.01).collect(),
             };
-            let phi = lp.phi(&times);
+            let Some(phi) = lp.phi(&times) else {
+                return Theory::none(format!(
+                    "the attitude lag τ = {} s is too short against the {} s window to integrate within {MAX_PHI_STEPS:e} steps",
+                    crate::error::compact(lp.tau),
+                    crate::error::compact(times.last().copied().unwrap_or(0.0))
+                ));
+            };
             let overshoot = phi.iter().fold(0.0f64, |m, p| m.max(-p));
             let base = Theory {
                 model: Some(model),
@@ -559,7 +575,7 @@ mod tests {
             kappa: 1.0,
             tau: 0.0,
         };
-        for (t, p) in ts.iter().zip(crit.phi(&ts)) {
+        for (t, p) in ts.iter().zip(crit.phi(&ts).unwrap()) {
             assert!((p - (1.0 + 2.0 * t) * (-2.0 * t).exp()).abs() < 1e-9, "t {t}");
         }
         let under = RigidLoop {
@@ -568,7 +584,7 @@ mod tests {
             tau: 0.0,
         };
         let (sigma, wd) = (2.0, (10.0f64 - 4.0).sqrt());
-        for (t, p) in ts.iter().zip(under.phi(&ts)) {
+        for (t, p) in ts.iter().zip(under.phi(&ts).unwrap()) {
             let exact = (-sigma * t).exp() * ((wd * t).cos() + sigma / wd * (wd * t).sin());
             assert!((p - exact).abs() < 1e-9, "t {t}");
         }
@@ -590,7 +606,7 @@ mod tests {
         }
         let h = 1e-3;
         let ts: Vec<f64> = (0..5).map(|k| 1.0 + k as f64 * h).collect();
-        let p = lp.phi(&ts);
+        let p = lp.phi(&ts).unwrap();
         let d1 = (p[3] - p[1]) / (2.0 * h);
         let d2 = (p[3] - 2.0 * p[2] + p[1]) / (h * h);
         let d3 = (p[4] - 2.0 * p[3] + 2.0 * p[1] - p[0]) / (2.0 * h * h * h);
@@ -598,6 +614,25 @@ mod tests {
         assert!(res.abs() < 1e-4, "residual {res}");
         // The lag slows the slowest mode: σ below the lag-free 2.
         assert!(lp.sigma() < 2.0 && lp.sigma() > 1.0);
+    }
+
+    /// Issue 25 finding 1: a lag τ of 2.5e-9 s (rate_gain 1e-6 over
+    /// attitude_gain 400) made φ take 8e10 RK4 steps (minutes); now the
+    /// step count is capped and φ says it cannot, at once.
+    #[test]
+    fn issue_25_a_vanishing_lag_does_not_hang_phi() {
+        let lp = RigidLoop {
+            kv: 4.0,
+            kappa: 1.0,
+            tau: 1e-6 / 400.0,
+        };
+        let ts: Vec<f64> = (0..=1000).map(|k| k as f64 * 0.01).collect();
+        let start = std::time::Instant::now();
+        assert!(lp.phi(&ts).is_none());
+        assert!(start.elapsed().as_secs_f64() < 1.0);
+        // The shortest lag validation lets through (τ ≥ 1e-4 s) over 10 s fits.
+        let shortest = RigidLoop { tau: 1e-4, ..lp };
+        assert!(shortest.phi(&ts).is_some());
     }
 
     #[test]

@@ -162,6 +162,7 @@ fn validate(path: &Path, src: &str, f: VehicleFile) -> Result<VehicleParams, Inp
         Some(v) => positive("yaw_gain", v)?,
         None => attitude_gain / 4.0,
     };
+    gain_ranges(path, src, velocity_gain, attitude_gain, rate_gain, yaw_gain)?;
     let aero = match f.aero {
         Some(a) => {
             let field = |name: &str, v: f64| -> Result<f64, InputError> {
@@ -227,6 +228,68 @@ fn validate(path: &Path, src: &str, f: VehicleFile) -> Result<VehicleParams, Inp
         ));
     }
     Ok(params)
+}
+
+/// Largest velocity loop gain K_v (1/s): a 1 ms velocity time constant.
+pub const MAX_VELOCITY_GAIN: f64 = 1e3;
+/// Largest roll/pitch (and yaw) stiffness K_p (rad/s² per rad): a natural
+/// frequency √K_p of 1000 rad/s, ten times a racing quad's.
+pub const MAX_ATTITUDE_GAIN: f64 = 1e6;
+/// Damping ratio K_d / (2√K_p) of the attitude loop: outside this range the
+/// loop rings for hundreds of periods or creeps, and the attitude lag
+/// τ = K_d/K_p the theory integrates stays ≥ 2·0.05/1000 = 1e-4 s.
+pub const DAMPING_RATIO_RANGE: (f64, f64) = (0.05, 50.0);
+
+/// The gains' ranges (docs/vehicles.md, "Ranges"): a loop outside them is
+/// not a vehicle, and the numbers downstream (the rigid theory's lag τ, the
+/// inner loop's step) stop meaning anything.
+fn gain_ranges(path: &Path, src: &str, kv: f64, kp: f64, kd: f64, yaw: f64) -> Result<(), InputError> {
+    use crate::error::num;
+    let bad = |field: &str, msg: String, hint: &str| {
+        Err(InputError::new(msg)
+            .at(locate_field(path, src, &[field]))
+            .hint(hint.to_string()))
+    };
+    if kv > MAX_VELOCITY_GAIN {
+        return bad(
+            "velocity_gain",
+            format!(
+                "`velocity_gain` must be at most {MAX_VELOCITY_GAIN} 1/s, got {}",
+                num(kv)
+            ),
+            "K_v is 1/(velocity time constant): real multirotors have 1–20 1/s",
+        );
+    }
+    for (field, v) in [("attitude_gain", kp), ("yaw_gain", yaw)] {
+        if v > MAX_ATTITUDE_GAIN {
+            return bad(
+                field,
+                format!(
+                    "`{field}` must be at most {MAX_ATTITUDE_GAIN} rad/s² per rad (natural frequency 1000 rad/s), got {}",
+                    num(v)
+                ),
+                "the Crazyflie's is 400 (20 rad/s); see docs/vehicles.md",
+            );
+        }
+    }
+    let zeta = kd / (2.0 * kp.sqrt());
+    let (lo, hi) = DAMPING_RATIO_RANGE;
+    if !(lo..=hi).contains(&zeta) {
+        return bad(
+            "rate_gain",
+            format!(
+                "the attitude loop's damping ratio rate_gain / (2·√attitude_gain) must be in [{lo}, {hi}], got {} (rate_gain {}, attitude_gain {})",
+                crate::error::compact(zeta),
+                num(kd),
+                num(kp)
+            ),
+            &format!(
+                "for damping ratio 0.7 use rate_gain = 1.4·√attitude_gain = {}",
+                crate::error::compact(1.4 * kp.sqrt())
+            ),
+        );
+    }
+    Ok(())
 }
 
 #[cfg(test)]

@@ -70,3 +70,57 @@ pub fn random_world(seed: u64, frames: &str, extra_controller: &str, target: &st
           record: (every: 0.01))"
     ))
 }
+
+/// Waits for `child` at most `secs` seconds, collecting its output; a child
+/// still running then is killed and the test fails (a hang is a bug, not a
+/// stuck CI job).
+pub fn wait_timed(mut child: std::process::Child, secs: u64, what: &str) -> std::process::Output {
+    use std::io::Read;
+    let pipe = |p: Option<Box<dyn Read + Send>>| {
+        std::thread::spawn(move || {
+            let mut v = Vec::new();
+            if let Some(mut p) = p {
+                let _ = p.read_to_end(&mut v);
+            }
+            v
+        })
+    };
+    let out = pipe(child.stdout.take().map(|p| Box::new(p) as Box<dyn Read + Send>));
+    let err = pipe(child.stderr.take().map(|p| Box::new(p) as Box<dyn Read + Send>));
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(secs);
+    let status = loop {
+        if let Some(s) = child.try_wait().expect("wait for dronesim") {
+            break s;
+        }
+        if std::time::Instant::now() > deadline {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("{what}: still running after {secs} s (killed)");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    };
+    std::process::Output {
+        status,
+        stdout: out.join().unwrap(),
+        stderr: err.join().unwrap(),
+    }
+}
+
+/// The binary the CLI tests run: this build's, or `DRONESIM_TEST_BIN` (to
+/// show a new test fails on an older binary).
+pub fn dronesim_bin() -> std::ffi::OsString {
+    std::env::var_os("DRONESIM_TEST_BIN").unwrap_or_else(|| env!("CARGO_BIN_EXE_dronesim").into())
+}
+
+/// `dronesim ARGS` in `dir`, killed (and the test failed) after `secs` s.
+pub fn dronesim_timed(dir: &Path, args: &[&str], secs: u64) -> std::process::Output {
+    let child = std::process::Command::new(dronesim_bin())
+        .args(args)
+        .current_dir(dir)
+        .stdin(std::process::Stdio::null())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("spawn dronesim");
+    wait_timed(child, secs, &format!("dronesim {}", args.join(" ")))
+}

@@ -2,7 +2,7 @@
 //! an abort, a hang or a written output. One row per case: the files it
 //! writes, the arguments, the expected exit code and a fragment of stderr.
 
-use crate::common::repo;
+use crate::common::{dronesim_timed, repo};
 use std::path::Path;
 use std::process::Command;
 
@@ -45,6 +45,24 @@ fn case(
 
 fn text(s: impl Into<String>) -> Vec<u8> {
     s.into().into_bytes()
+}
+
+/// The shipped Crazyflie with one edit (written as `v.ron`).
+fn vehicle_with(old: &str, new: &str) -> (&'static str, Vec<u8>) {
+    let src = std::fs::read_to_string(repo().join("vehicles/crazyflie.ron")).unwrap();
+    assert!(src.contains(old), "{old}");
+    ("v.ron", text(src.replacen(old, new, 1)))
+}
+
+/// [`WORLD`] flying `v.ron`, with `extra` fields.
+fn rigid_world(extra: &str) -> (&'static str, Vec<u8>) {
+    (
+        "w.ron",
+        text(WORLD.replace(
+            "duration: 1.0,",
+            &format!("duration: 1.0, dynamics: Rigid(vehicle: \"v.ron\"), {extra}"),
+        )),
+    )
 }
 
 #[test]
@@ -216,6 +234,74 @@ fn bad_inputs_are_rejected_cleanly() {
             "is a directory, not a file",
         ),
     ];
+    let cf = || vehicle_with("name", "name");
+    let cases = cases.into_iter().chain([
+        // Issue 25 finding 1: accepted, simulated, then theory::predict ran for minutes.
+        case(
+            "rate_gain 1e-6 (the theory hang)",
+            vec![vehicle_with("rate_gain: 28.0", "rate_gain: 1e-6"), rigid_world("")],
+            &["w.ron", "--out", "o"],
+            2,
+            "v.ron:37:5: the attitude loop's damping ratio",
+        ),
+        case(
+            "attitude_gain 1e308",
+            vec![vehicle_with("attitude_gain: 400.0", "attitude_gain: 1e308"), rigid_world("")],
+            &["check", "w.ron"],
+            2,
+            "`attitude_gain` must be at most 1000000",
+        ),
+        // Finding 2: each of these froze the drones and reported `completed`.
+        case(
+            "drag_coefficient 1e308",
+            vec![vehicle_with("drag_coefficient: 0.0085", "drag_coefficient: 1e308"), rigid_world("")],
+            &["check", "w.ron"],
+            2,
+            "shorter than the step dt",
+        ),
+        case(
+            "a gust period of 5e-324 s",
+            vec![
+                cf(),
+                rigid_world("aero: (wind: Gust(amplitude: (1.0, 0.0, 0.0), period: 5e-324)),"),
+            ],
+            &["check", "w.ron"],
+            2,
+            "`aero.wind.period` must be at least the step dt = 0.001 s",
+        ),
+        case(
+            "a wind of 1e200 m/s",
+            vec![cf(), rigid_world("aero: (wind: Constant((1e200, 0.0, 0.0))),")],
+            &["check", "w.ron"],
+            2,
+            "`aero.wind` must be within ±120 m/s",
+        ),
+        case(
+            "a Dryden mean wind of 1e308 m/s",
+            vec![
+                cf(),
+                rigid_world(
+                    "aero: (wind: Dryden(mean: (1e308, 0.0, 0.0), intensity: (1.0, 1.0, 1.0), scale_length: (10.0, 10.0, 3.0))),",
+                ),
+            ],
+            &["check", "w.ron"],
+            2,
+            "`aero.wind.mean` must be within ±120 m/s",
+        ),
+        case(
+            "a start position of 1e200 m",
+            vec![(
+                "w.ron",
+                text(WORLD.replace(
+                    "Random(count: 4, seed: 1, center: (0.0, 0.0, 0.0), half_extent: (1.0, 1.0, 1.0))",
+                    "Positions([(1e200, 0.0, 0.0), (1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0)])",
+                )),
+            )],
+            &["w.ron", "--out", "o"],
+            2,
+            "`robots position` must be within ±1e6 m on every axis, got 1e200",
+        ),
+    ]);
     for c in cases {
         let dir = tempfile::tempdir().unwrap();
         for (name, bytes) in &c.files {
@@ -234,11 +320,8 @@ fn bad_inputs_are_rejected_cleanly() {
                 }
             })
             .collect();
-        let o = Command::new(env!("CARGO_BIN_EXE_dronesim"))
-            .args(&args)
-            .current_dir(dir.path())
-            .output()
-            .unwrap();
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        let o = dronesim_timed(dir.path(), &args, 120);
         let err = String::from_utf8_lossy(&o.stderr);
         assert_eq!(o.status.code(), Some(c.code), "{}: {err}", c.what);
         assert!(
@@ -347,5 +430,67 @@ fn concurrent_runs_into_one_out_never_mix() {
             .map(|e| e.unwrap().file_name())
             .collect();
         assert_eq!(left, vec![std::ffi::OsString::from("o")], "{left:?}");
+    }
+}
+
+/// Issue 25 finding 2: a state the engine froze or clipped went on as
+/// `completed` (exit 0, NaN in trajectory.csv). Validation now rejects the
+/// inputs that caused it, so the scenarios here skip validation: drag of
+/// 1e308, a wind of 1e200 m/s, a gust period of 5e-324 s. Each must end
+/// `non_finite` with what went wrong and a hint, and every expectation must
+/// say it was not evaluated (not "ok").
+#[test]
+fn issue_25_frozen_or_non_finite_physics_is_an_outcome() {
+    use dronesim::aero::field::AeroConfig;
+    use dronesim::aero::wind::WindModel;
+    use dronesim::scenario::DynamicsModel;
+    use nalgebra::Vector3;
+    let base = crate::common::world("octahedron_rigid.ron").with_duration(0.3).unwrap();
+    assert!(!base.expect.is_empty());
+    let wind = |w: WindModel| AeroConfig {
+        downwash: None,
+        wind: w,
+    };
+    let mut drag = base.clone();
+    if let DynamicsModel::Rigid { vehicle, .. } = &mut drag.dynamics {
+        vehicle.drag_coefficient = 1e308;
+    }
+    let mut storm = base.clone();
+    storm.aero = Some(wind(WindModel::Constant(Vector3::new(1e200, 0.0, 0.0))));
+    let mut gust = base.clone();
+    gust.aero = Some(wind(WindModel::Gust {
+        mean: Vector3::zeros(),
+        amplitude: Vector3::new(1.0, 0.0, 0.0),
+        period: 5e-324,
+    }));
+    for (what, s) in [
+        ("drag 1e308", drag),
+        ("wind 1e200", storm),
+        ("gust period 5e-324", gust),
+    ] {
+        let r = crate::common::simulate(&s);
+        assert_eq!(
+            r.summary.outcome, "non_finite",
+            "{what}: {:?}",
+            r.summary.outcome_detail
+        );
+        let detail = r.summary.outcome_detail.clone().unwrap();
+        assert!(detail.contains("help: "), "{what}: {detail}");
+        assert!(
+            !detail.contains("lower gain") || detail.contains("position"),
+            "{what}: {detail}"
+        );
+        assert!(!r.summary.expectations.is_empty());
+        for v in &r.summary.expectations {
+            assert!(!v.passed && !v.evaluated, "{what}: {v:?}");
+            assert!(
+                v.detail.starts_with("not evaluated: the run ended non_finite"),
+                "{what}: {v:?}"
+            );
+        }
+        // Nothing non-finite was recorded.
+        for row in &r.trajectory.rows {
+            assert!(row.robots.iter().all(|p| p.iter().all(|x| x.is_finite())), "{what}");
+        }
     }
 }
