@@ -104,26 +104,81 @@ impl InputError {
 /// suite or vehicle file, and small enough to read without risk.
 pub const MAX_INPUT_BYTES: u64 = 16 * 1024 * 1024;
 
-/// Reads an input file as text: bounded in size, and UTF-8 checked with the
-/// place of the first bad byte.
-pub fn read_input(path: &Path) -> Result<String, InputError> {
+/// Largest data file dronesim reads back (bytes): a shard's `trials.csv`
+/// or a golden reference, which grow with the run.
+pub const MAX_DATA_BYTES: u64 = 1 << 30;
+
+/// Reads at most `cap` bytes of a regular file: FIFOs, devices, sockets and
+/// directories are refused (opened without blocking, checked on the open
+/// file), and the cap counts the bytes actually read, not the size the
+/// file claims (`/dev/zero`, a growing file).
+pub fn read_bounded(path: &Path, cap: u64) -> Result<Vec<u8>, InputError> {
+    use std::io::Read as _;
+    use std::os::unix::fs::{FileTypeExt as _, OpenOptionsExt as _};
+    let refuse = |what: &str| InputError {
+        missing_file: Some(path.to_path_buf()),
+        ..InputError::new(format!("{} is {what}, not a regular file", path.display()))
+            .hint("give the path of a file (dronesim reads no pipes, devices or directories)")
+    };
+    let kind = |t: std::fs::FileType| {
+        if t.is_dir() {
+            Some("a directory")
+        } else if t.is_fifo() {
+            Some("a named pipe (FIFO)")
+        } else if t.is_char_device() || t.is_block_device() {
+            Some("a device")
+        } else if t.is_socket() {
+            Some("a socket")
+        } else {
+            None
+        }
+    };
     let meta = std::fs::metadata(path).map_err(|e| InputError::unreadable(path, &e))?;
-    if meta.is_dir() {
-        return Err(InputError {
-            missing_file: Some(path.to_path_buf()),
-            ..InputError::new(format!("{} is a directory, not a file", path.display()))
-                .hint("give the path of a .ron file")
-        });
+    if let Some(what) = kind(meta.file_type()) {
+        return Err(refuse(what));
     }
-    if meta.len() > MAX_INPUT_BYTES {
+    // Non-blocking open: a FIFO swapped in after the check cannot block.
+    let file = std::fs::OpenOptions::new()
+        .read(true)
+        .custom_flags(libc::O_NONBLOCK)
+        .open(path)
+        .map_err(|e| InputError::unreadable(path, &e))?;
+    let meta = file.metadata().map_err(|e| InputError::unreadable(path, &e))?;
+    if let Some(what) = kind(meta.file_type()) {
+        return Err(refuse(what));
+    }
+    let mut bytes = Vec::new();
+    file.take(cap + 1)
+        .read_to_end(&mut bytes)
+        .map_err(|e| InputError::unreadable(path, &e))?;
+    if bytes.len() as u64 > cap {
         return Err(InputError::new(format!(
-            "{} is {} bytes, more than dronesim reads from an input file ({MAX_INPUT_BYTES})",
-            path.display(),
-            meta.len()
+            "{} holds more than {cap} bytes, more than dronesim reads from this kind of file",
+            path.display()
         ))
         .hint("check the path: world, suite and vehicle files are a few kilobytes"));
     }
-    let bytes = std::fs::read(path).map_err(|e| InputError::unreadable(path, &e))?;
+    Ok(bytes)
+}
+
+/// Reads a data file dronesim wrote (a shard's output, a golden reference
+/// or manifest) as text: at most [`MAX_DATA_BYTES`] of a regular file.
+pub fn read_data(path: &Path) -> Result<String, InputError> {
+    String::from_utf8(read_bounded(path, MAX_DATA_BYTES)?).map_err(|e| {
+        InputError::new(format!(
+            "{} is not UTF-8 text (bad byte at offset {})",
+            path.display(),
+            e.utf8_error().valid_up_to()
+        ))
+        .hint("dronesim wrote this file as text: restore it, or write it again")
+    })
+}
+
+/// Reads an input file (world, vehicle, suite) as text: at most
+/// [`MAX_INPUT_BYTES`] of a regular file ([`read_bounded`]), UTF-8 checked
+/// with the place of the first bad byte.
+pub fn read_input(path: &Path) -> Result<String, InputError> {
+    let bytes = read_bounded(path, MAX_INPUT_BYTES)?;
     String::from_utf8(bytes).map_err(|e| {
         let bytes = e.as_bytes();
         let at = e.utf8_error().valid_up_to();

@@ -203,9 +203,7 @@ pub fn merge(dirs: &[PathBuf]) -> Result<(Meta, Vec<TrialRow>), String> {
     let mut meta: Option<Meta> = None;
     let mut rows: Vec<TrialRow> = Vec::new();
     for d in dirs {
-        let read = |name: &str| {
-            std::fs::read_to_string(d.join(name)).map_err(|e| format!("cannot read {}: {e}", d.join(name).display()))
-        };
+        let read = |name: &str| crate::error::read_data(&d.join(name)).map_err(|e| e.message);
         let m: Meta = serde_json::from_str(&read("summary.json")?)
             .map_err(|e| format!("{}: not a bench summary.json: {e}", d.join("summary.json").display()))?;
         let shard = m.shard.clone();

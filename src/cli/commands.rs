@@ -115,7 +115,11 @@ fn run_world(args: RunArgs) -> Result<(), Error> {
 
 fn bench(args: BenchArgs) -> Result<(), Error> {
     if let Some(BenchCommand::Merge { dirs, out, quiet }) = args.command {
-        let (meta, rows) = merge(&dirs).map_err(InputError::new)?;
+        let (meta, rows) = merge(&dirs).map_err(|e| {
+            InputError::new(e).hint(
+                "give every shard output directory of one `dronesim bench SUITE --shard K/M` run (same suite file, --seed and --trials), each as written",
+            )
+        })?;
         let dir = out.unwrap_or_else(|| PathBuf::from("out/bench").join(&meta.suite));
         let set = begin_outputs(&dir)?;
         return finish(set, &dir, meta, &rows, quiet);
@@ -224,7 +228,11 @@ fn golden(cmd: GoldenCommand) -> Result<(), Error> {
         } => {
             if let Some(t) = tolerance {
                 if !(t.is_finite() && t >= 0.0) {
-                    return Err(InputError::new(format!("--tolerance must be a finite number ≥ 0, got {t}")).into());
+                    return Err(
+                        InputError::new(format!("--tolerance must be a finite number ≥ 0, got {t}"))
+                            .hint("positions in m, γ and summary numbers relative, e.g. --tolerance 1e-6 (or --exact)")
+                            .into(),
+                    );
                 }
             }
             let worlds = store::expand(&worlds)?;

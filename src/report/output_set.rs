@@ -15,9 +15,13 @@
 //!
 //! A target that exists must be a directory dronesim may replace: an empty
 //! one, or one with the [`MARKER`] file that holds nothing but regular files
-//! with dronesim output names. Anything else — a subdirectory, a file a user
-//! added, an unmarked directory (also a set from a version without the
-//! marker) — is refused before the run starts, so no user file is ever
+//! the marker lists. The marker is written when the set is committed and
+//! lists every file the set's writers produced, so the list of dronesim's
+//! own files is the writers' (a file a writer adds is known without a list
+//! to update); a marker from before the list ([`LEGACY_NAMES`]) is read
+//! with the names those versions wrote. Anything else — a subdirectory, a
+//! file a user added (a `summary.csv` beside a run's outputs), an unmarked
+//! directory — is refused before the run starts, so no user file is ever
 //! deleted. `--out .` (or any path that is or contains the working
 //! directory) is refused too.
 
@@ -28,8 +32,12 @@ use std::sync::Mutex;
 /// Marks a directory as a dronesim output set.
 pub const MARKER: &str = ".dronesim-output";
 
-/// File names an unmarked directory may hold and still be replaced.
-const KNOWN: &[&str] = &[
+/// The marker's first line; the files of the set follow, one a line.
+const MARKER_HEAD: &str = "dronesim output set; the whole directory is replaced by the next run";
+
+/// The names a set written before the marker listed its files may hold:
+/// every name those versions' run and bench writers produced.
+pub const LEGACY_NAMES: &[&str] = &[
     "trajectory.csv",
     "summary.json",
     "paths.svg",
@@ -44,7 +52,34 @@ const KNOWN: &[&str] = &[
     "trials.csv",
     "summary.csv",
     "summary.svg",
+    "outcomes.svg",
+    "rates.svg",
 ];
+
+/// Largest marker dronesim reads (bytes).
+const MAX_MARKER_BYTES: u64 = 64 * 1024;
+
+/// The files a marked directory may hold: those its marker lists, or the
+/// legacy names for a marker without a list. `None`: not a marker.
+fn marker_names(marker: &Path) -> Option<Vec<String>> {
+    use std::io::Read as _;
+    let mut text = String::new();
+    std::fs::File::open(marker)
+        .ok()?
+        .take(MAX_MARKER_BYTES)
+        .read_to_string(&mut text)
+        .ok()?;
+    let mut lines = text.lines();
+    if lines.next() != Some(MARKER_HEAD) {
+        return None;
+    }
+    let listed: Vec<String> = lines.filter(|l| !l.is_empty()).map(String::from).collect();
+    Some(if listed.is_empty() {
+        LEGACY_NAMES.iter().map(|n| n.to_string()).collect()
+    } else {
+        listed
+    })
+}
 
 /// Staging directories alive now (removed by the signal handler).
 static STAGING: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
@@ -105,14 +140,24 @@ fn refuse(target: &Path) -> Option<String> {
         Ok(rd) => rd,
         Err(e) => return Some(format!("cannot read {}: {e}", target.display())),
     };
+    let marker = target.join(MARKER);
+    let own = std::fs::symlink_metadata(&marker)
+        .ok()
+        .filter(|m| m.is_file())
+        .and_then(|_| marker_names(&marker));
     let (mut marked, mut foreign, mut any) = (false, None, false);
     for e in rd.flatten() {
         any = true;
         let name = e.file_name().to_string_lossy().into_owned();
         let regular = e.file_type().is_ok_and(|t| t.is_file());
-        if name == MARKER && regular {
+        if name == MARKER && regular && own.is_some() {
             marked = true;
-        } else if !(regular && KNOWN.contains(&name.as_str())) && foreign.is_none() {
+        } else if !(regular
+            && own
+                .as_ref()
+                .map_or(LEGACY_NAMES.contains(&name.as_str()), |o| o.contains(&name)))
+            && foreign.is_none()
+        {
             foreign = Some(name);
         }
     }
@@ -163,6 +208,32 @@ pub fn probe(shown: &Path) -> Result<(), String> {
     Ok(())
 }
 
+/// Removes the staging directories of killed runs into `parent/name`
+/// (`.NAME.staging-PID-…` whose process no longer exists; SIGKILL gives no
+/// chance to clean up). A staging directory of a live process is left alone.
+fn clean_abandoned(parent: &Path, name: &str) {
+    let prefix = format!(".{name}.staging-");
+    let Ok(rd) = std::fs::read_dir(parent) else { return };
+    for e in rd.flatten() {
+        let file = e.file_name().to_string_lossy().into_owned();
+        let Some(rest) = file.strip_prefix(&prefix) else {
+            continue;
+        };
+        let Some(pid) = rest.split('-').next().and_then(|p| p.parse::<i32>().ok()) else {
+            continue;
+        };
+        if pid <= 0 || pid == std::process::id() as i32 || !e.file_type().is_ok_and(|t| t.is_dir()) {
+            continue;
+        }
+        // SAFETY: signal 0 only asks whether the process exists.
+        let gone =
+            unsafe { libc::kill(pid, 0) } != 0 && std::io::Error::last_os_error().raw_os_error() == Some(libc::ESRCH);
+        if gone {
+            let _ = std::fs::remove_dir_all(e.path());
+        }
+    }
+}
+
 fn unique(parent: &Path, stem: &str) -> PathBuf {
     use std::sync::atomic::{AtomicU64, Ordering};
     static COUNTER: AtomicU64 = AtomicU64::new(0);
@@ -204,6 +275,7 @@ impl OutputSet {
         let name = target
             .file_name()
             .map_or_else(|| "out".into(), |n| n.to_string_lossy().into_owned());
+        clean_abandoned(parent, &name);
         let staging = unique(parent, &format!(".{name}.staging"));
         {
             // Created and registered together, so a signal cannot leak it.
@@ -218,10 +290,6 @@ impl OutputSet {
             names: Vec::new(),
             committed: false,
         };
-        set.create(
-            MARKER,
-            b"dronesim output set; the whole directory is replaced by the next run\n",
-        )?;
         Ok(set)
     }
 
@@ -254,6 +322,14 @@ impl OutputSet {
 
     /// Swaps the set in; returns the final paths of its files.
     pub fn commit(mut self) -> std::io::Result<Vec<PathBuf>> {
+        // The marker lists what the writers produced: the next run may
+        // replace exactly these.
+        let mut marker = format!("{MARKER_HEAD}\n");
+        for n in &self.names {
+            marker.push_str(n);
+            marker.push('\n');
+        }
+        self.create(MARKER, marker.as_bytes())?;
         // Swapped in while holding the staging list, so a signal handler
         // never deletes a path that has just become the target.
         let list = staging_list();
@@ -391,5 +467,54 @@ mod tests {
         std::fs::write(run.join("mine.txt"), b"x").unwrap();
         assert!(OutputSet::begin(&run).is_err());
         assert!(OutputSet::begin(Path::new(".")).is_err());
+    }
+
+    /// Issue 25 finding 3: the marker lists the files the writers produced,
+    /// so a set holding a name no fixed list knew (`rates.svg`) is replaced,
+    /// and a user's file with a dronesim name (a `summary.csv` beside a
+    /// run's outputs) is not.
+    #[test]
+    fn issue_25_the_marker_lists_the_sets_own_files() {
+        let d = tempfile::tempdir().unwrap();
+        let run = d.path().join("run");
+        let mut a = OutputSet::begin(&run).unwrap();
+        a.write("brand_new_figure.svg", b"x").unwrap();
+        a.commit().unwrap();
+        let mut b = OutputSet::begin(&run).unwrap();
+        b.write("trajectory.csv", b"y").unwrap();
+        b.commit().unwrap();
+        std::fs::write(run.join("summary.csv"), b"mine").unwrap();
+        let e = OutputSet::begin(&run).unwrap_err().to_string();
+        assert!(e.contains("holds `summary.csv`, which dronesim did not write"), "{e}");
+        // A marker from before the list: the names those versions wrote.
+        let old = d.path().join("old");
+        std::fs::create_dir(&old).unwrap();
+        std::fs::write(old.join(MARKER), format!("{MARKER_HEAD}\n")).unwrap();
+        std::fs::write(old.join("rates.svg"), b"x").unwrap();
+        OutputSet::begin(&old).unwrap().commit().unwrap();
+        // A marker that is not ours does not make a directory replaceable.
+        let fake = d.path().join("fake");
+        std::fs::create_dir(&fake).unwrap();
+        std::fs::write(fake.join(MARKER), b"notes.txt\n").unwrap();
+        assert!(OutputSet::begin(&fake).is_err());
+    }
+
+    /// A staging directory of a killed run (its process gone) is removed
+    /// by the next run into the same place; a live one is not.
+    #[test]
+    fn abandoned_staging_directories_are_cleaned() {
+        let d = tempfile::tempdir().unwrap();
+        // pid_max is at most 2^22 on Linux: this process cannot exist.
+        let dead = d.path().join(".run.staging-2147483600-1-0");
+        let live = d
+            .path()
+            .join(format!(".run.staging-{}-1-0", std::os::unix::process::parent_id()));
+        for p in [&dead, &live] {
+            std::fs::create_dir(p).unwrap();
+            std::fs::write(p.join("trajectory.csv"), b"x").unwrap();
+        }
+        OutputSet::begin(&d.path().join("run")).unwrap().commit().unwrap();
+        assert!(!dead.exists());
+        assert!(live.exists());
     }
 }

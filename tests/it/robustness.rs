@@ -231,7 +231,7 @@ fn bad_inputs_are_rejected_cleanly() {
             vec![("d/x", text(""))],
             &["check", "d"],
             2,
-            "is a directory, not a file",
+            "is a directory, not a regular file",
         ),
     ];
     let cf = || vehicle_with("name", "name");
@@ -493,4 +493,115 @@ fn issue_25_frozen_or_non_finite_physics_is_an_outcome() {
             assert!(row.robots.iter().all(|p| p.iter().all(|x| x.is_finite())), "{what}");
         }
     }
+}
+
+/// Issue 25 finding 3: `rates.svg` and `outcomes.svg` were missing from
+/// the fixed list of dronesim's files, so a second `bench … --out D` (and
+/// `bench merge`) exited 2. Every command runs twice into one `--out`; the
+/// second replaces the first. A user's `summary.csv` put into a run's
+/// output directory is then refused, not deleted.
+#[test]
+fn issue_25_every_command_replaces_its_own_output() {
+    let d = tempfile::tempdir().unwrap();
+    let p = |n: &str| d.path().join(n).to_str().unwrap().to_string();
+    let suite = repo().join("benches/suites/tiny.ron");
+    let suite = suite.to_str().unwrap();
+    let world = repo().join("worlds/line.ron");
+    let world = world.to_str().unwrap();
+    let commands: Vec<Vec<String>> = vec![
+        vec![world.into(), "--out".into(), p("run")],
+        vec![
+            "bench".into(),
+            suite.into(),
+            "--shard".into(),
+            "0/2".into(),
+            "--out".into(),
+            p("s0"),
+        ],
+        vec![
+            "bench".into(),
+            suite.into(),
+            "--shard".into(),
+            "1/2".into(),
+            "--out".into(),
+            p("s1"),
+        ],
+        vec![
+            "bench".into(),
+            "merge".into(),
+            p("s0"),
+            p("s1"),
+            "--out".into(),
+            p("merged"),
+        ],
+    ];
+    for args in &commands {
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        for round in 0..2 {
+            let o = dronesim_timed(d.path(), &[&args[..], &["--quiet"]].concat(), 300);
+            assert_eq!(
+                o.status.code(),
+                Some(0),
+                "round {round} of {args:?}: {}",
+                String::from_utf8_lossy(&o.stderr)
+            );
+        }
+    }
+    assert!(d.path().join("s0/rates.svg").is_file() || d.path().join("s0/outcomes.svg").is_file());
+    std::fs::write(d.path().join("run/summary.csv"), "mine").unwrap();
+    let args: Vec<&str> = commands[0].iter().map(String::as_str).collect();
+    let o = dronesim_timed(d.path(), &args, 300);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("holds `summary.csv`, which dronesim did not write"));
+    assert_eq!(
+        std::fs::read_to_string(d.path().join("run/summary.csv")).unwrap(),
+        "mine"
+    );
+}
+
+/// Issue 25 finding 6: the 16 MiB cap checked only the size metadata
+/// (`check /dev/zero` read until memory ran out) and a FIFO as a world,
+/// vehicle or merge input blocked forever. Now: exit 2 at once, saying what
+/// the path is.
+#[test]
+fn issue_25_inputs_are_read_only_from_regular_files() {
+    let d = tempfile::tempdir().unwrap();
+    let p = d.path();
+    let fifo = |name: &str| {
+        let c = std::ffi::CString::new(p.join(name).to_str().unwrap()).unwrap();
+        // SAFETY: a valid NUL-terminated path.
+        assert_eq!(unsafe { libc::mkfifo(c.as_ptr(), 0o600) }, 0);
+    };
+    fifo("fifo.ron");
+    fifo("v.ron");
+    std::fs::write(p.join("w.ron"), rigid_world("").1).unwrap();
+    std::fs::create_dir(p.join("shard")).unwrap();
+    fifo("shard/summary.json");
+    let cases: [(&[&str], &str); 5] = [
+        (&["check", "/dev/zero"], "/dev/zero is a device, not a regular file"),
+        (&["/dev/zero", "--out", "o"], "/dev/zero is a device"),
+        (
+            &["check", "fifo.ron"],
+            "fifo.ron is a named pipe (FIFO), not a regular file",
+        ),
+        (&["check", "w.ron"], "v.ron is a named pipe (FIFO)"),
+        (
+            &["bench", "merge", "shard", "--out", "m"],
+            "summary.json is a named pipe (FIFO)",
+        ),
+    ];
+    for (args, fragment) in cases {
+        let o = dronesim_timed(p, args, 60);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(fragment), "{args:?}: {err}");
+        assert!(err.contains("help: "), "{args:?}: {err}");
+    }
+    // The cap counts bytes read: a file that claims nothing but grows is
+    // still cut off (a sparse file 1 byte over the cap here).
+    let big = std::fs::File::create(p.join("big.ron")).unwrap();
+    big.set_len(dronesim::error::MAX_INPUT_BYTES + 1).unwrap();
+    let o = dronesim_timed(p, &["check", "big.ron"], 60);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("holds more than 16777216 bytes"));
 }
