@@ -198,6 +198,44 @@ pub fn read_input(path: &Path) -> Result<String, InputError> {
     })
 }
 
+/// A short, sanitised excerpt of text that came from a file, for a
+/// message: control characters dropped, and more than 32 characters cut to
+/// the first 12 and "…" (a message never carries a whole token or key).
+pub fn excerpt(s: &str) -> String {
+    cut(s, 32, 12)
+}
+
+fn cut(s: &str, longest: usize, keep: usize) -> String {
+    let clean: String = s.chars().filter(|c| !c.is_control()).collect();
+    if clean.chars().count() > longest {
+        clean.chars().take(keep).chain(std::iter::once('…')).collect()
+    } else {
+        clean
+    }
+}
+
+/// A parser message with the file's text it quotes (between backticks)
+/// sanitised: what the parser "found" is cut to 8 characters beyond 12,
+/// other quotes (field names) by [`excerpt`].
+fn sanitise_quotes(msg: &str) -> String {
+    let mut out = String::with_capacity(msg.len());
+    for (k, part) in msg.split('`').enumerate() {
+        if k > 0 {
+            out.push('`');
+        }
+        if k % 2 == 1 {
+            if out.ends_with("found `") {
+                out.push_str(&cut(part, 12, 8));
+            } else {
+                out.push_str(&excerpt(part));
+            }
+        } else {
+            out.push_str(part);
+        }
+    }
+    out
+}
+
 /// A number for a message: shortest round-trip form, exponent notation
 /// outside [1e-4, 1e6) (so 1e300 is not printed as 301 digits).
 pub fn num(x: f64) -> String {
@@ -308,7 +346,7 @@ pub fn offset_to_location(file: &Path, source: &str, offset: usize) -> SourceLoc
 
 /// Skips a comment or string starting at byte i; returns the byte after it,
 /// or `None` if there is none at i. Block comments nest, as in RON.
-fn skip_comment_or_string(bytes: &[u8], i: usize) -> Option<usize> {
+pub fn skip_comment_or_string(bytes: &[u8], i: usize) -> Option<usize> {
     match bytes[i] {
         b'/' if bytes.get(i + 1) == Some(&b'/') => {
             let mut j = i;
@@ -425,7 +463,7 @@ pub fn parse_ron<T: serde::de::DeserializeOwned>(file: &Path, source: &str) -> R
             line: e.span.start.line,
             col: e.span.start.col,
         };
-        InputError::new(e.code.to_string())
+        InputError::new(sanitise_quotes(&e.code.to_string()))
             .at(loc)
             .hint("see the world/vehicle file reference in README.md")
     })

@@ -6,6 +6,14 @@ use dronesim::cli::{args::Cli, commands};
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
+    // A closed stdout or stderr (`| head`, `| grep -m1`) ends the process
+    // quietly by SIGPIPE (status 141 in a shell), as for any Unix tool,
+    // instead of a panic in print! (exit 101). Outputs are swapped in
+    // before anything is printed.
+    // SAFETY: restoring the default disposition of one signal at start-up.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
     dronesim::report::output_set::install_signal_cleanup();
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,

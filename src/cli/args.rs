@@ -67,6 +67,10 @@ pub enum GoldenCommand {
         /// Worlds run in parallel [default: available cores].
         #[arg(long)]
         jobs: Option<usize>,
+        /// Bless worlds whose run fails or whose `expect:` fails (refused
+        /// otherwise: their reference would pass `golden check`).
+        #[arg(long)]
+        allow_failing: bool,
     },
     /// Run each world and compare it with its reference in --dir: exit 0
     /// when all match, 1 when any differ, 2 when one cannot be checked.
@@ -91,7 +95,7 @@ pub enum GoldenCommand {
         /// Bit identity (same binary, same machine).
         #[arg(long, conflicts_with = "tolerance")]
         exact: bool,
-        /// Print only failures.
+        /// Print only failures (on stdout, once each).
         #[arg(long, short)]
         quiet: bool,
     },

@@ -205,12 +205,18 @@ fn jobs_or_cores(jobs: Option<usize>) -> Result<usize, Error> {
 fn golden(cmd: GoldenCommand) -> Result<(), Error> {
     use crate::golden::{junit, store};
     match cmd {
-        GoldenCommand::Bless { worlds, dir, jobs } => {
+        GoldenCommand::Bless {
+            worlds,
+            dir,
+            jobs,
+            allow_failing,
+        } => {
             let worlds = store::expand(&worlds)?;
             let opts = store::Options {
                 tolerance: None,
                 exact: false,
                 jobs: jobs_or_cores(jobs)?,
+                allow_failing,
             };
             for p in store::bless(&worlds, &dir, &opts)? {
                 println!("  wrote {}", p.display());
@@ -235,51 +241,73 @@ fn golden(cmd: GoldenCommand) -> Result<(), Error> {
                     );
                 }
             }
+            if let Some(p) = &junit_path {
+                files::refuse_special(p).map_err(|why| {
+                    InputError::new(format!("--junit {}: {why}", p.display()))
+                        .hint("give the path of a regular file (or a new one) for the JUnit report")
+                })?;
+            }
             let worlds = store::expand(&worlds)?;
             let opts = store::Options {
                 tolerance,
                 exact,
                 jobs: jobs_or_cores(jobs)?,
+                allow_failing: false,
             };
             let results = store::check(&worlds, &dir, &opts)?;
-            let (mut failed, mut errors) = (Vec::new(), Vec::new());
+            // Each verdict is printed once, on stdout; the error main
+            // prints only counts them.
+            let (mut failed, mut errors) = (0usize, 0usize);
             for r in &results {
                 match &r.verdict {
                     store::Verdict::Pass if !quiet => println!("ok    {} ({:.2} s)", r.name, r.seconds),
                     store::Verdict::Pass => {}
                     store::Verdict::Fail(m) => {
                         println!("FAIL  {}: {m}", r.name);
-                        failed.push(format!("golden `{}` differs: {m}", r.name));
+                        failed += 1;
                     }
                     store::Verdict::Error(m) => {
                         println!("ERROR {}: {m}", r.name);
-                        errors.push(format!("golden `{}` cannot be checked: {m}", r.name));
+                        errors += 1;
                     }
                 }
             }
+            let mut junit_error = None;
             if let Some(p) = junit_path {
                 let xml = junit::report("dronesim golden", &results);
-                files::write_atomic(&p, xml.as_bytes()).map_err(|source| Error::Output { dir: p.clone(), source })?;
-                if !quiet {
-                    println!("  wrote {}", p.display());
+                match files::write_atomic(&p, xml.as_bytes()) {
+                    Ok(()) if !quiet => println!("  wrote {}", p.display()),
+                    Ok(()) => {}
+                    Err(e) => junit_error = Some(format!("cannot write the JUnit report {}: {e}", p.display())),
                 }
             }
             if !quiet {
                 println!(
                     "{} of {} worlds match their references",
-                    results.len() - failed.len() - errors.len(),
+                    results.len() - failed - errors,
                     results.len()
                 );
             }
-            if !errors.is_empty() {
-                return Err(InputError::new(errors.join("\n"))
-                    .hint("bless the missing references, or fix the world files")
+            let n = results.len();
+            if errors > 0 {
+                let mut msg = format!("{errors} of {n} worlds cannot be checked (ERROR lines above)");
+                if let Some(j) = junit_error {
+                    msg = format!("{msg}; {j}");
+                }
+                return Err(InputError::new(msg)
+                    .hint("bless the missing references, restore altered ones, or fix the world files")
                     .into());
             }
-            if failed.is_empty() {
+            let mut failures: Vec<String> = junit_error.into_iter().collect();
+            if failed > 0 {
+                failures.push(format!(
+                    "{failed} of {n} worlds differ from their references (FAIL lines above)"
+                ));
+            }
+            if failures.is_empty() {
                 Ok(())
             } else {
-                Err(Error::RunFailed(failed))
+                Err(Error::RunFailed(failures))
             }
         }
     }

@@ -66,10 +66,40 @@ pub fn write_dir(dir: &Path, result: &RunReport) -> std::io::Result<Vec<PathBuf>
     write_all(OutputSet::begin(dir)?, result)
 }
 
+/// Why `path` must not be replaced, if it must not: it exists and is not a
+/// regular file (a FIFO, a device such as /dev/null, a socket, a directory,
+/// or a symbolic link, which is never followed).
+pub fn refuse_special(path: &Path) -> Result<(), String> {
+    use std::os::unix::fs::FileTypeExt as _;
+    let Ok(meta) = std::fs::symlink_metadata(path) else {
+        return Ok(());
+    };
+    let t = meta.file_type();
+    let what = if t.is_file() {
+        return Ok(());
+    } else if t.is_symlink() {
+        "a symbolic link"
+    } else if t.is_dir() {
+        "a directory"
+    } else if t.is_fifo() {
+        "a named pipe (FIFO)"
+    } else if t.is_char_device() || t.is_block_device() {
+        "a device"
+    } else {
+        "not a regular file"
+    };
+    Err(format!(
+        "is {what}; dronesim replaces only regular files it may rewrite"
+    ))
+}
+
 /// One file, written atomically: to a fresh unique temporary name beside
 /// it (created exclusively, never through a planted symlink), flushed, then
-/// renamed over `path`.
+/// renamed over `path`. A path that is not a regular file is refused
+/// ([`refuse_special`]); the temporary file is removed by SIGINT/SIGTERM
+/// too.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    refuse_special(path).map_err(|why| std::io::Error::other(format!("{}: {why}", path.display())))?;
     let nanos = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
         .map_or(0, |d| d.as_nanos());
@@ -78,13 +108,14 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
         .map_or_else(|| "out".into(), |n| n.to_string_lossy().into_owned());
     let tmp = path.with_file_name(format!(".{name}.{}-{nanos}.tmp", std::process::id()));
     let result = (|| {
-        let mut f = std::fs::OpenOptions::new().write(true).create_new(true).open(&tmp)?;
+        let mut f = super::output_set::create_tracked(&tmp)?;
         f.write_all(bytes)?;
         f.sync_all()?;
-        std::fs::rename(&tmp, path)
+        super::output_set::rename_tracked(&tmp, path)
     })();
     if result.is_err() {
         let _ = std::fs::remove_file(&tmp);
+        super::output_set::untrack(&tmp);
     }
     result
 }

@@ -102,6 +102,9 @@ pub fn install_signal_cleanup() {
             for dir in list.drain(..) {
                 // A writer may still add a file: retry a few times.
                 for _ in 0..20 {
+                    if dir.is_file() {
+                        let _ = std::fs::remove_file(&dir);
+                    }
                     if std::fs::remove_dir_all(&dir).is_ok() || !dir.exists() {
                         break;
                     }
@@ -113,20 +116,53 @@ pub fn install_signal_cleanup() {
     });
 }
 
+/// Creates `tmp` exclusively and registers it, so SIGINT/SIGTERM remove it
+/// (a temporary file of [`super::files::write_atomic`]).
+pub fn create_tracked(tmp: &Path) -> std::io::Result<std::fs::File> {
+    let mut list = staging_list();
+    let f = std::fs::OpenOptions::new().write(true).create_new(true).open(tmp)?;
+    list.push(tmp.to_path_buf());
+    Ok(f)
+}
+
+/// Renames a tracked temporary file over `path` and forgets it, with the
+/// signal handler held off meanwhile.
+pub fn rename_tracked(tmp: &Path, path: &Path) -> std::io::Result<()> {
+    let mut list = staging_list();
+    let r = std::fs::rename(tmp, path);
+    list.retain(|p| p != tmp);
+    r
+}
+
+/// Forgets a tracked temporary file (already removed).
+pub fn untrack(tmp: &Path) {
+    staging_list().retain(|p| p != tmp);
+}
+
 /// Why a target cannot take an output set, if it cannot.
 fn refuse(target: &Path) -> Option<String> {
+    refuse_unless(target, None)
+}
+
+/// [`refuse`], where an unmarked directory holding only `adopt`'s names
+/// (and nothing else) may be replaced too: a directory an older dronesim
+/// wrote whose own index (a golden manifest) names its files.
+fn refuse_unless(target: &Path, adopt: Option<&[String]>) -> Option<String> {
     if target.file_name().is_none() {
         return Some(format!(
             "{} is not a directory name (give e.g. out/run1)",
             target.display()
         ));
     }
-    if let (Ok(cwd), Ok(abs)) = (std::env::current_dir(), std::path::absolute(target)) {
+    if let (Ok(cwd), Some(abs)) = (std::env::current_dir(), resolved(target)) {
         if cwd.starts_with(&abs) {
             return Some(format!("{} is or contains the working directory", target.display()));
         }
     }
     let meta = std::fs::symlink_metadata(target).ok()?;
+    if let Some(why) = mount_point(target, &meta) {
+        return Some(why);
+    }
     if meta.file_type().is_symlink() {
         return Some(format!(
             "{} is a symbolic link; give the directory itself",
@@ -144,7 +180,8 @@ fn refuse(target: &Path) -> Option<String> {
     let own = std::fs::symlink_metadata(&marker)
         .ok()
         .filter(|m| m.is_file())
-        .and_then(|_| marker_names(&marker));
+        .and_then(|_| marker_names(&marker))
+        .or_else(|| adopt.map(|a| a.to_vec()));
     let (mut marked, mut foreign, mut any) = (false, None, false);
     for e in rd.flatten() {
         any = true;
@@ -166,6 +203,7 @@ fn refuse(target: &Path) -> Option<String> {
     }
     match (marked, foreign) {
         (true, None) => None,
+        (false, None) if adopt.is_some() => None,
         (_, Some(name)) => Some(format!(
             "{} holds `{name}`, which dronesim did not write (it replaces the whole directory)",
             target.display()
@@ -175,6 +213,43 @@ fn refuse(target: &Path) -> Option<String> {
             target.display()
         )),
     }
+}
+
+/// `target` with `..` resolved through the file system (its nearest
+/// existing ancestor canonicalised), so `../here` is seen as `here`.
+fn resolved(target: &Path) -> Option<PathBuf> {
+    let abs = std::path::absolute(target).ok()?;
+    let mut base = abs.as_path();
+    let mut rest = Vec::new();
+    loop {
+        if let Ok(c) = base.canonicalize() {
+            let mut out = c;
+            for r in rest.iter().rev() {
+                out.push(r);
+            }
+            return Some(out);
+        }
+        rest.push(base.file_name()?.to_os_string());
+        base = base.parent()?;
+    }
+}
+
+/// A directory on another file system than its parent (a Docker volume, a
+/// bind mount) cannot be replaced by a rename: say so before the run.
+fn mount_point(target: &Path, meta: &std::fs::Metadata) -> Option<String> {
+    use std::os::unix::fs::MetadataExt as _;
+    if !meta.is_dir() {
+        return None;
+    }
+    let parent = resolved(target)?.parent()?.to_path_buf();
+    let pm = std::fs::metadata(&parent).ok()?;
+    (pm.dev() != meta.dev()).then(|| {
+        format!(
+            "{} is a mount point (another file system than {}): dronesim swaps the whole directory in by a rename, which a mount point cannot take",
+            target.display(),
+            parent.display()
+        )
+    })
 }
 
 /// Checks, without leaving a trace, that an output set could be written to
@@ -254,17 +329,25 @@ pub struct OutputSet {
     staging: PathBuf,
     names: Vec<String>,
     committed: bool,
+    /// Unmarked names the target may hold (see [`Self::begin_adopting`]).
+    adopt: Option<Vec<String>>,
 }
 
 impl OutputSet {
     /// Creates the staging directory beside `target` (and `target`'s
     /// parents): fails early, before any work, if the place cannot take it.
     pub fn begin(shown: &Path) -> std::io::Result<Self> {
-        if let Some(why) = refuse(shown) {
+        Self::begin_adopting(shown, None)
+    }
+
+    /// [`Self::begin`], where an unmarked `shown` holding only `adopt`'s
+    /// names may be replaced too (see [`refuse_unless`]).
+    pub fn begin_adopting(shown: &Path, adopt: Option<&[String]>) -> std::io::Result<Self> {
+        if let Some(why) = refuse_unless(shown, adopt) {
             return Err(std::io::Error::other(why));
         }
         let target = &std::path::absolute(shown)?;
-        if let Some(why) = refuse(target) {
+        if let Some(why) = refuse_unless(target, adopt) {
             return Err(std::io::Error::other(why));
         }
         let parent = target
@@ -289,6 +372,7 @@ impl OutputSet {
             staging,
             names: Vec::new(),
             committed: false,
+            adopt: adopt.map(|a| a.to_vec()),
         };
         Ok(set)
     }
@@ -333,7 +417,7 @@ impl OutputSet {
         // Swapped in while holding the staging list, so a signal handler
         // never deletes a path that has just become the target.
         let list = staging_list();
-        if let Some(why) = refuse(&self.target) {
+        if let Some(why) = refuse_unless(&self.target, self.adopt.as_deref()) {
             return Err(std::io::Error::other(why));
         }
         if self.target.exists() {

@@ -19,6 +19,7 @@ fn golden_every_world_matches_its_reference() {
         tolerance: None,
         exact: false,
         jobs: 2,
+        allow_failing: false,
     };
     let results = store::check(&worlds, &repo().join("tests/golden"), &opts).unwrap();
     assert_eq!(results.len(), worlds.len());
@@ -202,9 +203,18 @@ fn bless_then_check_in_a_users_repository() {
     assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stdout));
     std::fs::write(p.join("cf.ron"), &cf).unwrap();
 
-    // An edited world, even with an identical trajectory.
+    // A comment-only edit is not an edit (issue 26: the hash is of the
+    // RON tokens); an edited world is, even with an identical trajectory.
     let w = p.join("worlds/point.ron");
     std::fs::write(&w, std::fs::read_to_string(&w).unwrap() + "\n// a comment\n").unwrap();
+    let o = dronesim(p, &["golden", "check", "worlds/point.ron", "--dir", "golden"]);
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stdout));
+    let text = std::fs::read_to_string(&w).unwrap();
+    std::fs::write(
+        &w,
+        text.replace("duration: 1.0,", "duration: 1.0, record: (every: 0.05),"),
+    )
+    .unwrap();
     let o = dronesim(p, &["golden", "check", "worlds/point.ron", "--dir", "golden"]);
     assert_eq!(o.status.code(), Some(1));
     let out = String::from_utf8_lossy(&o.stdout);
@@ -251,6 +261,7 @@ fn the_world_files_tolerance_is_the_default_for_its_check() {
         tolerance: None,
         exact: false,
         jobs: 1,
+        allow_failing: false,
     };
     assert_eq!(store::tolerance_for(&s, "integrator", &none).value, 0.5);
     let flag = Options {
@@ -261,4 +272,178 @@ fn the_world_files_tolerance_is_the_default_for_its_check() {
     let exact = Options { exact: true, ..none };
     assert!(store::tolerance_for(&s, "integrator", &exact).exact);
     let _: PathBuf = w;
+}
+
+fn run_in(dir: &Path, args: &[&str]) -> (Option<i32>, String) {
+    let o = crate::common::dronesim_timed(dir, args, 300);
+    let text = String::from_utf8_lossy(&o.stdout).into_owned() + &String::from_utf8_lossy(&o.stderr);
+    (o.status.code(), text)
+}
+
+/// Issue 25 findings 4, 7 and the corrupt manifest: a reference gutted to
+/// its `t` column or to `{}` passed `golden check`; a corrupt manifest was
+/// "not in manifest", exit 1; bless overwrote files dronesim did not write.
+/// Now each is exit 2 with the reason, and nothing of the user's is touched.
+#[test]
+fn issue_25_gutted_references_and_foreign_files_are_refused() {
+    let d = user_repo();
+    let p = d.path();
+    let (code, out) = run_in(p, &["golden", "bless", "worlds", "--dir", "golden"]);
+    assert_eq!(code, Some(0), "{out}");
+    let g = p.join("golden");
+    let csv = std::fs::read_to_string(g.join("point.csv")).unwrap();
+    let t_only: String = csv
+        .lines()
+        .map(|l| l.split(',').next().unwrap().to_string() + "\n")
+        .collect();
+    std::fs::write(g.join("point.csv"), &t_only).unwrap();
+    let (code, out) = run_in(p, &["golden", "check", "worlds/point.ron", "--dir", "golden"]);
+    assert_eq!(code, Some(2), "{out}");
+    assert!(out.contains("the reference") && out.contains("was altered"), "{out}");
+    std::fs::write(g.join("point.csv"), &csv).unwrap();
+    let json = std::fs::read_to_string(g.join("point.summary.json")).unwrap();
+    std::fs::write(g.join("point.summary.json"), "{}").unwrap();
+    let (code, out) = run_in(p, &["golden", "check", "worlds/point.ron", "--dir", "golden"]);
+    assert_eq!(code, Some(2), "{out}");
+    assert!(out.contains("its summary lacks the field"), "{out}");
+    std::fs::write(g.join("point.summary.json"), &json).unwrap();
+    // A corrupt manifest: exit 2 with the reason, for check and bless.
+    let manifest = std::fs::read_to_string(g.join("manifest.json")).unwrap();
+    std::fs::write(g.join("manifest.json"), "{\"worlds\": 3").unwrap();
+    for cmd in ["check", "bless"] {
+        let (code, out) = run_in(p, &["golden", cmd, "worlds/point.ron", "--dir", "golden"]);
+        assert_eq!(code, Some(2), "{cmd}: {out}");
+        assert!(
+            out.contains("is not a dronesim golden manifest") && out.contains("help: "),
+            "{cmd}: {out}"
+        );
+    }
+    std::fs::write(g.join("manifest.json"), &manifest).unwrap();
+    // A file dronesim did not write stops a bless; it is left as it was.
+    std::fs::write(g.join("octahedron.csv"), "mine").unwrap();
+    let (code, out) = run_in(p, &["golden", "bless", "worlds/point.ron", "--dir", "golden"]);
+    assert_eq!(code, Some(2), "{out}");
+    assert!(out.contains("which dronesim did not write"), "{out}");
+    assert_eq!(std::fs::read_to_string(g.join("octahedron.csv")).unwrap(), "mine");
+    std::fs::remove_file(g.join("octahedron.csv")).unwrap();
+    // A clean directory checks, from another working directory too, with
+    // no false "vehicle changed" note when the world is edited.
+    let (code, out) = run_in(p, &["golden", "check", "worlds", "--dir", "golden"]);
+    assert_eq!(code, Some(0), "{out}");
+    let w = p.join("worlds/hover_swap.ron");
+    let text = std::fs::read_to_string(&w).unwrap();
+    std::fs::write(&w, text.replace("seed: 4", "seed: 5")).unwrap();
+    let elsewhere = p.join("worlds");
+    let (code, out) = run_in(
+        &elsewhere,
+        &["golden", "check", "hover_swap.ron", "--dir", g.to_str().unwrap()],
+    );
+    assert_eq!(code, Some(1), "{out}");
+    assert!(!out.contains("changed since bless"), "{out}");
+    // Each failure is printed once (issue 26), also with --quiet.
+    let (_, out) = run_in(
+        &elsewhere,
+        &[
+            "golden",
+            "check",
+            "hover_swap.ron",
+            "--dir",
+            g.to_str().unwrap(),
+            "--quiet",
+        ],
+    );
+    assert_eq!(out.matches("was edited since it was blessed").count(), 1, "{out}");
+}
+
+/// Issue 25 finding 5: eight concurrent blesses into one --dir left 2-5
+/// of the 8 worlds in the manifest. Under the lock they serialise: all 8.
+#[test]
+fn issue_25_concurrent_blesses_keep_every_world() {
+    let d = user_repo();
+    let p = d.path();
+    let point = std::fs::read_to_string(p.join("worlds/point.ron")).unwrap();
+    let children: Vec<_> = (0..8)
+        .map(|k| {
+            let name = format!("w{k}");
+            std::fs::write(
+                p.join(format!("{name}.ron")),
+                point.replace("\"point\"", &format!("\"{name}\"")),
+            )
+            .unwrap();
+            std::process::Command::new(crate::common::dronesim_bin())
+                .args([
+                    "golden",
+                    "bless",
+                    &format!("{name}.ron"),
+                    "--dir",
+                    "golden",
+                    "--jobs",
+                    "1",
+                ])
+                .current_dir(p)
+                .stdout(std::process::Stdio::piped())
+                .stderr(std::process::Stdio::piped())
+                .spawn()
+                .unwrap()
+        })
+        .collect();
+    for c in children {
+        let o = crate::common::wait_timed(c, 300, "golden bless");
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    let m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(p.join("golden/manifest.json")).unwrap()).unwrap();
+    let n = m["worlds"].as_object().unwrap().len();
+    assert_eq!(n, 8, "{m}");
+    for k in 0..8 {
+        assert!(p.join(format!("golden/w{k}.csv")).is_file());
+    }
+}
+
+/// Issue 26: a world whose `expect:` fails is not blessed unless
+/// --allow-failing; issue 25: --junit refuses a FIFO, device or symlink,
+/// and a closed stdout is not a crash (never exit 101).
+#[test]
+fn issue_25_failing_worlds_special_junit_paths_and_broken_pipes() {
+    let d = user_repo();
+    let p = d.path();
+    let point = std::fs::read_to_string(p.join("worlds/point.ron")).unwrap();
+    std::fs::write(
+        p.join("failing.ron"),
+        point.replace("duration: 1.0,", "duration: 1.0, expect: (converged_by: 0.01),"),
+    )
+    .unwrap();
+    let (code, out) = run_in(p, &["golden", "bless", "failing.ron", "--dir", "g2"]);
+    assert_eq!(code, Some(2), "{out}");
+    assert!(
+        out.contains("fails, so it is not blessed") && out.contains("--allow-failing"),
+        "{out}"
+    );
+    assert!(!p.join("g2/failing.csv").exists());
+    let (code, out) = run_in(p, &["golden", "bless", "failing.ron", "--dir", "g2", "--allow-failing"]);
+    assert_eq!(code, Some(0), "{out}");
+    let (code, out) = run_in(p, &["golden", "bless", "worlds", "--dir", "golden"]);
+    assert_eq!(code, Some(0), "{out}");
+    std::os::unix::fs::symlink("/proc/self/fd/1", p.join("link.xml")).unwrap();
+    for target in ["/dev/null", "link.xml"] {
+        let (code, out) = run_in(p, &["golden", "check", "worlds", "--dir", "golden", "--junit", target]);
+        assert_eq!(code, Some(2), "{target}: {out}");
+        assert!(out.contains("dronesim replaces only regular files"), "{target}: {out}");
+    }
+    assert!(std::fs::symlink_metadata(p.join("link.xml"))
+        .unwrap()
+        .file_type()
+        .is_symlink());
+    // stdout closed before dronesim writes to it.
+    let mut child = std::process::Command::new(crate::common::dronesim_bin())
+        .args(["golden", "check", "worlds", "--dir", "golden"])
+        .current_dir(p)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let o = crate::common::wait_timed(child, 300, "golden check | closed");
+    assert_ne!(o.status.code(), Some(101), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(!String::from_utf8_lossy(&o.stderr).contains("panicked"));
 }
