@@ -15,7 +15,14 @@ fn main() -> ExitCode {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
     dronesim::report::output_set::install_signal_cleanup();
-    let cli = match Cli::try_parse() {
+    let args = match dronesim::cli::args::normalize(std::env::args_os().collect()) {
+        Ok(a) => a,
+        Err(msg) => {
+            eprintln!("error: {msg}");
+            return ExitCode::from(dronesim::error::EXIT_BAD_INPUT);
+        }
+    };
+    let cli = match Cli::try_parse_from(args) {
         Ok(cli) => cli,
         Err(e) => {
             use clap::error::ErrorKind::*;

@@ -12,12 +12,17 @@ use crate::avoidance::cbf::{CbfOrder, CbfParams};
 use crate::avoidance::gain_modulation::{GainModulation, YieldPolicy};
 use crate::avoidance::strategy::Strategy;
 use crate::config::world::*;
+use crate::control::classical::{self, LawChoice};
 use crate::control::enclosing::{ControllerParams, Frames};
 use crate::error::{locate_field, num, InputError, SourceLocation};
 use crate::formation::Shape;
 use crate::target::TargetMotion;
 use crate::vehicle::params::{load_vehicle, VehicleParams};
 use nalgebra::Vector3;
+
+/// Largest agent count whose given graph is checked for rigidity (one SVD of
+/// an E × 3P matrix).
+const MAX_RIGIDITY_CHECK: usize = 200;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::path::{Path, PathBuf};
@@ -294,6 +299,88 @@ impl Checker<'_> {
         Ok(k as usize)
     }
 
+    /// `controller.law`: the distance law's graph must be infinitesimally
+    /// rigid on the desired layout (agents: the robots, then the target as
+    /// M), the consensus law needs a common frame.
+    pub fn law(
+        &self,
+        c: &ControllerFile,
+        offsets: &[Vector3<f64>],
+        with_target: bool,
+    ) -> Result<LawChoice, InputError> {
+        let mut desired = offsets.to_vec();
+        if with_target {
+            desired.push(Vector3::zeros());
+        }
+        let agents = desired.len();
+        match &c.law {
+            LawFile::Aranda => Ok(LawChoice::Aranda),
+            LawFile::Distance { graph } => {
+                let (edges, rigid) = match graph {
+                    GraphFile::Complete => (
+                        classical::complete_graph(agents),
+                        classical::complete_graph_rigid(&desired),
+                    ),
+                    GraphFile::Edges(given) => {
+                        if agents > MAX_RIGIDITY_CHECK {
+                            return Err(self.err(
+                                &["controller", "law", "graph"],
+                                format!("a given graph on {agents} agents is too large to check for rigidity (at most {MAX_RIGIDITY_CHECK})"),
+                                "use graph: Complete",
+                            ));
+                        }
+                        let mut edges = Vec::with_capacity(given.len());
+                        for &(i, j) in given {
+                            if i >= agents || j >= agents || i == j {
+                                return Err(self.err(
+                                    &["controller", "law", "graph"],
+                                    format!(
+                                        "edge ({i}, {j}) is not a pair of distinct agents 0..{} (robots 0..{}, {})",
+                                        agents - 1,
+                                        offsets.len() - 1,
+                                        if with_target {
+                                            format!("the target {}", offsets.len())
+                                        } else {
+                                            "no target".into()
+                                        }
+                                    ),
+                                    "give pairs of distinct agent indices",
+                                ));
+                            }
+                            edges.push((i.min(j), i.max(j)));
+                        }
+                        edges.sort_unstable();
+                        edges.dedup();
+                        let rigid = classical::infinitesimally_rigid(&desired, &edges);
+                        (edges, rigid)
+                    }
+                };
+                if !rigid {
+                    return Err(self.err(
+                        &["controller", "law"],
+                        format!(
+                            "the distance law's graph is not infinitesimally rigid on this formation ({} edges on {agents} agents{}): the shape it holds is not unique",
+                            edges.len(),
+                            if agents >= 3 { format!("; a rigid one needs rank 3·{agents} − 6 = {}", 3 * agents - 6) } else { String::new() }
+                        ),
+                        "use graph: Complete on a formation that spans 3D (e.g. a tetrahedron, octahedron or cube), or add edges",
+                    ));
+                }
+                Ok(LawChoice::Distance { edges })
+            }
+            LawFile::Consensus { assume_common_frame } => {
+                if matches!(c.frames, FramesFile::Local { .. }) && !assume_common_frame {
+                    return Err(self.err(
+                        &["controller", "law"],
+                        "the consensus law needs a common frame, but `frames: Local` gives each robot its own".into(),
+                        "use frames: Global, or Consensus(assume_common_frame: true) to run it anyway (each robot then applies the offsets in its own frame: the wrong shape)",
+                    ));
+                }
+                Ok(LawChoice::Consensus)
+            }
+        }
+    }
+
     pub fn controller(&self, c: &ControllerFile, no_target: bool) -> Result<ControllerParams, InputError> {
         let gain = self.positive(&["controller", "gain"], "controller.gain", "1/s", c.gain)?;
         if !c.cyclic_pursuit.is_finite() {
@@ -473,7 +560,9 @@ impl Checker<'_> {
                     &["formation"],
                     format!(
                         "formation offsets must sum to zero (the target is their centroid, §II); their sum is ({}, {}, {})",
-                        sum.x, sum.y, sum.z
+                        crate::error::compact(sum.x),
+                        crate::error::compact(sum.y),
+                        crate::error::compact(sum.z)
                     ),
                     "shift the offsets so they sum to (0, 0, 0); dronesim never re-centres them silently",
                 ));
@@ -514,6 +603,26 @@ impl Checker<'_> {
     /// Loads the vehicle file `vehicle` (relative to the file being read);
     /// a missing file is reported at `field`, errors inside it in it.
     pub fn vehicle(&self, field: &[&str], vehicle: &str) -> Result<(PathBuf, VehicleParams), InputError> {
+        use crate::vehicle::builtin;
+        if builtin::is_name(vehicle) {
+            // A name: one of the vehicles embedded in the binary.
+            let Some(b) = builtin::find(vehicle) else {
+                let names: Vec<&str> = builtin::BUILTINS.iter().map(|b| b.name).collect();
+                let guess = crate::error::did_you_mean(vehicle, names.iter().copied())
+                    .map_or(String::new(), |g| format!("; did you mean \"{g}\"?"));
+                return Err(self.err(
+                    field,
+                    format!("unknown vehicle \"{vehicle}\"{guess}"),
+                    &format!(
+                        "shipped vehicles: {} (`dronesim vehicles` lists them); a path to your own file ends in .ron",
+                        names.join(", ")
+                    ),
+                ));
+            };
+            let path = builtin::display_path(b.name);
+            let params = crate::vehicle::params::parse_vehicle(&path, b.source)?;
+            return Ok((path, params));
+        }
         let vehicle_path = self.loc.file().parent().unwrap_or(Path::new("")).join(vehicle);
         let params = load_vehicle(&vehicle_path).map_err(|e| match e.missing_file {
             // Point at the reference to the missing file.

@@ -59,6 +59,7 @@ pub fn validate(f: &WorldFile, loc: &dyn Locate) -> Result<Scenario, InputError>
     };
     let (offsets, shape) = c.formation(&f.formation, robots.len(), target.exists())?;
     controller.pursuit_order = c.pursuit_order(&f.controller.pursuit_order, &shape, offsets.len())?;
+    let control_law = c.law(&f.controller, &offsets, target.exists())?;
     let record_stride = c.stride(
         &["record", "every"],
         "`record.every`",
@@ -139,6 +140,16 @@ pub fn validate(f: &WorldFile, loc: &dyn Locate) -> Result<Scenario, InputError>
         )?,
         None => Vec::new(),
     };
+    warnings.extend(super::vehicle_stability::check(
+        &c,
+        &control_law,
+        &dynamics,
+        &controller,
+        law,
+        offsets.len(),
+        control_stride.map(|k| k as f64 * dt),
+        &avoidance,
+    )?);
     if let Some(a) = &aero {
         if a.downwash.is_some() || a.wind != crate::aero::wind::WindModel::None {
             warnings.push(format!(
@@ -147,6 +158,10 @@ pub fn validate(f: &WorldFile, loc: &dyn Locate) -> Result<Scenario, InputError>
             ));
         }
     }
+    let on_contact = match (f.on_contact, &dynamics) {
+        (Some(OnContactFile::Crash), _) | (None, DynamicsModel::Rigid { .. }) => super::OnContact::Crash,
+        (Some(OnContactFile::Continue), _) | (None, DynamicsModel::Integrator) => super::OnContact::Continue,
+    };
     Ok(Scenario {
         name: f.name.clone(),
         duration,
@@ -155,6 +170,7 @@ pub fn validate(f: &WorldFile, loc: &dyn Locate) -> Result<Scenario, InputError>
         dynamics,
         controller,
         law,
+        control_law,
         offsets,
         target,
         target_radius,
@@ -165,7 +181,8 @@ pub fn validate(f: &WorldFile, loc: &dyn Locate) -> Result<Scenario, InputError>
         replay: f.record.replay,
         comm_radius,
         sensing_noise: (noise > 0.0).then_some((noise, f.sensing.seed)),
-        stop_on_collision: f.stop_on_collision,
+        stop_on_collision: f.stop_on_collision || on_contact == super::OnContact::Crash,
+        on_contact,
         expect,
         avoidance,
         count_predictions: f.count_predictions,
@@ -176,6 +193,7 @@ pub fn validate(f: &WorldFile, loc: &dyn Locate) -> Result<Scenario, InputError>
         },
         aero,
         record_aero: f.record.aero,
+        overrides: Vec::new(),
     })
 }
 
@@ -183,8 +201,9 @@ pub fn validate(f: &WorldFile, loc: &dyn Locate) -> Result<Scenario, InputError>
 /// updates the command is held, so with a period h each error of law (6)
 /// is multiplied by 1 − K h per period (law (23): 1 − K(N−1) h): that is
 /// exact for the single integrator, and a rigid vehicle only adds lag. A
-/// factor K h ≥ 2 diverges and is rejected; 1 ≤ K h < 2 converges with
-/// every error changing sign each period (R then flips), and is a warning.
+/// factor K h ≥ 2 diverges and is rejected; K h = 1 is deadbeat (noted);
+/// 1 < K h < 2 converges with every error changing sign each period, and is
+/// a warning: R's constancy then depends on the start, (21) may be lost.
 /// The largest gain counts: gain modulation with `factor` > 1 raises it;
 /// sidestep turns the multiplier complex, 1 − K_i h (1 ± iλ); cyclic
 /// pursuit adds K_p h (e^{iθ_k} − 1) on the pursuit modes θ_k = 2πk/M.
@@ -221,9 +240,10 @@ fn sampled_stability(
         return Err(c.err(
             field,
             format!(
-                "the sampled controller diverges: {what}·h = {} ≥ 2{raised}, so every error is multiplied by 1 − {what}·h = {} each control period (h = {h} s)",
+                "the sampled controller diverges: {what}·h = {} ≥ 2{raised}, so every error is multiplied by 1 − {what}·h = {} each control period (h = {} s)",
                 compact(f),
-                compact(1.0 - f)
+                compact(1.0 - f),
+                compact(h)
             ),
             &format!(
                 "use control_rate > {} Hz (≥ {} Hz for errors that do not alternate in sign), or controller.gain < {} 1/s",
@@ -268,17 +288,23 @@ fn sampled_stability(
             return Err(c.err(
                 &["controller", "cyclic_pursuit"],
                 format!(
-                    "the sampled controller with cyclic pursuit diverges: its slowest error mode is multiplied by {} ≥ 1 each control period (h = {h} s)",
-                    compact(rho)
+                    "the sampled controller with cyclic pursuit diverges: its slowest error mode is multiplied by {} ≥ 1 each control period (h = {} s)",
+                    compact(rho),
+                    compact(h)
                 ),
                 "raise control_rate or lower |cyclic_pursuit| or controller.gain",
             ));
         }
     }
     let mut warnings = Vec::new();
-    if f >= 1.0 {
+    if f == 1.0 {
         warnings.push(format!(
-            "{}: {what}·h = {}{raised}: every error changes sign each control period (1 − {what}·h = {} ≤ 0), so R is not constant and γ decays in a zig-zag; use control_rate ≥ {} Hz for a monotone decay",
+            "{}: {what}·h = 1{raised}: deadbeat — for the single integrator every error vanishes in one control period (1 − {what}·h = 0), R stays constant and (21) holds",
+            c.loc.locate(field),
+        ));
+    } else if f > 1.0 {
+        warnings.push(format!(
+            "{}: {what}·h = {}{raised}: every error is multiplied by 1 − {what}·h = {} each control period, so it changes sign every period. Whether R stays constant then depends on the start (it can flip by 180°), and inequality (21) and connectivity may be lost; {what}·h ≤ 1 (control_rate ≥ {} Hz) keeps R provably constant and (21); summary.json's rotation_stayed_constant says what happened",
             c.loc.locate(field),
             compact(f),
             compact(1.0 - f),
