@@ -586,6 +586,7 @@ pub fn assert_no_silent_non_finite(summary: &dronesim::report::summary::Summary)
         "aero",
         "aero.peak_downwash_robot",
         "aero.peak_downwash_time",
+        "outcome_detail",
     ];
     fn walk(v: &serde_json::Value, path: &str, bad: &mut Vec<String>) {
         match v {
