@@ -15,9 +15,13 @@
 //!
 //! A target that exists must be a directory dronesim may replace: an empty
 //! one, or one with the [`MARKER`] file that holds nothing but regular files
-//! with dronesim output names. Anything else — a subdirectory, a file a user
-//! added, an unmarked directory (also a set from a version without the
-//! marker) — is refused before the run starts, so no user file is ever
+//! the marker lists. The marker is written when the set is committed and
+//! lists every file the set's writers produced, so the list of dronesim's
+//! own files is the writers' (a file a writer adds is known without a list
+//! to update); a marker from before the list ([`LEGACY_NAMES`]) is read
+//! with the names those versions wrote. Anything else — a subdirectory, a
+//! file a user added (a `summary.csv` beside a run's outputs), an unmarked
+//! directory — is refused before the run starts, so no user file is ever
 //! deleted. `--out .` (or any path that is or contains the working
 //! directory) is refused too.
 
@@ -28,8 +32,12 @@ use std::sync::Mutex;
 /// Marks a directory as a dronesim output set.
 pub const MARKER: &str = ".dronesim-output";
 
-/// File names an unmarked directory may hold and still be replaced.
-const KNOWN: &[&str] = &[
+/// The marker's first line; the files of the set follow, one a line.
+const MARKER_HEAD: &str = "dronesim output set; the whole directory is replaced by the next run";
+
+/// The names a set written before the marker listed its files may hold:
+/// every name those versions' run and bench writers produced.
+pub const LEGACY_NAMES: &[&str] = &[
     "trajectory.csv",
     "summary.json",
     "paths.svg",
@@ -44,7 +52,34 @@ const KNOWN: &[&str] = &[
     "trials.csv",
     "summary.csv",
     "summary.svg",
+    "outcomes.svg",
+    "rates.svg",
 ];
+
+/// Largest marker dronesim reads (bytes).
+const MAX_MARKER_BYTES: u64 = 64 * 1024;
+
+/// The files a marked directory may hold: those its marker lists, or the
+/// legacy names for a marker without a list. `None`: not a marker.
+fn marker_names(marker: &Path) -> Option<Vec<String>> {
+    use std::io::Read as _;
+    let mut text = String::new();
+    std::fs::File::open(marker)
+        .ok()?
+        .take(MAX_MARKER_BYTES)
+        .read_to_string(&mut text)
+        .ok()?;
+    let mut lines = text.lines();
+    if lines.next() != Some(MARKER_HEAD) {
+        return None;
+    }
+    let listed: Vec<String> = lines.filter(|l| !l.is_empty()).map(String::from).collect();
+    Some(if listed.is_empty() {
+        LEGACY_NAMES.iter().map(|n| n.to_string()).collect()
+    } else {
+        listed
+    })
+}
 
 /// Staging directories alive now (removed by the signal handler).
 static STAGING: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
@@ -67,6 +102,9 @@ pub fn install_signal_cleanup() {
             for dir in list.drain(..) {
                 // A writer may still add a file: retry a few times.
                 for _ in 0..20 {
+                    if dir.is_file() {
+                        let _ = std::fs::remove_file(&dir);
+                    }
                     if std::fs::remove_dir_all(&dir).is_ok() || !dir.exists() {
                         break;
                     }
@@ -78,20 +116,53 @@ pub fn install_signal_cleanup() {
     });
 }
 
+/// Creates `tmp` exclusively and registers it, so SIGINT/SIGTERM remove it
+/// (a temporary file of [`super::files::write_atomic`]).
+pub fn create_tracked(tmp: &Path) -> std::io::Result<std::fs::File> {
+    let mut list = staging_list();
+    let f = std::fs::OpenOptions::new().write(true).create_new(true).open(tmp)?;
+    list.push(tmp.to_path_buf());
+    Ok(f)
+}
+
+/// Renames a tracked temporary file over `path` and forgets it, with the
+/// signal handler held off meanwhile.
+pub fn rename_tracked(tmp: &Path, path: &Path) -> std::io::Result<()> {
+    let mut list = staging_list();
+    let r = std::fs::rename(tmp, path);
+    list.retain(|p| p != tmp);
+    r
+}
+
+/// Forgets a tracked temporary file (already removed).
+pub fn untrack(tmp: &Path) {
+    staging_list().retain(|p| p != tmp);
+}
+
 /// Why a target cannot take an output set, if it cannot.
 fn refuse(target: &Path) -> Option<String> {
+    refuse_unless(target, None)
+}
+
+/// [`refuse`], where an unmarked directory holding only `adopt`'s names
+/// (and nothing else) may be replaced too: a directory an older dronesim
+/// wrote whose own index (a golden manifest) names its files.
+fn refuse_unless(target: &Path, adopt: Option<&[String]>) -> Option<String> {
     if target.file_name().is_none() {
         return Some(format!(
             "{} is not a directory name (give e.g. out/run1)",
             target.display()
         ));
     }
-    if let (Ok(cwd), Ok(abs)) = (std::env::current_dir(), std::path::absolute(target)) {
+    if let (Ok(cwd), Some(abs)) = (std::env::current_dir(), resolved(target)) {
         if cwd.starts_with(&abs) {
             return Some(format!("{} is or contains the working directory", target.display()));
         }
     }
     let meta = std::fs::symlink_metadata(target).ok()?;
+    if let Some(why) = mount_point(target, &meta) {
+        return Some(why);
+    }
     if meta.file_type().is_symlink() {
         return Some(format!(
             "{} is a symbolic link; give the directory itself",
@@ -105,14 +176,25 @@ fn refuse(target: &Path) -> Option<String> {
         Ok(rd) => rd,
         Err(e) => return Some(format!("cannot read {}: {e}", target.display())),
     };
+    let marker = target.join(MARKER);
+    let own = std::fs::symlink_metadata(&marker)
+        .ok()
+        .filter(|m| m.is_file())
+        .and_then(|_| marker_names(&marker))
+        .or_else(|| adopt.map(|a| a.to_vec()));
     let (mut marked, mut foreign, mut any) = (false, None, false);
     for e in rd.flatten() {
         any = true;
         let name = e.file_name().to_string_lossy().into_owned();
         let regular = e.file_type().is_ok_and(|t| t.is_file());
-        if name == MARKER && regular {
+        if name == MARKER && regular && own.is_some() {
             marked = true;
-        } else if !(regular && KNOWN.contains(&name.as_str())) && foreign.is_none() {
+        } else if !(regular
+            && own
+                .as_ref()
+                .map_or(LEGACY_NAMES.contains(&name.as_str()), |o| o.contains(&name)))
+            && foreign.is_none()
+        {
             foreign = Some(name);
         }
     }
@@ -121,6 +203,7 @@ fn refuse(target: &Path) -> Option<String> {
     }
     match (marked, foreign) {
         (true, None) => None,
+        (false, None) if adopt.is_some() => None,
         (_, Some(name)) => Some(format!(
             "{} holds `{name}`, which dronesim did not write (it replaces the whole directory)",
             target.display()
@@ -130,6 +213,43 @@ fn refuse(target: &Path) -> Option<String> {
             target.display()
         )),
     }
+}
+
+/// `target` with `..` resolved through the file system (its nearest
+/// existing ancestor canonicalised), so `../here` is seen as `here`.
+fn resolved(target: &Path) -> Option<PathBuf> {
+    let abs = std::path::absolute(target).ok()?;
+    let mut base = abs.as_path();
+    let mut rest = Vec::new();
+    loop {
+        if let Ok(c) = base.canonicalize() {
+            let mut out = c;
+            for r in rest.iter().rev() {
+                out.push(r);
+            }
+            return Some(out);
+        }
+        rest.push(base.file_name()?.to_os_string());
+        base = base.parent()?;
+    }
+}
+
+/// A directory on another file system than its parent (a Docker volume, a
+/// bind mount) cannot be replaced by a rename: say so before the run.
+fn mount_point(target: &Path, meta: &std::fs::Metadata) -> Option<String> {
+    use std::os::unix::fs::MetadataExt as _;
+    if !meta.is_dir() {
+        return None;
+    }
+    let parent = resolved(target)?.parent()?.to_path_buf();
+    let pm = std::fs::metadata(&parent).ok()?;
+    (pm.dev() != meta.dev()).then(|| {
+        format!(
+            "{} is a mount point (another file system than {}): dronesim swaps the whole directory in by a rename, which a mount point cannot take",
+            target.display(),
+            parent.display()
+        )
+    })
 }
 
 /// Checks, without leaving a trace, that an output set could be written to
@@ -163,6 +283,32 @@ pub fn probe(shown: &Path) -> Result<(), String> {
     Ok(())
 }
 
+/// Removes the staging directories of killed runs into `parent/name`
+/// (`.NAME.staging-PID-…` whose process no longer exists; SIGKILL gives no
+/// chance to clean up). A staging directory of a live process is left alone.
+fn clean_abandoned(parent: &Path, name: &str) {
+    let prefix = format!(".{name}.staging-");
+    let Ok(rd) = std::fs::read_dir(parent) else { return };
+    for e in rd.flatten() {
+        let file = e.file_name().to_string_lossy().into_owned();
+        let Some(rest) = file.strip_prefix(&prefix) else {
+            continue;
+        };
+        let Some(pid) = rest.split('-').next().and_then(|p| p.parse::<i32>().ok()) else {
+            continue;
+        };
+        if pid <= 0 || pid == std::process::id() as i32 || !e.file_type().is_ok_and(|t| t.is_dir()) {
+            continue;
+        }
+        // SAFETY: signal 0 only asks whether the process exists.
+        let gone =
+            unsafe { libc::kill(pid, 0) } != 0 && std::io::Error::last_os_error().raw_os_error() == Some(libc::ESRCH);
+        if gone {
+            let _ = std::fs::remove_dir_all(e.path());
+        }
+    }
+}
+
 fn unique(parent: &Path, stem: &str) -> PathBuf {
     use std::sync::atomic::{AtomicU64, Ordering};
     static COUNTER: AtomicU64 = AtomicU64::new(0);
@@ -183,17 +329,25 @@ pub struct OutputSet {
     staging: PathBuf,
     names: Vec<String>,
     committed: bool,
+    /// Unmarked names the target may hold (see [`Self::begin_adopting`]).
+    adopt: Option<Vec<String>>,
 }
 
 impl OutputSet {
     /// Creates the staging directory beside `target` (and `target`'s
     /// parents): fails early, before any work, if the place cannot take it.
     pub fn begin(shown: &Path) -> std::io::Result<Self> {
-        if let Some(why) = refuse(shown) {
+        Self::begin_adopting(shown, None)
+    }
+
+    /// [`Self::begin`], where an unmarked `shown` holding only `adopt`'s
+    /// names may be replaced too (see [`refuse_unless`]).
+    pub fn begin_adopting(shown: &Path, adopt: Option<&[String]>) -> std::io::Result<Self> {
+        if let Some(why) = refuse_unless(shown, adopt) {
             return Err(std::io::Error::other(why));
         }
         let target = &std::path::absolute(shown)?;
-        if let Some(why) = refuse(target) {
+        if let Some(why) = refuse_unless(target, adopt) {
             return Err(std::io::Error::other(why));
         }
         let parent = target
@@ -204,6 +358,7 @@ impl OutputSet {
         let name = target
             .file_name()
             .map_or_else(|| "out".into(), |n| n.to_string_lossy().into_owned());
+        clean_abandoned(parent, &name);
         let staging = unique(parent, &format!(".{name}.staging"));
         {
             // Created and registered together, so a signal cannot leak it.
@@ -217,11 +372,8 @@ impl OutputSet {
             staging,
             names: Vec::new(),
             committed: false,
+            adopt: adopt.map(|a| a.to_vec()),
         };
-        set.create(
-            MARKER,
-            b"dronesim output set; the whole directory is replaced by the next run\n",
-        )?;
         Ok(set)
     }
 
@@ -254,10 +406,18 @@ impl OutputSet {
 
     /// Swaps the set in; returns the final paths of its files.
     pub fn commit(mut self) -> std::io::Result<Vec<PathBuf>> {
+        // The marker lists what the writers produced: the next run may
+        // replace exactly these.
+        let mut marker = format!("{MARKER_HEAD}\n");
+        for n in &self.names {
+            marker.push_str(n);
+            marker.push('\n');
+        }
+        self.create(MARKER, marker.as_bytes())?;
         // Swapped in while holding the staging list, so a signal handler
         // never deletes a path that has just become the target.
         let list = staging_list();
-        if let Some(why) = refuse(&self.target) {
+        if let Some(why) = refuse_unless(&self.target, self.adopt.as_deref()) {
             return Err(std::io::Error::other(why));
         }
         if self.target.exists() {
@@ -391,5 +551,54 @@ mod tests {
         std::fs::write(run.join("mine.txt"), b"x").unwrap();
         assert!(OutputSet::begin(&run).is_err());
         assert!(OutputSet::begin(Path::new(".")).is_err());
+    }
+
+    /// Issue 25 finding 3: the marker lists the files the writers produced,
+    /// so a set holding a name no fixed list knew (`rates.svg`) is replaced,
+    /// and a user's file with a dronesim name (a `summary.csv` beside a
+    /// run's outputs) is not.
+    #[test]
+    fn issue_25_the_marker_lists_the_sets_own_files() {
+        let d = tempfile::tempdir().unwrap();
+        let run = d.path().join("run");
+        let mut a = OutputSet::begin(&run).unwrap();
+        a.write("brand_new_figure.svg", b"x").unwrap();
+        a.commit().unwrap();
+        let mut b = OutputSet::begin(&run).unwrap();
+        b.write("trajectory.csv", b"y").unwrap();
+        b.commit().unwrap();
+        std::fs::write(run.join("summary.csv"), b"mine").unwrap();
+        let e = OutputSet::begin(&run).unwrap_err().to_string();
+        assert!(e.contains("holds `summary.csv`, which dronesim did not write"), "{e}");
+        // A marker from before the list: the names those versions wrote.
+        let old = d.path().join("old");
+        std::fs::create_dir(&old).unwrap();
+        std::fs::write(old.join(MARKER), format!("{MARKER_HEAD}\n")).unwrap();
+        std::fs::write(old.join("rates.svg"), b"x").unwrap();
+        OutputSet::begin(&old).unwrap().commit().unwrap();
+        // A marker that is not ours does not make a directory replaceable.
+        let fake = d.path().join("fake");
+        std::fs::create_dir(&fake).unwrap();
+        std::fs::write(fake.join(MARKER), b"notes.txt\n").unwrap();
+        assert!(OutputSet::begin(&fake).is_err());
+    }
+
+    /// A staging directory of a killed run (its process gone) is removed
+    /// by the next run into the same place; a live one is not.
+    #[test]
+    fn abandoned_staging_directories_are_cleaned() {
+        let d = tempfile::tempdir().unwrap();
+        // pid_max is at most 2^22 on Linux: this process cannot exist.
+        let dead = d.path().join(".run.staging-2147483600-1-0");
+        let live = d
+            .path()
+            .join(format!(".run.staging-{}-1-0", std::os::unix::process::parent_id()));
+        for p in [&dead, &live] {
+            std::fs::create_dir(p).unwrap();
+            std::fs::write(p.join("trajectory.csv"), b"x").unwrap();
+        }
+        OutputSet::begin(&d.path().join("run")).unwrap().commit().unwrap();
+        assert!(!dead.exists());
+        assert!(live.exists());
     }
 }

@@ -98,6 +98,9 @@ pub struct Summary {
     /// without `comms`, whose summary is unchanged.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub comms: Option<crate::comms::stats::CommsSummary>,
+    /// Why the run failed (`outcome` other than "completed"), with what to
+    /// do; `None` for a completed run.
+    pub outcome_detail: Option<String>,
 }
 
 /// Largest R drift (degrees) still counted as constant: round-off of the
@@ -211,6 +214,7 @@ pub fn assemble(scenario: &Scenario, run: RunResult, expectations: Vec<Verdict>)
         crash: run.outcome.crash(),
         converged_gamma_ratio: crate::metrics::convergence::CONVERGED_RATIO,
         comms: run.comms,
+        outcome_detail: run.outcome.message(),
     };
     RunReport {
         outcome: run.outcome,

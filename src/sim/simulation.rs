@@ -506,8 +506,8 @@ impl Simulation {
         let observe = self.every_step || control_tick || k % self.scenario.record_stride == 0 || last;
         if observe {
             self.dynamics.positions(&mut self.pos);
-            if let Some(robot) = self.pos.iter().position(|p| !p.iter().all(|x| x.is_finite())) {
-                self.outcome = Outcome::NonFinite { t, robot };
+            if let Some(diverged) = super::outcome::diverged(&*self.dynamics, &self.pos, t) {
+                self.outcome = diverged;
                 return false;
             }
         }
@@ -572,7 +572,11 @@ impl Simulation {
                 Commander::External(c) => self.cmds.copy_from_slice(c),
             }
             if let Some(robot) = self.cmds.iter().position(|u| !u.iter().all(|x| x.is_finite())) {
-                self.outcome = Outcome::NonFinite { t, robot };
+                self.outcome = Outcome::NonFinite {
+                    t,
+                    robot,
+                    what: super::dynamics::Diverged::Velocity,
+                };
                 return false;
             }
             if let Some(a) = &mut self.avoidance {
@@ -658,7 +662,11 @@ impl Simulation {
             let robot = (0..n)
                 .max_by(|&a, &b| pos[a].norm().total_cmp(&pos[b].norm()))
                 .unwrap_or(0);
-            self.outcome = Outcome::NonFinite { t, robot };
+            self.outcome = Outcome::NonFinite {
+                t,
+                robot,
+                what: super::dynamics::Diverged::Cost,
+            };
             return false;
         }
         self.dynamics.velocities(&self.cmds, &mut self.velocities);

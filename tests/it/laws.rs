@@ -113,7 +113,7 @@ fn a_user_law_returning_nan_ends_the_run_as_non_finite_at_that_update() {
         let r = Simulation::with_law(&s, Box::new(Nan { after: 0.5 })).unwrap().finish();
         assert_eq!(r.summary.outcome, "non_finite");
         match r.outcome {
-            dronesim::sim::outcome::Outcome::NonFinite { t, robot } => {
+            dronesim::sim::outcome::Outcome::NonFinite { t, robot, .. } => {
                 assert_eq!(robot, 2);
                 assert!((t - 0.5).abs() < 1e-9, "t = {t}");
             }
