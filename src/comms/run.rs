@@ -1,7 +1,7 @@
 //! The communication layer of one run: at each control update the robots
 //! sense (with their sensing delay and noise) and exchange and merge
 //! messages ([`CommsRun::sense`]); the law then reads what each robot
-//! knows through the `Observation` ([`CommsRun::known`]); the stats observe
+//! knows through the `Observation` (`CommsRun::known`); the stats observe
 //! it all. `sim::simulation` drives it when a world has `comms`.
 
 use super::knowledge::Knowledge;

@@ -50,7 +50,7 @@ pub struct CommsSummary {
     pub delay_theory: Option<DelayTheory>,
 }
 
-/// e'(t) = −K e(t − d), and its sampled form e[k+1] = e[k] − K h e[k−m].
+/// e'(t) = −K e(t − d), and its sampled form `e[k+1] = e[k] − K h e[k−m]`.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct DelayTheory {
     /// s, d = m h.

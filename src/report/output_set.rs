@@ -341,7 +341,7 @@ impl OutputSet {
     }
 
     /// [`Self::begin`], where an unmarked `shown` holding only `adopt`'s
-    /// names may be replaced too (see [`refuse_unless`]).
+    /// names may be replaced too (see `refuse_unless`).
     pub fn begin_adopting(shown: &Path, adopt: Option<&[String]>) -> std::io::Result<Self> {
         if let Some(why) = refuse_unless(shown, adopt) {
             return Err(std::io::Error::other(why));

@@ -7,7 +7,7 @@
 //!   branch), and the error decays as e^{Re(s*) t} (oscillating when
 //!   K d > 1/e, where s* is complex);
 //! * zero-order hold at period h with a delay of m whole periods:
-//!   e[k+1] = e[k] − K h e[k−m], characteristic z^{m+1} − z^m + K h = 0,
+//!   `e[k+1] = e[k] − K h e[k−m]`, characteristic z^{m+1} − z^m + K h = 0,
 //!   stable iff every root is inside the unit circle, i.e. (a classical
 //!   result, checked against the roots in the tests) K h < 2 sin(π/(4m+2));
 //!   the error decays as ρ^k with ρ the largest root modulus.
@@ -61,7 +61,7 @@ pub fn continuous_stable(gain: f64, delay: f64) -> bool {
     gain * delay < std::f64::consts::FRAC_PI_2
 }
 
-/// Largest K h for which e[k+1] = e[k] − K h e[k−m] is stable.
+/// Largest K h for which `e[k+1] = e[k] − K h e[k−m]` is stable.
 pub fn sampled_limit(m: usize) -> f64 {
     2.0 * (std::f64::consts::PI / (4.0 * m as f64 + 2.0)).sin()
 }
