@@ -256,3 +256,40 @@ mod hull_tests {
         assert!(!inside_convex_hull(&broken, &Vector3::zeros(), 1.0));
     }
 }
+
+/// Most Schur iterations [`eigenvalues_bounded`] allows: nalgebra's
+/// `complex_eigenvalues` iterates without a limit, and on a matrix holding
+/// an infinity or a NaN it never returns.
+pub const SCHUR_MAX_ITERATIONS: usize = 10_000;
+
+/// The (complex) eigenvalues of a square matrix, bounded in time: `None`
+/// when an entry is not finite or the Schur iteration has not converged
+/// within [`SCHUR_MAX_ITERATIONS`].
+pub fn eigenvalues_bounded(m: &nalgebra::DMatrix<f64>) -> Option<Vec<nalgebra::Complex<f64>>> {
+    if !m.iter().all(|x| x.is_finite()) {
+        return None;
+    }
+    nalgebra::linalg::Schur::try_new(m.clone(), f64::EPSILON, SCHUR_MAX_ITERATIONS)
+        .map(|s| s.complex_eigenvalues().iter().copied().collect())
+}
+
+#[cfg(test)]
+mod eigen_tests {
+    use super::eigenvalues_bounded;
+    use nalgebra::DMatrix;
+
+    #[test]
+    fn eigenvalues_of_a_rotation_block_and_refusal_of_non_finite_matrices() {
+        // [[0, -2], [2, 0]] has eigenvalues ±2i.
+        let m = DMatrix::from_row_slice(2, 2, &[0.0, -2.0, 2.0, 0.0]);
+        let mut ev = eigenvalues_bounded(&m).unwrap();
+        ev.sort_by(|a, b| a.im.total_cmp(&b.im));
+        assert!((ev[0].im + 2.0).abs() < 1e-12 && ev[0].re.abs() < 1e-12);
+        assert!((ev[1].im - 2.0).abs() < 1e-12 && ev[1].re.abs() < 1e-12);
+        // An infinity (nalgebra's unbounded iteration never returns on it).
+        let bad = DMatrix::from_row_slice(2, 2, &[f64::INFINITY, 1.0, 0.0, 1.0]);
+        assert!(eigenvalues_bounded(&bad).is_none());
+        let nan = DMatrix::from_row_slice(2, 2, &[f64::NAN, 1.0, 0.0, 1.0]);
+        assert!(eigenvalues_bounded(&nan).is_none());
+    }
+}

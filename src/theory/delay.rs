@@ -78,7 +78,10 @@ pub fn sampled_spectral_radius(kh: f64, m: usize) -> f64 {
     // Last column: −a_0 … −a_m.
     c[(0, deg - 1)] = -kh;
     c[(deg - 1, deg - 1)] += 1.0;
-    c.complex_eigenvalues().iter().map(|z| z.norm()).fold(0.0, f64::max)
+    match crate::geometry::eigenvalues_bounded(&c) {
+        Some(ev) => ev.iter().map(|z| z.norm()).fold(0.0, f64::max),
+        None => f64::NAN,
+    }
 }
 
 /// Decay rate of γ (1/s, twice the error's) under the sampled delayed

@@ -225,8 +225,10 @@ pub fn continuous_equivalent(lambda: Complex<f64>, h: f64) -> Option<Complex<f64
 
 impl SampledAxis {
     /// Eigenvalues of the per-period closed-loop map.
+    /// A map with a non-finite entry (a vehicle past every physical range)
+    /// gives one NaN eigenvalue: bounded in time, never a hang.
     pub fn eigenvalues(&self) -> Vec<Complex<f64>> {
-        self.closed.complex_eigenvalues().iter().copied().collect()
+        crate::geometry::eigenvalues_bounded(&self.closed).unwrap_or_else(|| vec![Complex::new(f64::NAN, f64::NAN)])
     }
 
     /// Spectral radius of the per-period map (< 1: stable).
