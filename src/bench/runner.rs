@@ -191,9 +191,9 @@ impl Progress {
                 return;
             };
             finished = f;
-            if *finished {
-                return;
-            }
+            // A last line when the trials are done, so every log ends with
+            // the totals however short the run.
+            let last = *finished;
             let done = self.done.load(Ordering::Relaxed);
             let secs = start.elapsed().as_secs_f64();
             let rate = done as f64 / secs.max(1e-9);
@@ -207,6 +207,9 @@ impl Progress {
                 self.cells_done.load(Ordering::Relaxed),
                 clock(secs)
             );
+            if last {
+                return;
+            }
         }
     }
 }
