@@ -11,7 +11,8 @@
 //! survive. Two runs into one `--out` never mix: each stages privately and
 //! the later exchange wins. SIGINT/SIGTERM remove the staging directories
 //! and exit 130/143 without touching the previous outputs
-//! ([`install_signal_cleanup`]).
+//! ([`install_signal_cleanup`]); once the swap has begun, a signal waits
+//! for it and the process exits 130/143 with the new set whole.
 //!
 //! A target that exists must be a directory dronesim may replace: an empty
 //! one, or one with the [`MARKER`] file that holds nothing but regular files
@@ -88,32 +89,89 @@ fn staging_list() -> std::sync::MutexGuard<'static, Vec<PathBuf>> {
     STAGING.lock().unwrap_or_else(|e| e.into_inner())
 }
 
+/// The signal (SIGINT or SIGTERM) received, 0 before one: stored by the
+/// signal handler itself, so it is set once the signal is delivered (the
+/// cleanup thread below may not have woken yet).
+static SIGNALLED: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+
+fn signalled() -> Option<i32> {
+    match SIGNALLED.load(std::sync::atomic::Ordering::SeqCst) {
+        0 => None,
+        s => i32::try_from(s).ok(),
+    }
+}
+
+/// Removes every path of `list` (staging directories, tracked temporary
+/// files) and exits with 128 + `sig`. Called with the list held, so no set
+/// is begun or swapped in meanwhile.
+fn clean_and_exit(list: &mut Vec<PathBuf>, sig: i32) -> ! {
+    for dir in list.drain(..) {
+        // A writer may still add a file: retry a few times.
+        for _ in 0..20 {
+            if dir.is_file() {
+                let _ = std::fs::remove_file(&dir);
+            }
+            if std::fs::remove_dir_all(&dir).is_ok() || !dir.exists() {
+                break;
+            }
+            std::thread::sleep(std::time::Duration::from_millis(5));
+        }
+    }
+    std::process::exit(128 + sig);
+}
+
 /// On SIGINT or SIGTERM: remove every staging directory, then exit with
-/// 130 or 143. The previous outputs are never touched.
+/// 130 or 143. The previous outputs are never touched. A signal that
+/// arrives while a set is being swapped in (see [`OutputSet::commit`])
+/// lets the swap finish: the new set is whole, and the commit exits with
+/// 130 or 143 itself.
 pub fn install_signal_cleanup() {
     use signal_hook::consts::signal::{SIGINT, SIGTERM};
+    for sig in [SIGINT, SIGTERM] {
+        // Registered before the iterator's action, so it runs first.
+        let _ = signal_hook::flag::register_usize(sig, &SIGNALLED, sig as usize);
+    }
     let Ok(mut signals) = signal_hook::iterator::Signals::new([SIGINT, SIGTERM]) else {
         return;
     };
     std::thread::spawn(move || {
         if let Some(sig) = signals.forever().next() {
             // Held until exit: no set is begun or swapped in meanwhile.
-            let mut list = staging_list();
-            for dir in list.drain(..) {
-                // A writer may still add a file: retry a few times.
-                for _ in 0..20 {
-                    if dir.is_file() {
-                        let _ = std::fs::remove_file(&dir);
-                    }
-                    if std::fs::remove_dir_all(&dir).is_ok() || !dir.exists() {
-                        break;
-                    }
-                    std::thread::sleep(std::time::Duration::from_millis(5));
-                }
-            }
-            std::process::exit(128 + sig);
+            clean_and_exit(&mut staging_list(), sig);
         }
     });
+}
+
+/// The environment variable of [`test_pause`] (tests only).
+pub const TEST_PAUSE_VAR: &str = "DRONESIM_TEST_PAUSE_IN_COMMIT";
+
+/// What a test pause waits for.
+#[derive(Clone, Copy)]
+enum Until {
+    /// The process to end (the signal handler exits it): a pause outside
+    /// the staging list.
+    Ended,
+    /// A signal to have been delivered: a pause with the staging list held,
+    /// so the handler waits for the commit.
+    Signalled,
+}
+
+/// Test-only hook, inert unless [`TEST_PAUSE_VAR`] names `stage`: then it
+/// says so on stderr (`dronesim: test pause in commit at STAGE`) and waits
+/// (at most 60 s) for `until`, so a test can signal or kill the process at
+/// a chosen point of the commit (tests/it/interrupted_commit.rs).
+fn test_pause(stage: &str, until: Until) {
+    if std::env::var_os(TEST_PAUSE_VAR).is_none_or(|v| v != stage) {
+        return;
+    }
+    eprintln!("dronesim: test pause in commit at {stage}");
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(60);
+    while std::time::Instant::now() < deadline {
+        if matches!(until, Until::Signalled) && signalled().is_some() {
+            return;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
 }
 
 /// Creates `tmp` exclusively and registers it, so SIGINT/SIGTERM remove it
@@ -458,15 +516,21 @@ impl OutputSet {
             marker.push('\n');
         }
         self.create(MARKER, marker.as_bytes())?;
+        // A signal before this point removes the staging directory: the
+        // previous set stays.
+        test_pause("staged", Until::Ended);
         // Swapped in while holding the staging list, so a signal handler
-        // never deletes a path that has just become the target.
+        // never deletes a path that has just become the target (nor a
+        // staging directory half way through the swap).
         let list = staging_list();
+        test_pause("locked", Until::Signalled);
         if let Some(why) = refuse_unless(&self.target, self.adopt.as_deref()) {
             return Err(std::io::Error::other(why));
         }
         if self.target.exists() {
             exchange(&self.staging, &self.target)?;
             // The staging path now holds the previous set.
+            test_pause("swapped", Until::Signalled);
             std::fs::remove_dir_all(&self.staging)?;
         } else {
             std::fs::rename(&self.staging, &self.target).or_else(|e| {
@@ -481,6 +545,12 @@ impl OutputSet {
         self.committed = true;
         let mut list = list;
         list.retain(|p| p != &self.staging);
+        test_pause("cleaned", Until::Signalled);
+        // A signal during the swap waited for it: the new set is whole; end
+        // as the handler would have (exit 130/143), not with the run's code.
+        if let Some(sig) = signalled() {
+            clean_and_exit(&mut list, sig);
+        }
         Ok(self.names.iter().map(|n| self.shown.join(n)).collect())
     }
 }

@@ -12,6 +12,7 @@ mod first_five;
 mod fuzz;
 mod golden;
 mod inputs;
+mod interrupted_commit;
 mod laws;
 mod paper;
 mod prediction;
