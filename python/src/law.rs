@@ -29,9 +29,13 @@ pyo3::create_exception!(
 /// (valid after the call; nothing in it changes later).
 ///
 /// Every robot's knowledge is in that robot's own frame. With the world's
-/// `frames: Global` all frames are the common (world) frame and
-/// `positions`, `target`, `target_velocity` and `rotation` are given; with
-/// `frames: Local` they are None and `relative` holds each robot's view.
+/// `frames: Global` and no `comms` section every robot knows every robot and
+/// the target, measured now, in the common (world) frame: `positions`,
+/// `target`, `target_velocity` and `rotation` are given and `relative` and
+/// `ages` are None. Otherwise — `frames: Local`, or any world with `comms`,
+/// where each robot knows only what it senses or is relayed, possibly aged —
+/// those four are None and `relative` and `ages` hold each robot's view
+/// (NaN where a robot knows nothing of another).
 #[pyclass(module = "dronesim", frozen, get_all)]
 pub struct Observation {
     /// Simulated time of the update (s).
@@ -47,23 +51,36 @@ pub struct Observation {
     /// avoidance sidesteps): a gain law applies u ← u + ω_i × u.
     skews: Py<PyArray2<f64>>,
     /// Measured robot positions (m) in the common frame, (N, 3), with the
-    /// world's sensing noise; None in local frames.
+    /// world's sensing noise; None in local frames and with `comms`.
     positions: Option<Py<PyArray2<f64>>>,
-    /// Measured target position (m), (3,); None without a target or in
-    /// local frames.
+    /// Measured target position (m), (3,); None without a target, in
+    /// local frames and with `comms`.
     target: Option<Py<PyArray1<f64>>>,
     /// The target's broadcast velocity (m/s), (3,), when it broadcasts one
-    /// (common frame only).
+    /// (common frame only: None in local frames and with `comms`).
     target_velocity: Option<Py<PyArray1<f64>>>,
     /// R (5): the rotation that best maps the layout onto the measured
-    /// snapshot, (3, 3), the one the built-in law uses; common frame only.
+    /// snapshot, (3, 3), the one the built-in law uses; common frame only
+    /// (None in local frames and with `comms`).
     rotation: Option<Py<PyArray2<f64>>>,
     /// The target relative to each robot, in its own frame, (N, 3); None
     /// without a target.
     target_from: Option<Py<PyArray2<f64>>>,
-    /// Local frames only: relative[i, j] = q_j − q_i in robot i's frame,
-    /// (N, N, 3); None in a common frame (use `positions`).
+    /// relative[i, j] = q_j − q_i as robot i knows it, in its own frame,
+    /// (N, N, 3); NaN where robot i knows nothing of robot j (`comms`);
+    /// None in the common frame (use `positions`).
     relative: Option<Py<PyArray3<f64>>>,
+    /// ages[i, j]: how old robot i's knowledge of robot j is (s; 0 =
+    /// measured at this update), (N, N), given with `relative`: with `comms`
+    /// the sensing latency for a sensed robot, more for a relayed one (the
+    /// oldest measurement behind the relayed entry), NaN where robot i knows
+    /// nothing of robot j; 0 everywhere without `comms`. None in the common
+    /// frame, where every measurement is fresh (age 0).
+    ages: Option<Py<PyArray2<f64>>>,
+    /// target_ages[i]: how old robot i's measurement of the target is (s),
+    /// (N,), given with `target_from` (with `comms` the sensing latency,
+    /// else 0); None without a target.
+    target_ages: Option<Py<PyArray1<f64>>>,
 }
 
 #[pymethods]
@@ -90,24 +107,40 @@ impl Observation {
                 .collect();
             arrays::vectors(py, &v).unbind()
         });
-        let relative = common.is_none().then(|| {
+        let target_ages = obs.has_target().then(|| {
+            let a: Vec<f64> = (0..n).map(|i| obs.target_from(i).map_or(f64::NAN, |s| s.age)).collect();
+            a.into_pyarray(py).unbind()
+        });
+        let (relative, ages) = if common.is_none() {
             let mut flat = Vec::with_capacity(n * n * 3);
+            let mut ages = Vec::with_capacity(n * n);
             let mut view = Vec::with_capacity(n);
             for i in 0..n {
                 if obs.view(i, &mut view) {
+                    // A complete view: every entry measured now.
                     flat.extend(view.iter().flat_map(|v| [v.x, v.y, v.z]));
+                    ages.extend(std::iter::repeat_n(0.0, n));
                 } else {
                     for j in 0..n {
-                        let v = obs.relative(i, j).map_or(Vector3::repeat(f64::NAN), |s| s.vector);
+                        let seen = obs.relative(i, j);
+                        let v = seen.map_or(Vector3::repeat(f64::NAN), |s| s.vector);
                         flat.extend([v.x, v.y, v.z]);
+                        ages.push(seen.map_or(f64::NAN, |s| s.age));
                     }
                 }
             }
-            numpy::ndarray::Array3::from_shape_vec((n, n, 3), flat)
+            let relative = numpy::ndarray::Array3::from_shape_vec((n, n, 3), flat)
                 .expect("n*n*3 values")
                 .into_pyarray(py)
-                .unbind()
-        });
+                .unbind();
+            let ages = numpy::ndarray::Array2::from_shape_vec((n, n), ages)
+                .expect("n*n values")
+                .into_pyarray(py)
+                .unbind();
+            (Some(relative), Some(ages))
+        } else {
+            (None, None)
+        };
         Self {
             t: obs.time(),
             robot_count: n,
@@ -122,6 +155,8 @@ impl Observation {
             rotation: obs.formation_rotation().map(|r| arrays::matrix(py, r).unbind()),
             target_from,
             relative,
+            ages,
+            target_ages,
         }
     }
 }

@@ -25,7 +25,17 @@ class ControlLawError(RuntimeError):
     finished (outcome non_finite). `__cause__` is the law's own exception."""
 
 class Observation:
-    """What the robots know at one control update (fresh arrays)."""
+    """What the robots know at one control update (fresh arrays), each
+    robot's knowledge in its own frame.
+
+    `frames: Global` without `comms`: every robot knows everything, measured
+    now, in the common frame; `positions`, `target`, `target_velocity` and
+    `rotation` are given, `relative` and `ages` are None. `frames: Local`, or
+    any world with `comms`: those four are None; `relative[i, j]` (N, N, 3)
+    is q_j - q_i as robot i knows it and `ages[i, j]` (N, N) how old that
+    knowledge is (s), both NaN where robot i knows nothing of robot j (ages
+    are 0 without `comms`). `target_from` (N, 3) and `target_ages` (N,) are
+    given whenever the world has a target."""
 
     t: float
     robot_count: int
@@ -38,6 +48,8 @@ class Observation:
     rotation: Optional[_F64]
     target_from: Optional[_F64]
     relative: Optional[_F64]
+    ages: Optional[_F64]
+    target_ages: Optional[_F64]
 
 class ControlLaw(Protocol):
     """Any object with commands(obs) -> (N, 3) float64 array (m/s, each row
