@@ -173,6 +173,79 @@ def test_vector_env_equals_gymnasiums_sync_vector_env_same_step(worlds):
     theirs.close()
 
 
+@pytest.mark.parametrize("kind", ["integrator", "rigid"])
+def test_vector_env_equals_gymnasiums_sync_vector_env_next_step(worlds, kind):
+    """AutoresetMode.NEXT_STEP against SyncVectorEnv(autoreset_mode=NEXT_STEP)
+    of EnclosingEnv, bit for bit through terminations (world 0's robots 0
+    and 1 driven at each other) and truncations: the ending step returns the
+    episode's last observation, the next step the new episode's first with
+    reward 0 (its action ignored: a NaN row there is accepted, as
+    SyncVectorEnv ignores it), and a reset_mask reset cancels a pending
+    autoreset."""
+    path, m = worlds[kind], 3
+    ours = EnclosingVectorEnv(path, m, autoreset_mode=AutoresetMode.NEXT_STEP)
+    theirs = SyncVectorEnv([lambda: EnclosingEnv(path) for _ in range(m)], autoreset_mode=AutoresetMode.NEXT_STEP)
+    assert ours.metadata["autoreset_mode"] == theirs.metadata["autoreset_mode"] == AutoresetMode.NEXT_STEP
+    a_obs, a_info = ours.reset(seed=13)
+    b_obs, b_info = theirs.reset(seed=13)
+    assert bits(a_obs) == bits(b_obs) and data_equivalence(a_info, b_info, exact=True)
+    rng = np.random.default_rng(9)
+    obs = a_obs
+    ended_prev = np.zeros(m, dtype=np.bool_)
+    restarts = {"terminated": 0, "truncated": 0}
+    last_end = None
+    steps = 50 if kind == "integrator" else 170
+    for k in range(steps):
+        a = policy(obs, rng)
+        if ended_prev.any():
+            a[np.argmax(ended_prev)] = np.nan
+        ra, rb = ours.step(a), theirs.step(a.copy())
+        for x, y in zip(ra[:4], rb[:4]):
+            assert x.dtype == y.dtype and x.shape == y.shape and bits(x) == bits(y), k
+        assert data_equivalence(ra[4], rb[4], exact=True), k
+        assert "final_obs" not in ra[4]
+        obs, rewards, terminated, truncated, infos = ra
+        # A world that ended last step starts over now: reward 0, t = 0.
+        for i in np.flatnonzero(ended_prev):
+            assert rewards[i] == 0.0 and not terminated[i] and not truncated[i], (k, i)
+            assert infos["t"][i] == 0.0, (k, i)
+        restarts["terminated"] += int(terminated.sum())
+        restarts["truncated"] += int(truncated.sum())
+        ended_prev = terminated | truncated
+        if ended_prev.any():
+            last_end = k
+    assert restarts["terminated"] >= 1 and restarts["truncated"] >= 1, restarts
+    assert last_end is not None
+    # Run until a step ends an episode, then reset that world by mask: its
+    # pending autoreset is cancelled in both, and the next step steps it.
+    for k in range(200):
+        a = policy(obs, rng)
+        ra, rb = ours.step(a), theirs.step(a.copy())
+        assert all(bits(x) == bits(y) for x, y in zip(ra[:4], rb[:4])) and data_equivalence(ra[4], rb[4], exact=True)
+        obs = ra[0]
+        if (ra[2] | ra[3]).any():
+            break
+    mask = ra[2] | ra[3]
+    assert mask.any()
+    a_obs, a_info = ours.reset(seed=50, options={"reset_mask": mask})
+    b_obs, b_info = theirs.reset(seed=50, options={"reset_mask": mask.copy()})
+    assert bits(a_obs) == bits(b_obs) and data_equivalence(a_info, b_info, exact=True)
+    a = np.zeros((m, 6, 3))
+    ra, rb = ours.step(a), theirs.step(a.copy())
+    assert all(bits(x) == bits(y) for x, y in zip(ra[:4], rb[:4])) and data_equivalence(ra[4], rb[4], exact=True)
+    assert np.all(ra[4]["t"][mask] > 0.0), "the masked worlds stepped (no second reset)"
+    ours.close()
+    theirs.close()
+
+
+def test_an_unsupported_autoreset_mode_is_refused(worlds):
+    with pytest.raises(ValueError, match="SAME_STEP or NEXT_STEP"):
+        EnclosingVectorEnv(worlds["integrator"], 2, autoreset_mode=AutoresetMode.DISABLED)
+    with pytest.raises(ValueError, match="SAME_STEP or NEXT_STEP"):
+        EnclosingVectorEnv(worlds["integrator"], 2, autoreset_mode="sometimes")
+    assert EnclosingVectorEnv(worlds["integrator"], 2, autoreset_mode="NextStep").metadata["autoreset_mode"] == AutoresetMode.NEXT_STEP
+
+
 def test_gymnasiums_check_environments_match_one_world(worlds):
     # Gymnasium's own equivalence checker (random actions from the action
     # space, 60 steps, so through an autoreset), against SyncVectorEnv.

@@ -2,7 +2,8 @@
 
 `EnclosingEnv` (Gymnasium): one agent commands every robot's velocity.
 `EnclosingVectorEnv` (Gymnasium `VectorEnv`): M copies of `EnclosingEnv`
-stepped together in Rust (`dronesim.Batch`), autoreset in the same step.
+stepped together in Rust (`dronesim.Batch`), autoreset in the same step
+(or, with `autoreset_mode=AutoresetMode.NEXT_STEP`, in the next one).
 `EnclosingParallelEnv` (PettingZoo `ParallelEnv`): one agent per robot.
 
 Both take a world file path first (`EnclosingEnv("worlds/octahedron.ron")`),
@@ -254,15 +255,22 @@ class EnclosingVectorEnv(VectorEnv):
     terminated and truncated (num_envs,) bool, infos Gymnasium's dict of
     arrays with `_key` masks.
 
-    Autoreset: `AutoresetMode.SAME_STEP` (`metadata["autoreset_mode"]`): a
-    sub-environment whose episode ends in a `step` is reset in that same
-    call, drawing its next world seed from its own generator; the returned
-    observation and info are the new episode's first, while the ending
-    step's observation and info are in `infos["final_obs"]` and
-    `infos["final_info"]` (masks `infos["_final_obs"]`,
-    `infos["_final_info"]`), and its reward, terminated and truncated are
-    the ending step's. `reset(options={"reset_mask": mask})` resets only
-    the sub-environments where the (num_envs,) bool mask is True.
+    Autoreset (`autoreset_mode=`, `metadata["autoreset_mode"]`), as
+    Gymnasium's `SyncVectorEnv` does it, bit for bit. A sub-environment
+    whose episode ends draws its next world seed from its own generator.
+    `AutoresetMode.SAME_STEP` (the default): it is reset in the `step` that
+    ends the episode; the returned observation and info are the new
+    episode's first, while the ending step's observation and info are in
+    `infos["final_obs"]` and `infos["final_info"]` (masks
+    `infos["_final_obs"]`, `infos["_final_info"]`), and its reward,
+    terminated and truncated are the ending step's.
+    `AutoresetMode.NEXT_STEP`: the ending step returns the episode's last
+    observation and info; the next `step` resets it, ignoring its action
+    (its row may hold anything), and returns the new episode's first
+    observation and info with reward 0.0, terminated and truncated False.
+    `reset(options={"reset_mask": mask})` resets only the
+    sub-environments where the (num_envs,) bool mask is True (and cancels
+    their pending NEXT_STEP reset).
 
     Actions must be a NumPy float64 array of shape (num_envs, N, 3) with
     finite values: anything else raises `dronesim.InputError` naming the
@@ -281,10 +289,21 @@ class EnclosingVectorEnv(VectorEnv):
         terminate_on_contact: bool = True,
         max_speed: float = 2.0,
         render_mode: Optional[str] = None,
+        autoreset_mode: Any = AutoresetMode.SAME_STEP,
     ):
         settings = _Settings("EnclosingVectorEnv", world, contact_penalty, terminate_on_contact, max_speed, render_mode)
         if not isinstance(num_envs, (int, np.integer)) or isinstance(num_envs, bool) or num_envs < 1:
             raise ValueError(f"EnclosingVectorEnv: num_envs must be a positive int, got {num_envs!r}")
+        try:
+            mode = autoreset_mode if isinstance(autoreset_mode, AutoresetMode) else AutoresetMode(autoreset_mode)
+        except ValueError:
+            mode = None
+        if mode not in (AutoresetMode.SAME_STEP, AutoresetMode.NEXT_STEP):
+            raise ValueError(
+                f"EnclosingVectorEnv: autoreset_mode must be AutoresetMode.SAME_STEP or NEXT_STEP, got {autoreset_mode!r}"
+            )
+        self.autoreset_mode = mode
+        self.metadata = {**type(self).metadata, "autoreset_mode": mode}
         settings.apply(self)
         self._settings = settings
         self.num_envs = int(num_envs)
@@ -295,6 +314,8 @@ class EnclosingVectorEnv(VectorEnv):
         self._scores: list = [None] * self.num_envs
         self._batch: Optional[Batch] = None
         self._obs = np.zeros((self.num_envs, settings.n, 3))
+        # NEXT_STEP: the sub-environments whose episode ended in the last step.
+        self._pending = np.zeros(self.num_envs, dtype=np.bool_)
 
     @property
     def batch(self) -> Batch:
@@ -356,6 +377,7 @@ class EnclosingVectorEnv(VectorEnv):
                 raise RuntimeError("EnclosingVectorEnv.reset: the first reset must reset every sub-environment")
         indices = [i for i in range(m) if mask[i]]
         self._start(indices, [seeds[i] for i in indices])
+        self._pending[mask] = False
         b = self._batch
         positions, targets, times, outcomes = b.positions(), b.targets(), b.times(), b.outcomes()
         infos: dict = {}
@@ -367,9 +389,12 @@ class EnclosingVectorEnv(VectorEnv):
     def step(self, actions):
         """Steps every sub-environment one control period with `actions`
         ((num_envs, N, 3) float64); returns (observations, rewards,
-        terminated, truncated, infos), autoresetting in the same step."""
+        terminated, truncated, infos), autoresetting as `autoreset_mode`
+        says."""
         if self._batch is None:
             raise RuntimeError("call reset() before step()")
+        if self.autoreset_mode == AutoresetMode.NEXT_STEP:
+            return self._step_next(actions)
         b = self._batch
         b.step_control(actions, self._settings.limit)
         positions, targets, gammas = b.positions(), b.targets(), b.gammas()
@@ -402,6 +427,40 @@ class EnclosingVectorEnv(VectorEnv):
                 self._obs[i] = self._observe(i, positions, targets)
                 infos_of[i] = self._info(i, times, outcomes)
             infos = self._add_info(infos, infos_of[i], i)
+        return self._obs.copy(), rewards, terminations, truncations, infos
+
+    def _step_next(self, actions):
+        """`step` in NEXT_STEP mode: the sub-environments whose episode
+        ended in the last step start a new one (their actions ignored), the
+        others step."""
+        b = self._batch
+        pending = self._pending.copy()
+        if pending.any() and isinstance(actions, np.ndarray) and actions.dtype == np.float64 and actions.shape == self._obs.shape:
+            # A resetting world's action is ignored: not validated either.
+            actions = actions.copy()
+            actions[pending] = 0.0
+        # Every world steps (a resetting one is replaced right after).
+        b.step_control(actions, self._settings.limit)
+        restarted = [i for i in range(self.num_envs) if pending[i]]
+        if restarted:
+            self._start(restarted, [None] * len(restarted))
+        positions, targets, gammas = b.positions(), b.targets(), b.gammas()
+        times, steps, finished, outcomes = b.times(), b.steps(), b.finished(), b.outcomes()
+        m = self.num_envs
+        rewards = np.zeros(m, dtype=np.float64)
+        terminations = np.zeros(m, dtype=np.bool_)
+        truncations = np.zeros(m, dtype=np.bool_)
+        infos: dict = {}
+        for i in range(m):
+            if not pending[i]:
+                progress, penalties, terminated, truncated = self._scores[i].update(
+                    finished[i], steps[i], outcomes[i], float(gammas[i]), _pair_counts_of(b, i)
+                )
+                rewards[i] = _team_reward(progress, penalties)
+                terminations[i], truncations[i] = terminated, truncated
+            self._obs[i] = self._observe(i, positions, targets)
+            infos = self._add_info(infos, self._info(i, times, outcomes), i)
+        self._pending = terminations | truncations
         return self._obs.copy(), rewards, terminations, truncations, infos
 
     def close_extras(self, **kwargs: Any) -> None:
