@@ -1,6 +1,7 @@
 //! Figures of a bench run (SVG, plotters), from its per-cell statistics
 //! and rows alone (so a merge draws the same):
-//! * `outcomes.svg`: collision and stuck rates with 95 % Wilson intervals
+//! * `outcomes.svg`: collision (a crash under `on_contact: Crash` is one) and
+//!   stuck (only under `on_contact: Continue`) rates with 95 % Wilson intervals
 //!   per dynamics × strategy, pooled over the families (trial-weighted,
 //!   same starts for every strategy);
 //! * `rates.svg`: each cell's median fitted decay rate of γ against the
@@ -47,7 +48,7 @@ pub fn outcomes(title: &str, rows: &[TrialRow]) -> Result<String, String> {
         let labels: Vec<String> = cells.iter().map(|c| c.0.clone()).collect();
         let mut chart = ChartBuilder::on(&root)
             .caption(
-                format!("{title}: collided (red) and stuck (blue: touched, never converged), 95 % Wilson CI"),
+                format!("{title}: collided or crashed (red), stuck (blue: touched, never converged; Continue only), 95 % CI"),
                 ("sans-serif", 18),
             )
             .margin(12)
