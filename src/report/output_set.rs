@@ -143,7 +143,7 @@ pub fn install_signal_cleanup() {
 }
 
 /// The environment variable of [`test_pause`] (tests only).
-pub const TEST_PAUSE_VAR: &str = "DRONESIM_TEST_PAUSE_IN_COMMIT";
+const TEST_PAUSE_VAR: &str = "DRONESIM_TEST_PAUSE_IN_COMMIT";
 
 /// What a test pause waits for.
 #[derive(Clone, Copy)]
