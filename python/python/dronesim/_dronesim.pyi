@@ -34,8 +34,9 @@ class Observation:
     any world with `comms`: those four are None; `relative[i, j]` (N, N, 3)
     is q_j - q_i as robot i knows it and `ages[i, j]` (N, N) how old that
     knowledge is (s), both NaN where robot i knows nothing of robot j (ages
-    are 0 without `comms`). `target_from` (N, 3) and `target_ages` (N,) are
-    given whenever the world has a target."""
+    are 0 without `comms`). `target_from` (N, 3) and `target_ages` (N,; s: the
+    sensing latency with `comms`, 0 without) are given whenever the world
+    has a target."""
 
     t: float
     robot_count: int
