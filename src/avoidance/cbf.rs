@@ -122,9 +122,30 @@ pub fn filter(
     };
     let cull = Cull::new(params, metric, offset, robots);
     let mut near = Vec::new();
+    let mut work = ActiveSet::default();
     for (i, cmd) in cmds.iter_mut().enumerate().take(robots.len()) {
         let u_hat = *cmd - vn;
-        let culled = cull.as_ref().and_then(|c| {
+        let fast = cull.as_ref().and_then(|c| {
+            let gather = |radius: f64, cons: &mut Vec<(Vector3<f64>, f64)>, keys: &mut Vec<usize>| {
+                c.index.within(robots, i, radius, &mut near);
+                cons.clear();
+                cons.extend(near.iter().map(|&j| robot_pair(i, j)));
+                keys.clear();
+                keys.extend(near.iter().copied());
+                if target.is_some() {
+                    with_target(i, cons);
+                    keys.push(usize::MAX);
+                }
+                near.len() + 1 < robots.len()
+            };
+            work.solve(c, &u_hat, gather)
+        });
+        #[cfg(test)]
+        if fast.is_some() {
+            tests::ACTIVE.with(|c| c.set(c.get() + 1));
+        }
+        let culled = fast.or_else(|| {
+            let c = cull.as_ref()?;
             c.levels(&u_hat).find_map(|(radius, far)| {
                 // A radius whose slab holds most of the swarm saves nothing:
                 // the full set is solved instead.
@@ -314,13 +335,123 @@ impl Cull {
             .into_iter()
             .filter(move |_| speed.is_finite())
             .map(move |fraction| {
-                let r = fraction * speed;
-                // r(R) = r: γm₋R² − 4m₊rR − γc = 0.
-                let (g, lo, hi) = (self.gamma, self.m_lo, self.m_hi);
-                let radius = ((2.0 * hi * r + (4.0 * hi * hi * r * r + g * g * lo * self.c).sqrt()) / (g * lo))
-                    .max(2.0 * (self.c / lo).sqrt());
+                let radius = self.radius(fraction * speed);
                 (radius, Some(self.reach(radius)))
             })
+    }
+
+    /// The radius R beyond which every robot's plane is at least `r` from
+    /// the origin (r(R) = r before [`Cull::reach`]'s margins), never below
+    /// 2√(c/m₋).
+    fn radius(&self, r: f64) -> f64 {
+        // r(R) = r: γm₋R² − 4m₊rR − γc = 0.
+        let (g, lo, hi) = (self.gamma, self.m_lo, self.m_hi);
+        ((2.0 * hi * r + (4.0 * hi * hi * r * r + g * g * lo * self.c).sqrt()) / (g * lo))
+            .max(2.0 * (self.c / lo).sqrt())
+    }
+}
+
+/// Rounds (constraints added) the active-set path may take before it
+/// leaves the QP to the cutting planes.
+const ACTIVE_ROUNDS: usize = 64;
+
+/// The fraction of ‖û‖ the active-set path's first cull level puts r(R) at.
+const ACTIVE_FIRST_LEVEL: f64 = 0.125;
+
+/// The active-set path of the first-order filter for swarms
+/// (docs/avoidance.md, "The active-set path"): the exact projection from a
+/// working set of at most WORKING_SET constraints on the robots within a
+/// cull radius R that grows until the result is certified. Each round
+/// enumerates the working set, finds the constraint of the near set its
+/// optimum violates most, and keeps only the working-set constraints that
+/// are (nearly) tight there plus that one: the projection onto a relaxation
+/// that excludes the previous optimum, so its distance from û grows strictly
+/// and no working set repeats. It ends at an optimum that violates no near
+/// constraint beyond the solver's tolerance; if its norm is below r(R) no
+/// far constraint is violated either (s(w) ≤ ‖w‖ − r(R)), so it is the full
+/// QP's projection: the enumeration's choice on a working set whose optimum
+/// meets every constraint, as the cutting planes return. Otherwise R grows
+/// (r(R) at least 1.25‖w‖ and twice the last) with the working set kept.
+#[derive(Default)]
+struct ActiveSet {
+    /// The near constraints and their keys (robot index, the target last).
+    cons: Vec<(Vector3<f64>, f64)>,
+    keys: Vec<usize>,
+    /// The working set, by key.
+    set: Vec<(usize, (Vector3<f64>, f64))>,
+    values: Vec<(Vector3<f64>, f64)>,
+}
+
+impl ActiveSet {
+    /// The projection of `u_hat` certified against every robot, or `None`
+    /// (some b < 0, an infeasible working set, more than WORKING_SET tight
+    /// constraints or ACTIVE_ROUNDS rounds): the caller then takes the
+    /// cutting planes. `gather(R, cons, keys)` fills the constraints of the
+    /// robots within R (ascending index, the target's last, with their
+    /// keys) and says whether some robot was left out.
+    fn solve(
+        &mut self,
+        cull: &Cull,
+        u_hat: &Vector3<f64>,
+        mut gather: impl FnMut(f64, &mut Vec<(Vector3<f64>, f64)>, &mut Vec<usize>) -> bool,
+    ) -> Option<(Vector3<f64>, bool)> {
+        let speed = u_hat.norm();
+        if !speed.is_finite() {
+            return None;
+        }
+        let top = speed * (1.0 + 1e-6);
+        let mut level = (ACTIVE_FIRST_LEVEL * speed).min(top);
+        let mut rounds = 0;
+        self.set.clear();
+        loop {
+            let radius = cull.radius(level);
+            let partial = gather(radius, &mut self.cons, &mut self.keys);
+            if !self.cons.iter().all(|c| c.1 >= 0.0) {
+                return None;
+            }
+            let u = loop {
+                let (u, ok) = if self.set.is_empty() {
+                    (*u_hat, true)
+                } else {
+                    self.values.clear();
+                    self.values.extend(self.set.iter().map(|s| s.1));
+                    enumerate(u_hat, &self.values)
+                };
+                if !ok {
+                    return None;
+                }
+                let tol = tolerance(&u, u_hat);
+                let mut worst: Option<(f64, usize)> = None;
+                for (k, c) in self.cons.iter().enumerate() {
+                    if exceeds(c, &u, tol) {
+                        let s = signed_distance(c, &u);
+                        if worst.is_none_or(|(w, _)| s > w) {
+                            worst = Some((s, k));
+                        }
+                    }
+                }
+                let Some((_, k)) = worst else { break u };
+                rounds += 1;
+                if rounds > ACTIVE_ROUNDS {
+                    return None;
+                }
+                let keep = -1e-6 * (1.0 + u.norm() + u_hat.norm());
+                self.set.retain(|(_, c)| signed_distance(c, &u) >= keep);
+                let key = self.keys[k];
+                let at = self.set.partition_point(|s| s.0 < key);
+                if self.set.get(at).is_some_and(|s| s.0 == key) || self.set.len() >= WORKING_SET {
+                    return None;
+                }
+                self.set.insert(at, (key, self.cons[k]));
+            };
+            if !partial || u.norm() < cull.reach(radius) * (1.0 - 1e-9) {
+                return Some((u, true));
+            }
+            if level >= top {
+                return None;
+            }
+            level = (2.0 * level).max(1.25 * u.norm()).min(top);
+        }
     }
 }
 
@@ -628,6 +759,8 @@ mod tests {
         pub(super) static ENUMERATED: RefCell<Vec<usize>> = const { RefCell::new(Vec::new()) };
         /// Robot-QPs `filter` decided from a strict subset of the robots.
         pub(super) static CULLED: std::cell::Cell<usize> = const { std::cell::Cell::new(0) };
+        /// Robot-QPs `filter` decided by the active-set path.
+        pub(super) static ACTIVE: std::cell::Cell<usize> = const { std::cell::Cell::new(0) };
     }
 
     /// The enumeration as it was before issue 30 (commit d57bbe0), verbatim:
@@ -820,13 +953,15 @@ mod tests {
         (p, robots, target, target_velocity, cmds)
     }
 
-    /// The pre-cull changes nothing: on 300 seeded swarms (`random_swarm`)
-    /// the filter's commands and stats are those of every robot solving its
-    /// full set with the previous enumeration, to the bit — and half the
-    /// robot-QPs (14,295 of 28,715) were decided from a strict subset of the
-    /// robots. Mutation that this catches: the far bound r(R) doubled in
-    /// `Cull::reach` (far robots then count as unable to be violated when
-    /// they are).
+    /// The pre-cull and the active-set path change nothing measurable: on
+    /// 300 seeded swarms (`random_swarm`) the filter's commands and stats
+    /// are those of every robot solving its full set with the previous
+    /// enumeration, to the bit — and most robot-QPs were decided by the
+    /// active-set path from a strict subset of the robots (the rest, b < 0,
+    /// by the certified cutting planes or the full set). Mutations that this
+    /// catches: the far bound r(R) doubled in `Cull::reach` (far robots then
+    /// count as unable to be violated when they are); the active-set path
+    /// returning its near optimum without the ‖w‖ < r(R) certificate.
     #[test]
     fn the_culled_filter_is_the_full_filter_to_the_bit() {
         let mut rng = ChaCha8Rng::seed_from_u64(300);
@@ -835,8 +970,9 @@ mod tests {
             let (p, robots, target, tv, cmds) = random_swarm(&mut rng);
             let (mut fast, mut full) = (cmds.clone(), cmds.clone());
             CULLED.with(|c| c.set(0));
+            ACTIVE.with(|c| c.set(0));
             let a = filter(&p, &robots, target, tv, 0.055, 0.05, &mut fast, &mut Vec::new());
-            culled += CULLED.with(|c| c.get());
+            culled += CULLED.with(|c| c.get()) + ACTIVE.with(|c| c.get());
             let b = filter_full(&p, &robots, target, tv, 0.055, 0.05, &mut full);
             qps += robots.len();
             assert_eq!(a, b, "case {case}: stats");
@@ -849,8 +985,8 @@ mod tests {
             }
         }
         assert!(
-            culled * 4 > qps,
-            "{culled} of {qps} robot-QPs decided from a strict subset"
+            culled * 2 > qps,
+            "{culled} of {qps} robot-QPs decided by the pre-cull or the active-set path"
         );
     }
 
