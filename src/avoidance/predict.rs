@@ -218,14 +218,18 @@ fn sweep_pairs(
     pairs: &mut Vec<(usize, usize)>,
 ) {
     order.sort_by(|&a, &b| boxes[a].0.x.total_cmp(&boxes[b].0.x).then(a.cmp(&b)));
+    // The boxes in sweep order, contiguous (issue 30): the same comparisons
+    // on the same values as indexing `boxes` through `order`.
+    let sorted: Vec<(Vector3<f64>, Vector3<f64>)> = order.iter().map(|&i| boxes[i]).collect();
     for (k, &i) in order.iter().enumerate() {
-        for &j in &order[k + 1..] {
-            if boxes[j].0.x > boxes[i].1.x + reach {
+        let (lo, hi) = sorted[k];
+        let (x_end, y_end, z_end) = (hi.x + reach, hi.y + reach, hi.z + reach);
+        for (m, (lo_j, hi_j)) in sorted[k + 1..].iter().enumerate() {
+            if lo_j.x > x_end {
                 break;
             }
-            let near =
-                (1..3).all(|ax| boxes[j].0[ax] <= boxes[i].1[ax] + reach && boxes[i].0[ax] <= boxes[j].1[ax] + reach);
-            if near {
+            if lo_j.y <= y_end && lo.y <= hi_j.y + reach && lo_j.z <= z_end && lo.z <= hi_j.z + reach {
+                let j = order[k + 1 + m];
                 pairs.push((i.min(j), i.max(j)));
             }
         }
