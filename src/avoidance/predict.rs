@@ -209,8 +209,24 @@ fn candidate_pairs(boxes: &[(Vector3<f64>, Vector3<f64>)], contact: f64) -> Vec<
     candidates
 }
 
+/// Boxes from which [`sweep_pairs`] sweeps strip by strip (below, the
+/// single sweep is cheap and is kept as it was).
+const STRIPS_FROM: usize = 32;
+
 /// Appends every pair (i < j) of `boxes` that overlap when inflated by
 /// `reach`: sort `order` by the boxes' lower x (ties by index), sweep.
+///
+/// From [`STRIPS_FROM`] boxes with finite coordinates (issue 30) the sweep
+/// runs in strips along y: each box is listed, in the x order, in every
+/// strip its y range [lo, hi + reach] meets, and a pair is tested only in
+/// the strip of max(lo_i.y, lo_j.y) — a point of both ranges whenever the
+/// y test passes, so each pair that overlaps is found there once. Within a
+/// strip the window is the boxes later in the order up to the first whose
+/// lower x is past upper x + reach, and the y and z tests are the
+/// same comparisons on the same values as in the single sweep
+/// ([`sweep_pairs_stepwise`]): the same pairs, without every box in an x
+/// window of the whole swarm (a lattice's layer, or fast robots' long
+/// segments) being visited.
 fn sweep_pairs(
     boxes: &[(Vector3<f64>, Vector3<f64>)],
     reach: f64,
@@ -218,18 +234,85 @@ fn sweep_pairs(
     pairs: &mut Vec<(usize, usize)>,
 ) {
     order.sort_by(|&a, &b| boxes[a].0.x.total_cmp(&boxes[b].0.x).then(a.cmp(&b)));
-    // The boxes in sweep order, contiguous (issue 30): the same comparisons
-    // on the same values as indexing `boxes` through `order`.
-    let sorted: Vec<(Vector3<f64>, Vector3<f64>)> = order.iter().map(|&i| boxes[i]).collect();
+    let n = boxes.len();
+    let finite = boxes
+        .iter()
+        .all(|(lo, hi)| lo.iter().chain(hi.iter()).all(|v| v.is_finite()));
+    if n < STRIPS_FROM || !(finite && reach.is_finite() && reach >= 0.0) {
+        sweep_pairs_stepwise(boxes, reach, order, pairs);
+        return;
+    }
+    let (mut y_min, mut y_max, mut extent) = (f64::INFINITY, f64::NEG_INFINITY, 0.0);
+    for (lo, hi) in boxes {
+        y_min = y_min.min(lo.y);
+        y_max = y_max.max(hi.y);
+        extent += hi.y - lo.y;
+    }
+    // Twice a mean box's reach in y, and at most 4n strips.
+    let height = (2.0 * (extent / n as f64 + reach)).max((y_max + reach - y_min) / (4 * n) as f64);
+    if !(height > 0.0 && height.is_finite()) {
+        sweep_pairs_stepwise(boxes, reach, order, pairs);
+        return;
+    }
+    // Monotone in y, and in range for every y in [y_min, y_max + reach].
+    let strip = |y: f64| ((y - y_min) / height) as usize;
+    let strips = strip(y_max + reach) + 1;
+    let mut start = vec![0usize; strips + 1];
+    for (lo, hi) in boxes {
+        for s in strip(lo.y)..=strip(hi.y + reach) {
+            start[s + 1] += 1;
+        }
+    }
+    for s in 0..strips {
+        start[s + 1] += start[s];
+    }
+    // Each strip's boxes in the x order: (lower x, index).
+    let mut members = vec![(0.0, 0usize); start[strips]];
+    let mut fill = start.clone();
+    for &i in order.iter() {
+        let (lo, hi) = boxes[i];
+        for s in strip(lo.y)..=strip(hi.y + reach) {
+            members[fill[s]] = (lo.x, i);
+            fill[s] += 1;
+        }
+    }
+    for s in 0..strips {
+        let list = &members[start[s]..start[s + 1]];
+        for (k, &(_, i)) in list.iter().enumerate() {
+            let (lo, hi) = boxes[i];
+            let (x_end, y_end, z_end) = (hi.x + reach, hi.y + reach, hi.z + reach);
+            for &(x, j) in &list[k + 1..] {
+                // Lower x ascends along the list: the window ends at the
+                // first box past x_end.
+                if x > x_end {
+                    break;
+                }
+                let (lo_j, hi_j) = boxes[j];
+                let near = lo_j.y <= y_end && lo.y <= hi_j.y + reach && lo_j.z <= z_end && lo.z <= hi_j.z + reach;
+                if near && strip(lo.y.max(lo_j.y)) == s {
+                    pairs.push((i.min(j), i.max(j)));
+                }
+            }
+        }
+    }
+}
+
+/// [`sweep_pairs`]' loop as before issue 30: each box against the next in
+/// the order until one starts past its reach (sorted by `sweep_pairs`).
+fn sweep_pairs_stepwise(
+    boxes: &[(Vector3<f64>, Vector3<f64>)],
+    reach: f64,
+    order: &[usize],
+    pairs: &mut Vec<(usize, usize)>,
+) {
     for (k, &i) in order.iter().enumerate() {
-        let (lo, hi) = sorted[k];
-        let (x_end, y_end, z_end) = (hi.x + reach, hi.y + reach, hi.z + reach);
-        for (m, (lo_j, hi_j)) in sorted[k + 1..].iter().enumerate() {
-            if lo_j.x > x_end {
+        for &j in &order[k + 1..] {
+            if boxes[j].0.x > boxes[i].1.x + reach {
                 break;
             }
-            if lo_j.y <= y_end && lo.y <= hi_j.y + reach && lo_j.z <= z_end && lo.z <= hi_j.z + reach {
-                let j = order[k + 1 + m];
+            let near =
+                (1..3).all(|ax| boxes[j].0[ax] <= boxes[i].1[ax] + reach && boxes[i].0[ax] <= boxes[j].1[ax] + reach);
+            if near {
                 pairs.push((i.min(j), i.max(j)));
             }
         }
@@ -1115,6 +1198,58 @@ mod tests {
     /// Two robots on parallel tracks 0.15 m apart in x (less than the
     /// contact distance 0.25 m), passing each other along y: their paths'
     /// boxes do not overlap in x, yet they must be predicted to collide.
+    /// The strip sweep finds exactly the single sweep's pairs, each once:
+    /// 600 seeded box sets of 32–300 boxes — uniform clouds, lattices
+    /// (layers of one x and one y, where whole strips share a window), all
+    /// boxes alike, a few very tall or wide boxes among small ones, reach 0
+    /// to 2 m. Mutation that this catches: the pair tested in the strip of
+    /// min(lo_i.y, lo_j.y) instead of the max (pairs then lost: the strip of
+    /// the lower box need not hold the upper one).
+    #[test]
+    fn the_strip_sweep_finds_the_single_sweeps_pairs() {
+        let mut rng = ChaCha8Rng::seed_from_u64(30);
+        let mut found = 0;
+        for case in 0..600 {
+            let n = rng.random_range(STRIPS_FROM..300);
+            let kind = case % 4;
+            let side = (n as f64).cbrt().ceil() as usize;
+            let boxes: Vec<(Vector3<f64>, Vector3<f64>)> = (0..n)
+                .map(|k| {
+                    let c = match kind {
+                        0 => Vector3::from_fn(|_, _| rng.random_range(-10.0..10.0)),
+                        1 => Vector3::new((k % side) as f64, ((k / side) % side) as f64, (k / side / side) as f64),
+                        2 => Vector3::repeat(1.5),
+                        _ => Vector3::from_fn(|_, _| rng.random_range(-3.0..3.0)),
+                    };
+                    let mut e = Vector3::from_fn(|_, _| rng.random_range(0.0..0.4));
+                    if kind == 3 && rng.random_bool(0.05) {
+                        e[rng.random_range(0..3)] = rng.random_range(2.0..20.0);
+                    }
+                    if kind == 1 && rng.random_bool(0.5) {
+                        e = Vector3::zeros();
+                    }
+                    (c, c + e)
+                })
+                .collect();
+            let reach = if rng.random_bool(0.1) {
+                0.0
+            } else {
+                rng.random_range(0.0..2.0)
+            };
+            let (mut strips, mut single) = (Vec::new(), Vec::new());
+            let mut order: Vec<usize> = (0..n).collect();
+            sweep_pairs(&boxes, reach, &mut order, &mut strips);
+            let mut order: Vec<usize> = (0..n).collect();
+            order.sort_by(|&a, &b| boxes[a].0.x.total_cmp(&boxes[b].0.x).then(a.cmp(&b)));
+            sweep_pairs_stepwise(&boxes, reach, &order, &mut single);
+            strips.sort_unstable();
+            single.sort_unstable();
+            assert_eq!(strips, single, "case {case}: n {n}, reach {reach}");
+            found += single.len();
+        }
+        assert!(found > 100_000, "{found} pairs");
+    }
+
     #[test]
     fn culling_keeps_parallel_tracks_closer_than_contact() {
         let robots = [Vector3::new(0.0, -1.0, 0.0), Vector3::new(0.15, 1.0, 0.0)];
