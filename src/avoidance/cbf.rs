@@ -990,6 +990,105 @@ mod tests {
         );
     }
 
+    /// The active-set path's commands satisfy the KKT conditions of every
+    /// robot's full QP, checked independently of the solver: on 40 seeded
+    /// swarms of 64–400 robots (no overlaps, commands up to 20 m/s, so that
+    /// hundreds of constraints are violated at û), every constraint holds
+    /// within 1e-8 (1 + ‖w‖ + ‖û‖) m/s, and û − w = Σ λ_k a_k with λ ≥ 0
+    /// over the constraints tight at w (least squares on their normals,
+    /// residual and negative λ within 1e-6 of the scale). Most robot-QPs
+    /// go through the active-set path (counted), and most of those are
+    /// projected (w ≠ û) onto one to three planes.
+    #[test]
+    fn the_active_set_path_meets_the_kkt_conditions_of_the_full_qp() {
+        let mut rng = ChaCha8Rng::seed_from_u64(303);
+        let (mut qps, mut active, mut projected) = (0, 0, 0);
+        for case in 0..40 {
+            let n = rng.random_range(64..400);
+            let half = (n as f64).cbrt() * rng.random_range(0.5..2.0);
+            let mut robots: Vec<Vector3<f64>> = Vec::new();
+            while robots.len() < n {
+                let p = Vector3::from_fn(|_, _| rng.random_range(-half..half));
+                if robots.iter().all(|q| (p - q).norm() > 0.3) {
+                    robots.push(p);
+                }
+            }
+            let speed = 10f64.powf(rng.random_range(-1.0..1.3));
+            let cmds: Vec<Vector3<f64>> = (0..n)
+                .map(|_| Vector3::from_fn(|_, _| rng.random_range(-1.0..1.0)) * speed)
+                .collect();
+            let target = rng.random_bool(0.5).then(|| Vector3::new(0.0, 0.0, half + 1.0));
+            let p = CbfParams {
+                gamma: 10f64.powf(rng.random_range(-0.5..0.5)),
+                margin: 0.05,
+                ellipsoid: rng.random_bool(0.3).then_some((0.125, 0.375)),
+                order: CbfOrder::First,
+            };
+            let mut out = cmds.clone();
+            ACTIVE.with(|c| c.set(0));
+            filter(&p, &robots, target, None, 0.055, 0.05, &mut out, &mut Vec::new());
+            active += ACTIVE.with(|c| c.get());
+            let (metric, offset) = pair_metric(&p, 2.0 * 0.055 + p.margin);
+            let d_rt = 0.055 + 0.05 + p.margin;
+            for i in 0..n {
+                let (u_hat, w) = (cmds[i], out[i]);
+                let mut cons: Vec<(Vector3<f64>, f64)> = (0..n)
+                    .filter(|&j| j != i)
+                    .map(|j| {
+                        let q = robots[i] - robots[j];
+                        let eq = metric.component_mul(&q);
+                        (-2.0 * eq, 0.5 * p.gamma * (q.dot(&eq) - offset))
+                    })
+                    .collect();
+                if let Some(t) = target {
+                    let q = robots[i] - t;
+                    cons.push((-2.0 * q, p.gamma * (q.norm_squared() - d_rt * d_rt)));
+                }
+                let scale = 1.0 + w.norm() + u_hat.norm();
+                let slack: Vec<f64> = cons.iter().map(|(a, b)| (a.dot(&w) - b) / a.norm()).collect();
+                let worst = slack.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+                assert!(worst <= 1e-8 * scale, "case {case}, robot {i}: violation {worst}");
+                let tight: Vec<Vector3<f64>> = cons
+                    .iter()
+                    .zip(&slack)
+                    .filter(|(_, s)| s.abs() <= 1e-7 * scale)
+                    .map(|(c, _)| c.0)
+                    .collect();
+                let r = u_hat - w;
+                if tight.is_empty() {
+                    assert!(
+                        r.norm() <= 1e-12 * scale,
+                        "case {case}, robot {i}: moved with no tight constraint"
+                    );
+                    continue;
+                }
+                projected += usize::from(tight.len() <= 3);
+                // Least squares for λ on the tight normals (normal equations).
+                let a = nalgebra::DMatrix::from_fn(3, tight.len(), |row, col| tight[col][row]);
+                let lambda = (a.transpose() * &a).pseudo_inverse(1e-14).expect("pseudo-inverse")
+                    * a.transpose()
+                    * nalgebra::DVector::from_column_slice(r.as_slice());
+                let fit = &a * &lambda;
+                let residual = (nalgebra::DVector::from_column_slice(r.as_slice()) - fit).norm();
+                let norm_scale: f64 = tight.iter().map(|t| t.norm()).fold(0.0, f64::max);
+                assert!(
+                    residual <= 1e-6 * scale,
+                    "case {case}, robot {i}: stationarity residual {residual}"
+                );
+                assert!(
+                    lambda.iter().all(|&l| l * norm_scale >= -1e-6 * scale),
+                    "case {case}, robot {i}: negative multiplier {lambda}"
+                );
+            }
+            qps += n;
+        }
+        assert!(
+            active * 10 > qps * 9,
+            "{active} of {qps} robot-QPs by the active-set path"
+        );
+        assert!(projected * 2 > qps, "{projected} of {qps} projected");
+    }
+
     /// The bound behind the pre-cull (docs/avoidance.md): a robot farther
     /// than R = (2‖ŵ‖ + √(4‖ŵ‖² + γ²D²))/γ from robot i (spheres) has a
     /// plane at least ‖ŵ‖ from the origin, so it can never be active at
