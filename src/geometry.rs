@@ -86,7 +86,24 @@ impl XSorted {
                 .copied()
                 .filter(|&j| j != i && (points[j] - points[i]).norm_squared() <= r2),
         );
-        out.sort_unstable();
+        if out.len() <= 32 {
+            out.sort_unstable();
+            return;
+        }
+        // Many: ascending through a bit set of the indices (each appears
+        // once), the order the sort gives.
+        let mut bits = vec![0u64; self.order.len().div_ceil(64)];
+        for &j in out.iter() {
+            bits[j / 64] |= 1 << (j % 64);
+        }
+        out.clear();
+        for (w, &word) in bits.iter().enumerate() {
+            let mut b = word;
+            while b != 0 {
+                out.push(w * 64 + b.trailing_zeros() as usize);
+                b &= b - 1;
+            }
+        }
     }
 }
 

@@ -366,8 +366,19 @@ fn predict_all_rigid(inp: &PredictInput, velocity_gain: f64, lag: f64, out: &mut
     // If any robot's linearised loop is unstable there is no rigid
     // forecast: this update falls back to (20).
     let mut horizon: f64 = 0.0;
+    // One horizon (an eigenvalue problem) per distinct rate, by its bits.
+    let mut horizons: Vec<(u64, Option<f64>)> = Vec::new();
     for i in 0..n {
-        match rigid_horizon(velocity_gain, lag, kappa(i)) {
+        let k = kappa(i);
+        let h = match horizons.iter().find(|(bits, _)| *bits == k.to_bits()) {
+            Some(&(_, h)) => h,
+            None => {
+                let h = rigid_horizon(velocity_gain, lag, k);
+                horizons.push((k.to_bits(), h));
+                h
+            }
+        };
+        match h {
             Some(h) => horizon = horizon.max(h),
             None => {
                 predict_all(
