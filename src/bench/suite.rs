@@ -166,10 +166,16 @@ fn cell_world(
             duration,
             noise_std,
             aero,
+            solver_iterations,
+            ccd,
+            prediction_distance,
             ..
         } => (
             DynamicsFile::Rigid {
                 vehicle: vehicle.clone(),
+                solver_iterations: *solver_iterations,
+                ccd: *ccd,
+                prediction_distance: *prediction_distance,
             },
             *dt,
             *control_rate,

@@ -128,6 +128,14 @@ pub enum DynamicsEntryFile {
         /// Aerodynamics of every cell of this dynamics, as a world's `aero`.
         #[serde(default)]
         aero: Option<super::world::AeroFile>,
+        /// rapier settings of every cell, as a world's `Rigid(...)` fields.
+        #[serde(default)]
+        solver_iterations: Option<u64>,
+        #[serde(default)]
+        ccd: Option<bool>,
+        /// m
+        #[serde(default)]
+        prediction_distance: Option<f64>,
     },
 }
 

@@ -197,8 +197,21 @@ pub enum DynamicsFile {
     /// Single integrator (1): the robots move exactly as commanded.
     #[default]
     Integrator,
-    /// rapier rigid bodies; `vehicle` is relative to the world file.
-    Rigid { vehicle: String },
+    /// rapier rigid bodies; `vehicle` is relative to the world file. The
+    /// engine settings are optional (`None`: rapier's defaults, as before
+    /// they existed): docs/reference.md, docs/performance.md.
+    Rigid {
+        vehicle: String,
+        /// rapier's `num_solver_iterations` (1..=64; default 4).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        solver_iterations: Option<u64>,
+        /// Continuous collision detection on every drone (default false).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        ccd: Option<bool>,
+        /// rapier prediction distance, m (0 < d ≤ 1; default 0.02).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        prediction_distance: Option<f64>,
+    },
 }
 
 #[derive(Debug, Clone, Deserialize, Serialize)]

@@ -1,7 +1,8 @@
 //! The rapier back-end: drones are dynamic rigid bodies driven by the vehicle
 //! model's wrench, the target is a kinematic body on a scripted path.
 //! rapier runs in f64 so a scene 1 km from the origin behaves as one at the
-//! origin.
+//! origin; the `f32-engine` build runs it in f32 around a floating origin
+//! ([`Origin`]) instead.
 //!
 //! Contacts: after each step the narrow phase's candidate pairs are offered
 //! with their exact centre gap and whether the solver pushed them
@@ -10,10 +11,10 @@
 //! is predictive (it fires within the prediction distance, on near-misses
 //! too), so events are not used.
 
+use super::engine::prelude::*;
 use nalgebra::{UnitQuaternion, Vector3};
-use rapier3d_f64::prelude::*;
 
-use super::convert::{quat_to_na, to_glam, to_na};
+use super::convert::{from_engine, quat_from_engine, real, to_engine, wide, Origin};
 use crate::aero::field::{AeroConfig, AeroField, AeroSummary, Source};
 use crate::agent::Agent;
 use crate::contacts::{surface_gap, ContactSource};
@@ -52,14 +53,30 @@ pub enum BodyFault {
     SpeedCapped,
 }
 
+/// rapier's integration settings a world may choose (`Rigid(...)` fields);
+/// `None` keeps today's default: [`DEFAULT_SOLVER_ITERATIONS`], CCD off,
+/// [`DEFAULT_PREDICTION_DISTANCE`].
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct EngineSettings {
+    /// rapier's `num_solver_iterations` (the substeps each step is split into).
+    pub solver_iterations: Option<usize>,
+    /// Continuous collision detection on every drone body.
+    pub ccd: Option<bool>,
+    /// rapier prediction distance (m).
+    pub prediction_distance: Option<f64>,
+}
+
+/// rapier's default `num_solver_iterations`.
+pub const DEFAULT_SOLVER_ITERATIONS: usize = 4;
+
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RigidConfig {
     /// Physics and control step (s).
     pub dt: f64,
     /// Radius of the target's ball collider (m).
     pub target_radius: f64,
-    /// rapier prediction distance (m); `None` = [`DEFAULT_PREDICTION_DISTANCE`].
-    pub prediction_distance: Option<f64>,
+    /// Solver iterations, CCD and prediction distance; default: rapier's.
+    pub engine: EngineSettings,
     /// Downwash and wind; `None`: still air.
     pub aero: Option<AeroConfig>,
 }
@@ -70,7 +87,7 @@ impl Default for RigidConfig {
         Self {
             dt: 1.0e-3,
             target_radius: 0.15,
-            prediction_distance: None,
+            engine: EngineSettings::default(),
             aero: None,
         }
     }
@@ -101,6 +118,8 @@ struct Aero {
 /// Drones and target in one rapier world.
 pub struct RigidWorld {
     world: PhysicsWorld,
+    /// World position of the engine's (0, 0, 0) (always zero in f64).
+    origin: Origin,
     robots: Vec<RigidBodyHandle>,
     target: Option<RigidBodyHandle>,
     params: VehicleParams,
@@ -126,13 +145,13 @@ struct StepScratch {
 }
 
 /// The controller's view of a rapier body.
-fn state_of(rb: &RigidBody) -> BodyState {
-    let rot_wb = quat_to_na(rb.rotation());
+fn state_of(rb: &RigidBody, origin: &Origin) -> BodyState {
+    let rot_wb = quat_from_engine(rb.rotation());
     BodyState {
-        pos_w: to_na(rb.translation()),
-        vel_w: to_na(rb.linvel()),
+        pos_w: origin.from_engine(rb.translation()),
+        vel_w: from_engine(rb.linvel()),
         rot_wb,
-        omega_b: rot_wb.inverse() * to_na(rb.angvel()),
+        omega_b: rot_wb.inverse() * from_engine(rb.angvel()),
     }
 }
 
@@ -151,24 +170,34 @@ impl RigidWorld {
             cfg.dt
         );
         let mut world = PhysicsWorld::new();
-        world.gravity = Vector::new(0.0, 0.0, -GRAVITY);
-        world.integration_parameters.dt = cfg.dt;
-        let p = cfg.prediction_distance.unwrap_or(DEFAULT_PREDICTION_DISTANCE);
+        world.gravity = Vector::new(0.0, 0.0, real(-GRAVITY));
+        world.integration_parameters.dt = real(cfg.dt);
+        let p = real(cfg.engine.prediction_distance.unwrap_or(DEFAULT_PREDICTION_DISTANCE));
         world.integration_parameters.normalized_prediction_distance = p / world.integration_parameters.length_unit;
+        if let Some(n) = cfg.engine.solver_iterations {
+            world.integration_parameters.num_solver_iterations = n;
+        }
+        let ccd = cfg.engine.ccd.unwrap_or(false);
+        let origin = Origin::around(robots);
 
         let (ix, iy, iz) = params.inertia;
-        let mprops = MassProperties::new(Vector::ZERO, params.mass, Vector::new(ix, iy, iz));
+        let mprops = MassProperties::new(
+            Vector::ZERO,
+            real(params.mass),
+            Vector::new(real(ix), real(iy), real(iz)),
+        );
         let handles = robots
             .iter()
             .enumerate()
             .map(|(i, p)| {
                 let (h, _) = world.insert(
                     RigidBodyBuilder::dynamic()
-                        .translation(to_glam(p))
+                        .translation(origin.to_engine(p))
                         .can_sleep(false)
+                        .ccd_enabled(ccd)
                         .user_data(i as u128),
                     // Explicit mass properties replace the density-derived ones.
-                    ColliderBuilder::ball(params.radius)
+                    ColliderBuilder::ball(real(params.radius))
                         .mass_properties(mprops)
                         .user_data(i as u128),
                 );
@@ -178,15 +207,16 @@ impl RigidWorld {
         let target = target.map(|p| {
             let (h, _) = world.insert(
                 RigidBodyBuilder::kinematic_position_based()
-                    .translation(to_glam(&p))
+                    .translation(origin.to_engine(&p))
                     .user_data(TARGET_TAG),
-                ColliderBuilder::ball(cfg.target_radius).user_data(TARGET_TAG),
+                ColliderBuilder::ball(real(cfg.target_radius)).user_data(TARGET_TAG),
             );
             h
         });
         let level = UnitQuaternion::identity();
         Self {
             world,
+            origin,
             robots: handles,
             target,
             params: params.clone(),
@@ -223,7 +253,7 @@ impl RigidWorld {
     ) -> Self {
         let mut w = Self::new(params, robots, target, cfg);
         for h in &w.robots {
-            w.world.bodies[*h].add_force(Vector::new(0.0, 0.0, params.mass * GRAVITY), true);
+            w.world.bodies[*h].add_force(Vector::new(0.0, 0.0, real(params.mass * GRAVITY)), true);
         }
         w
     }
@@ -232,7 +262,7 @@ impl RigidWorld {
     /// benchmark scene the motion of the controlled one.
     pub fn set_robot_velocities(&mut self, v: &[Vector3<f64>]) {
         for (h, v) in self.robots.iter().zip(v) {
-            self.world.bodies[*h].set_linvel(to_glam(v), true);
+            self.world.bodies[*h].set_linvel(to_engine(v), true);
         }
     }
 
@@ -240,7 +270,7 @@ impl RigidWorld {
     /// benchmark scene rotates like the controlled one.
     pub fn set_robot_angular_velocities(&mut self, w: &[Vector3<f64>]) {
         for (h, w) in self.robots.iter().zip(w) {
-            self.world.bodies[*h].set_angvel(to_glam(w), true);
+            self.world.bodies[*h].set_angvel(to_engine(w), true);
         }
     }
 
@@ -252,14 +282,14 @@ impl RigidWorld {
     /// Writes robot positions (m, world) into `out[..min(len)]`.
     pub fn robot_positions(&self, out: &mut [Vector3<f64>]) {
         for (o, h) in out.iter_mut().zip(&self.robots) {
-            *o = to_na(self.world.bodies[*h].translation());
+            *o = self.origin.from_engine(self.world.bodies[*h].translation());
         }
     }
 
     /// Writes robot velocities (m/s, world) into `out[..min(len)]`.
     pub fn robot_velocities(&self, out: &mut [Vector3<f64>]) {
         for (o, h) in out.iter_mut().zip(&self.robots) {
-            *o = to_na(self.world.bodies[*h].linvel());
+            *o = from_engine(self.world.bodies[*h].linvel());
         }
     }
 
@@ -269,7 +299,7 @@ impl RigidWorld {
     pub fn robot_accelerations(&self, out: &mut [Vector3<f64>]) {
         let p = &self.params;
         for ((o, h), state) in out.iter_mut().zip(&self.robots).zip(&self.states) {
-            let b = state_of(&self.world.bodies[*h]);
+            let b = state_of(&self.world.bodies[*h], &self.origin);
             let thrust: f64 = state.rotors.actual.iter().sum();
             let force = b.rot_wb * Vector3::z() * thrust - p.drag_coefficient * b.vel_w;
             *o = force / p.mass - Vector3::z() * GRAVITY;
@@ -278,11 +308,12 @@ impl RigidWorld {
 
     /// Target position (m, world), if there is a target.
     pub fn target_position(&self) -> Option<Vector3<f64>> {
-        self.target.map(|h| to_na(self.world.bodies[h].translation()))
+        self.target
+            .map(|h| self.origin.from_engine(self.world.bodies[h].translation()))
     }
 
     fn body_state(&self, i: usize) -> BodyState {
-        state_of(&self.world.bodies[self.robots[i]])
+        state_of(&self.world.bodies[self.robots[i]], &self.origin)
     }
 
     /// Attitude, body rates and rotor thrusts of robot `i` (panics if `i` is
@@ -335,9 +366,9 @@ impl RigidWorld {
         a.sources.clear();
         for (h, state) in self.robots.iter().zip(&self.states) {
             let rb = &self.world.bodies[*h];
-            let z_b = to_na(*rb.rotation() * Vector::Z);
+            let z_b = from_engine(*rb.rotation() * Vector::Z);
             a.sources.push(Source {
-                pos: to_na(rb.translation()),
+                pos: self.origin.from_engine(rb.translation()),
                 flow: -z_b,
                 thrust: state.rotors.actual.iter().sum(),
             });
@@ -382,6 +413,9 @@ impl RigidWorld {
     /// rapier. Serial on purpose: spreading the inner loops over rayon's
     /// threads was measured slower on 2 cores (docs/performance.md).
     pub fn step(&mut self, vel_cmds: &[Vector3<f64>], target_next: Option<Vector3<f64>>) {
+        if Origin::FLOATING {
+            self.recentre();
+        }
         self.update_aero();
         // Gather the bodies' states, run every vehicle step at once (in SIMD
         // lane groups, `vehicle::lanes`), then set the wrenches.
@@ -389,7 +423,7 @@ impl RigidWorld {
         scratch.bodies.clear();
         scratch.cmds.clear();
         for (i, h) in self.robots.iter().enumerate() {
-            scratch.bodies.push(state_of(&self.world.bodies[*h]));
+            scratch.bodies.push(state_of(&self.world.bodies[*h], &self.origin));
             scratch
                 .cmds
                 .push(vel_cmds.get(i).copied().unwrap_or_else(Vector3::zeros));
@@ -416,8 +450,8 @@ impl RigidWorld {
                 Some(a) => w.force_w + a.forces[i].downwash + a.forces[i].wind,
                 None => w.force_w,
             };
-            rb.add_force(to_glam(&force), false);
-            rb.add_torque(to_glam(&w.torque_w), false);
+            rb.add_force(to_engine(&force), false);
+            rb.add_torque(to_engine(&w.torque_w), false);
             rotor |= state.rotor_saturated;
             tilt |= state.tilt_limited;
         }
@@ -425,9 +459,31 @@ impl RigidWorld {
         self.rotor_saturated_steps += u64::from(rotor);
         self.tilt_limited_steps += u64::from(tilt);
         if let (Some(h), Some(p)) = (self.target, target_next) {
-            self.world.bodies[h].set_next_kinematic_translation(to_glam(&p));
+            self.world.bodies[h].set_next_kinematic_translation(self.origin.to_engine(&p));
         }
         self.world.step();
+    }
+
+    /// Moves the floating origin with the swarm (the f32 engine): when the
+    /// robots' centroid has drifted past `convert::RECENTRE_DISTANCE` from
+    /// the engine's origin, every body is moved by the same whole-metre
+    /// shift, so the engine's relative geometry is unchanged.
+    fn recentre(&mut self) {
+        let n = self.robots.len();
+        if n == 0 {
+            return;
+        }
+        let sum = self.robots.iter().fold(Vector3::zeros(), |a, h| {
+            a + from_engine(self.world.bodies[*h].translation())
+        });
+        let Some(shift) = self.origin.recentre(&(sum / n as f64)) else {
+            return;
+        };
+        for h in self.robots.iter().chain(&self.target) {
+            let rb = &mut self.world.bodies[*h];
+            let t = rb.translation() - shift;
+            rb.set_translation(t, false);
+        }
     }
 
     /// The first drone whose body the engine cannot go on from: a
@@ -437,14 +493,14 @@ impl RigidWorld {
     pub fn first_unphysical(&self) -> Option<(usize, BodyFault)> {
         let params = &self.world.integration_parameters;
         // Just under the caps: a clipped speed lands on them up to rounding.
-        let max_lin = params.max_linear_velocity() * (1.0 - 1e-9);
-        let max_ang = std::f64::consts::FRAC_PI_4 / params.dt * (1.0 - 1e-9);
+        let max_lin = wide(params.max_linear_velocity()) * (1.0 - 1e-9);
+        let max_ang = std::f64::consts::FRAC_PI_4 / wide(params.dt) * (1.0 - 1e-9);
         let (ix, iy, iz) = self.params.inertia;
         let min_inertia = ix.min(iy).min(iz);
         self.robots.iter().enumerate().find_map(|(i, h)| {
             let b = &self.world.bodies[*h];
-            let (v, w) = (to_na(b.linvel()), to_na(b.angvel()));
-            let (f, tq) = (to_na(b.user_force()), to_na(b.user_torque()));
+            let (v, w) = (from_engine(b.linvel()), from_engine(b.angvel()));
+            let (f, tq) = (from_engine(b.user_force()), from_engine(b.user_torque()));
             let finite = |x: &Vector3<f64>| x.iter().all(|c| c.is_finite());
             if !(finite(&v) && finite(&w)) {
                 Some((i, BodyFault::NonFiniteVelocity))
@@ -452,8 +508,8 @@ impl RigidWorld {
                 Some((i, BodyFault::NonFiniteForce))
             } else if v.norm() >= max_lin
                 || w.norm() >= max_ang
-                || f.norm() * params.dt / self.params.mass >= max_lin
-                || tq.norm() * params.dt / min_inertia >= max_ang
+                || f.norm() * wide(params.dt) / self.params.mass >= max_lin
+                || tq.norm() * wide(params.dt) / min_inertia >= max_ang
             {
                 // At a cap, or pushed past one within a step (rapier then
                 // clips the speed, or zeroes it when its norm overflows).
@@ -486,7 +542,7 @@ impl RigidWorld {
     fn centre_and_radius(&self, a: Agent) -> (Vector3<f64>, f64) {
         match a {
             Agent::Robot(i) => (
-                to_na(self.world.bodies[self.robots[i]].translation()),
+                self.origin.from_engine(self.world.bodies[self.robots[i]].translation()),
                 self.params.radius,
             ),
             Agent::Target => (
@@ -540,6 +596,11 @@ impl ContactSource for RigidWorld {
 mod tests {
     use super::*;
     use crate::contacts::{ContactEvent, EncounterCounter, TOUCH_GAP};
+    use crate::physics::convert::quat_to_engine;
+
+    /// The f32 engine (`--features f32-engine`): bounds that are round-off
+    /// in f64 are widened to f32 round-off there, each where it is used.
+    const F32: bool = cfg!(feature = "f32-engine");
     use crate::vehicle::params::load_vehicle;
     use std::path::PathBuf;
 
@@ -585,11 +646,13 @@ mod tests {
             let p = vehicle(name);
             let w = RigidWorld::new(&p, &[Vector3::zeros()], None, &cfg());
             let rb = &w.world.bodies[w.robots[0]];
-            assert!((rb.mass() - p.mass).abs() <= 1e-12 * p.mass, "{}", rb.mass());
+            let rel = if F32 { 1e-7 } else { 1e-12 };
+            assert!((wide(rb.mass()) - p.mass).abs() <= rel * p.mass, "{}", rb.mass());
             let i = rb.mass_properties().local_mprops.principal_inertia();
             let (ix, iy, iz) = p.inertia;
             for (got, want) in [(i.x, ix), (i.y, iy), (i.z, iz)] {
-                assert!((got - want).abs() <= 1e-9 * want, "{got} vs {want}");
+                let (got, rel) = (wide(got), if F32 { 1e-6 } else { 1e-9 });
+                assert!((got - want).abs() <= rel * want, "{got} vs {want}");
             }
         }
     }
@@ -613,14 +676,17 @@ mod tests {
         eprintln!("crazyflie hover: drift {err:.3e} m, thrust/weight {ratio:.9}");
         // Measured: drift 0.0 m, thrust = weight to the last digits; the
         // bounds are round-off, so any bias in the hover feed-forward or the
-        // gravity compensation fails them.
-        assert!(err < 1e-9, "drift {err}");
+        // gravity compensation fails them. In f32 thrust and weight cancel
+        // only to f32 round-off, |Δa| ≤ 2ε g ≈ 2.3e-6 m/s², a drift of at
+        // most ½ Δa t² ≈ 1e-5 m in 3 s (measured 9.1e-7 m).
+        let drift = if F32 { 1e-5 } else { 1e-9 };
+        assert!(err < drift, "drift {err}");
         assert!((ratio - 1.0).abs() < 1e-9, "ratio {ratio}");
         let p = vehicle("x500.ron");
         let (err, ratio) = hover(&p, Vector3::new(0.0, 0.0, 1.0));
         eprintln!("x500 hover: drift {err:.3e} m, thrust/weight {ratio:.9}");
         assert!(
-            err < 1e-9 && (ratio - 1.0).abs() < 1e-9,
+            err < drift && (ratio - 1.0).abs() < 1e-9,
             "x500: drift {err}, ratio {ratio}"
         );
     }
@@ -780,10 +846,82 @@ mod tests {
         assert_eq!((ev[0].a, ev[0].b), (Agent::Robot(0), Agent::Robot(1)));
         // A short prediction distance changes the solver, not the count.
         let short = RigidConfig {
-            prediction_distance: Some(0.002),
+            engine: EngineSettings {
+                prediction_distance: Some(0.002),
+                ..EngineSettings::default()
+            },
             ..cfg()
         };
         assert_eq!(fly_pair(&p, 0.0, 1.0, 2.0, &short).len(), 1);
+    }
+
+    /// `solver_iterations` reaches rapier: it splits each step into n
+    /// substeps of symplectic Euler (h = dt/n), so the first step of free
+    /// fall from rest drops g h² (1 + 2 + … + n) = g dt² (n + 1)/(2n) —
+    /// 1, 0.75, 0.625 and 0.5625 g dt² for n = 1, 2, 4 (the default), 8.
+    #[test]
+    fn solver_iterations_are_the_substeps_of_free_fall() {
+        let p = vehicle("crazyflie.ron");
+        for n in [1usize, 2, 4, 8] {
+            let cfg = RigidConfig {
+                engine: EngineSettings {
+                    solver_iterations: Some(n),
+                    ..EngineSettings::default()
+                },
+                ..cfg()
+            };
+            // No user force on a `new` world before its first `step`: free fall.
+            let mut w = RigidWorld::new(&p, &[Vector3::new(0.0, 0.0, 1.0)], None, &cfg);
+            w.step_physics_only();
+            let mut pos = [Vector3::zeros()];
+            w.robot_positions(&mut pos);
+            let dt = cfg.dt;
+            let want = -GRAVITY * dt * dt * (n as f64 + 1.0) / (2.0 * n as f64);
+            let dz = pos[0].z - 1.0;
+            assert!(
+                (dz - want).abs() <= 1e-5 * want.abs(),
+                "n = {n}: dz {dz:e}, closed form {want:e}"
+            );
+        }
+    }
+
+    /// `ccd` reaches rapier: a drone shot at 200 m/s at a 1 cm target moves
+    /// 0.2 m per 1 ms step, and its centre lands 0.1 m before and 0.1 m past
+    /// the target's, outside their overlap (r + r_t = 0.065 m) and the 2 cm
+    /// prediction distance, so a discrete step jumps the obstacle; CCD
+    /// finds the time of impact within the step and stops it on the near
+    /// side.
+    #[test]
+    fn ccd_stops_a_fast_drone_tunnelling_through_a_small_target() {
+        let p = vehicle("crazyflie.ron");
+        assert!(
+            p.radius + 0.01 + DEFAULT_PREDICTION_DISTANCE < 0.1,
+            "radius {}",
+            p.radius
+        );
+        let fly = |ccd: bool| {
+            let cfg = RigidConfig {
+                target_radius: 0.01,
+                engine: EngineSettings {
+                    ccd: Some(ccd),
+                    ..EngineSettings::default()
+                },
+                ..cfg()
+            };
+            let target = Vector3::new(0.0, 0.0, 1.0);
+            let mut w = RigidWorld::bare(&p, &[Vector3::new(-1.1, 0.0, 1.0)], Some(target), &cfg);
+            w.set_robot_velocities(&[Vector3::new(200.0, 0.0, 0.0)]);
+            let mut pos = [Vector3::zeros()];
+            for _ in 0..20 {
+                w.step_physics_only();
+            }
+            w.robot_positions(&mut pos);
+            pos[0].x
+        };
+        let (off, on) = (fly(false), fly(true));
+        eprintln!("200 m/s at a 1 cm target: x after 20 steps {off:.3} m without CCD, {on:.3} m with");
+        assert!(off > 2.0, "without CCD the drone should pass through: x = {off}");
+        assert!(on < 0.0, "with CCD the drone must stay on the near side: x = {on}");
     }
 
     #[test]
@@ -822,7 +960,7 @@ mod tests {
             closest = closest.min(w.w.gap(Agent::Robot(0), Agent::Robot(1)));
             for pair in w.w.world.narrow_phase.contact_pairs() {
                 if let Some((_, c)) = pair.find_deepest_contact() {
-                    min_dist = min_dist.min(c.dist);
+                    min_dist = min_dist.min(wide(c.dist));
                 }
             }
         }
@@ -902,19 +1040,19 @@ mod tests {
         let p = vehicle("crazyflie.ron");
         let mut w = RigidWorld::bare(&p, &[Vector3::new(0.0, 0.0, 1.0)], None, &cfg());
         let tilt = UnitQuaternion::from_euler_angles(0.4, -0.3, 1.1);
-        let q = tilt.into_inner();
-        w.world.bodies[w.robots[0]].set_rotation(Rotation::from_xyzw(q.i, q.j, q.k, q.w), true);
+        w.world.bodies[w.robots[0]].set_rotation(quat_to_engine(&tilt), true);
+        let tol = if F32 { 1e-6 } else { 1e-12 };
         let omega = Vector3::new(0.3, -1.2, 0.7);
         w.set_robot_angular_velocities(&[omega]);
         let a = w.attitude(0);
-        assert!((a.omega_b - tilt.inverse() * omega).norm() < 1e-12, "{}", a.omega_b);
+        assert!((a.omega_b - tilt.inverse() * omega).norm() < tol, "{}", a.omega_b);
         let recorded = crate::record::RobotAttitude {
             quaternion: a.quat_wxyz,
             omega_b: a.omega_b,
             rotor_thrusts: a.rotor_thrusts,
             vel_cmd: Vector3::zeros(),
         };
-        assert!((recorded.omega_world() - omega).norm() < 1e-12);
+        assert!((recorded.omega_world() - omega).norm() < tol);
     }
 
     #[test]
@@ -927,9 +1065,12 @@ mod tests {
         for _ in 0..100 {
             w.step_physics_only();
         }
+        // f32: each of the 100 steps rounds the rotation by ≲ 2ε (measured
+        // 5.3e-6 rad in all).
+        let tol = if F32 { 200.0 * f64::from(f32::EPSILON) } else { 1e-6 };
         for (i, rate) in [2.0, -1.0].into_iter().enumerate() {
             let yaw = inner_loop::yaw_of(&w.body_state(i).rot_wb);
-            assert!((yaw - rate * 0.1).abs() < 1e-6, "robot {i}: yaw {yaw}");
+            assert!((yaw - rate * 0.1).abs() < tol, "robot {i}: yaw {yaw}");
         }
     }
 }

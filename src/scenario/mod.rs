@@ -149,6 +149,9 @@ pub struct Scenario {
     pub golden_tolerance: Option<f64>,
     /// Downwash and wind (Rigid only); `None`: still air.
     pub aero: Option<AeroConfig>,
+    /// rapier's solver iterations, CCD and prediction distance (Rigid
+    /// only; each `None`: rapier's default).
+    pub engine: crate::physics::rigid_world::EngineSettings,
     /// Record each robot's downwash and wind forces.
     pub record_aero: bool,
     /// The `--set KEY=VALUE` overrides this scenario was built with, as

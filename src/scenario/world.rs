@@ -9,6 +9,7 @@ use crate::config::defaults;
 use crate::config::world::*;
 use crate::control::enclosing::{ControllerParams, Law};
 use crate::error::{compact, InputError};
+use crate::physics::rigid_world::{EngineSettings, DEFAULT_PREDICTION_DISTANCE, DEFAULT_SOLVER_ITERATIONS};
 
 /// Longest world name (bytes): it names a directory, and file systems
 /// allow 255 bytes per name (the staging directory adds a suffix).
@@ -20,7 +21,7 @@ pub fn validate(f: &WorldFile, loc: &dyn Locate) -> Result<Scenario, InputError>
     let c = Checker { loc };
     check_name(&c, &f.name)?;
     let (duration, dt) = c.duration_and_dt(f.duration, f.dt)?;
-    let dynamics = dynamics(&c, &f.dynamics, dt)?;
+    let (dynamics, engine) = dynamics(&c, &f.dynamics, dt)?;
     let control_stride = control_stride(&c, f.control_rate, &dynamics, dt)?;
     let mut controller = c.controller(&f.controller, matches!(f.target, TargetFile::None))?;
     let robots = c.robots(&f.robots)?;
@@ -102,6 +103,7 @@ pub fn validate(f: &WorldFile, loc: &dyn Locate) -> Result<Scenario, InputError>
         warnings,
         golden_tolerance,
         aero,
+        engine,
         record_aero: f.record.aero,
         overrides: Vec::new(),
         comms,
@@ -129,15 +131,69 @@ fn check_name(c: &Checker, name: &str) -> Result<(), InputError> {
     Ok(())
 }
 
-/// `dynamics`: the integrator, or a rigid vehicle whose drag fits the step.
-fn dynamics(c: &Checker, d: &DynamicsFile, dt: f64) -> Result<DynamicsModel, InputError> {
+/// `dynamics`: the integrator, or a rigid vehicle whose drag fits the step,
+/// with the engine settings it chose.
+fn dynamics(c: &Checker, d: &DynamicsFile, dt: f64) -> Result<(DynamicsModel, EngineSettings), InputError> {
     Ok(match d {
-        DynamicsFile::Integrator => DynamicsModel::Integrator,
-        DynamicsFile::Rigid { vehicle } => {
+        DynamicsFile::Integrator => (DynamicsModel::Integrator, EngineSettings::default()),
+        DynamicsFile::Rigid {
+            vehicle,
+            solver_iterations,
+            ccd,
+            prediction_distance,
+        } => {
             let (vehicle_path, vehicle) = c.vehicle(&["dynamics", "vehicle"], vehicle)?;
             c.drag_fits_step(&["dynamics", "vehicle"], &vehicle_path, &vehicle, dt)?;
-            DynamicsModel::Rigid { vehicle_path, vehicle }
+            let engine = engine_settings(c, *solver_iterations, *ccd, *prediction_distance)?;
+            (DynamicsModel::Rigid { vehicle_path, vehicle }, engine)
         }
+    })
+}
+
+/// Largest `dynamics.solver_iterations`: a generous cap (the step's cost
+/// grows with it: 8 was +19–23 % whole-process time on 64–512 drones,
+/// docs/performance.md, "Engine settings").
+pub const MAX_SOLVER_ITERATIONS: u64 = 64;
+
+/// Largest `dynamics.prediction_distance` (m).
+pub const MAX_PREDICTION_DISTANCE: f64 = 1.0;
+
+/// `Rigid(solver_iterations, ccd, prediction_distance)`: each optional, in range.
+fn engine_settings(
+    c: &Checker,
+    solver_iterations: Option<u64>,
+    ccd: Option<bool>,
+    prediction_distance: Option<f64>,
+) -> Result<EngineSettings, InputError> {
+    if let Some(n) = solver_iterations {
+        if !(1..=MAX_SOLVER_ITERATIONS).contains(&n) {
+            return Err(c.err(
+                &["dynamics", "solver_iterations"],
+                format!("`dynamics.solver_iterations` must be a whole number from 1 to {MAX_SOLVER_ITERATIONS}, got {n}"),
+                &format!(
+                    "rapier's default is {DEFAULT_SOLVER_ITERATIONS} (remove the field to keep it); fewer is cheaper but integrates the flight more coarsely (docs/performance.md)"
+                ),
+            ));
+        }
+    }
+    if let Some(d) = prediction_distance {
+        if !(d.is_finite() && d > 0.0 && d <= MAX_PREDICTION_DISTANCE) {
+            return Err(c.err(
+                &["dynamics", "prediction_distance"],
+                format!(
+                    "`dynamics.prediction_distance` must be a number > 0 and ≤ {MAX_PREDICTION_DISTANCE} m, got {}",
+                    crate::error::num(d)
+                ),
+                &format!(
+                    "rapier's default is {DEFAULT_PREDICTION_DISTANCE} m (remove the field to keep it); 0.002 m builds contacts only near touch"
+                ),
+            ));
+        }
+    }
+    Ok(EngineSettings {
+        solver_iterations: solver_iterations.map(|n| n as usize),
+        ccd,
+        prediction_distance,
     })
 }
 

@@ -26,13 +26,13 @@ pub fn build(scenario: &Scenario) -> Box<dyn Dynamics + Send> {
     }
 }
 
-/// The rapier world's fixed numbers for this scenario (rapier's default
-/// prediction distance).
+/// The rapier world's fixed numbers for this scenario (its engine settings,
+/// each defaulting to rapier's).
 pub fn rigid_config(scenario: &Scenario) -> RigidConfig {
     RigidConfig {
         dt: scenario.dt,
         target_radius: scenario.target_radius,
-        prediction_distance: None,
+        engine: scenario.engine,
         aero: scenario.aero,
     }
 }

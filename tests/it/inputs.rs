@@ -233,3 +233,86 @@ fn each_bad_field_is_located_at_its_own_line() {
         assert!(e.message.contains(name), "{new}: {e}");
     }
 }
+
+/// The rigid engine settings (`Rigid(solver_iterations, ccd,
+/// prediction_distance)`): absent means rapier's defaults; each bad value
+/// is located at its own field with a help line naming the default.
+#[test]
+fn rigid_engine_settings_are_optional_and_each_bad_value_is_located() {
+    let base = "(
+  name: \"engine\",
+  duration: 1.0,
+  dt: 0.001,
+  dynamics: Rigid(
+    vehicle: \"crazyflie\",
+    solver_iterations: 2,
+    ccd: true,
+    prediction_distance: 0.002,
+  ),
+  formation: Octahedron(radius: 1.0),
+  target: Static((0.0, 0.0, 0.0)),
+  robots: Random(count: 6, seed: 1, center: (0.0, 0.0, 0.0), half_extent: (2.0, 2.0, 2.0)),
+)";
+    let s =
+        dronesim::scenario::Scenario::from_source(&repo().join("engine.ron"), base).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(
+        (s.engine.solver_iterations, s.engine.ccd, s.engine.prediction_distance),
+        (Some(2), Some(true), Some(0.002))
+    );
+    let plain = base
+        .replace("    solver_iterations: 2,\n", "")
+        .replace("    ccd: true,\n", "")
+        .replace("    prediction_distance: 0.002,\n", "");
+    let s =
+        dronesim::scenario::Scenario::from_source(&repo().join("engine.ron"), &plain).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(s.engine, Default::default());
+    let cases = [
+        (
+            "solver_iterations: 2",
+            "solver_iterations: 0",
+            7,
+            "`dynamics.solver_iterations` must be a whole number from 1 to 64, got 0",
+            "rapier's default is 4",
+        ),
+        (
+            "solver_iterations: 2",
+            "solver_iterations: 65",
+            7,
+            "got 65",
+            "rapier's default is 4",
+        ),
+        (
+            "prediction_distance: 0.002",
+            "prediction_distance: 0.0",
+            9,
+            "`dynamics.prediction_distance` must be a number > 0 and ≤ 1 m, got 0",
+            "rapier's default is 0.02 m",
+        ),
+        (
+            "prediction_distance: 0.002",
+            "prediction_distance: 1.5",
+            9,
+            "got 1.5",
+            "0.002 m builds contacts only near touch",
+        ),
+        (
+            "prediction_distance: 0.002",
+            "prediction_distance: NaN",
+            9,
+            "got NaN",
+            "rapier's default is 0.02 m",
+        ),
+    ];
+    for (old, new, line, message, help) in cases {
+        let e =
+            dronesim::scenario::Scenario::from_source(&repo().join("engine.ron"), &base.replace(old, new)).unwrap_err();
+        let loc = e.location.clone().expect("located");
+        assert_eq!((loc.line, loc.col), (line, 5), "{new}: {e}");
+        let text = e.to_string();
+        assert!(e.message.contains(message), "{new}: {text}");
+        assert!(text.contains("help: ") && text.contains(help), "{new}: {text}");
+    }
+    // The Integrator has no engine: the fields are not part of it (ron rejects them).
+    let e = load_error(&GOOD.replace("dt: 0.001,", "dt: 0.001, dynamics: Integrator(solver_iterations: 2),"));
+    assert!(e.starts_with("bad.ron:"), "{e}");
+}
