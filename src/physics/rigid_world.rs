@@ -678,15 +678,16 @@ mod tests {
         // bounds are round-off, so any bias in the hover feed-forward or the
         // gravity compensation fails them. In f32 thrust and weight cancel
         // only to f32 round-off, |Δa| ≤ 2ε g ≈ 2.3e-6 m/s², a drift of at
-        // most ½ Δa t² ≈ 1e-5 m in 3 s (measured 9.1e-7 m).
-        let drift = if F32 { 1e-5 } else { 1e-9 };
+        // most ½ Δa t² ≈ 1e-5 m in 3 s (measured 9.1e-7 m), and the loop
+        // holds the thrust at the f32 weight (measured 1 + 1.2e-7).
+        let (drift, off) = if F32 { (1e-5, 1e-6) } else { (1e-9, 1e-9) };
         assert!(err < drift, "drift {err}");
-        assert!((ratio - 1.0).abs() < 1e-9, "ratio {ratio}");
+        assert!((ratio - 1.0).abs() < off, "ratio {ratio}");
         let p = vehicle("x500.ron");
         let (err, ratio) = hover(&p, Vector3::new(0.0, 0.0, 1.0));
         eprintln!("x500 hover: drift {err:.3e} m, thrust/weight {ratio:.9}");
         assert!(
-            err < drift && (ratio - 1.0).abs() < 1e-9,
+            err < drift && (ratio - 1.0).abs() < off,
             "x500: drift {err}, ratio {ratio}"
         );
     }
@@ -817,6 +818,48 @@ mod tests {
         let (h0, _) = hover(&p, Vector3::zeros());
         let (h1, _) = hover(&p, Vector3::new(1000.0, 1000.0, 1000.0));
         assert!((h0 - h1).abs() < 1e-6);
+    }
+
+    /// The f32 engine's floating origin follows a long flight: 3 m/s along
+    /// x for 25 s (≈ 74 m) re-centres the engine at least twice, and the
+    /// world track stays continuous through every re-centring (each step's
+    /// move equals the mean velocity × dt to f32 round-off; a shift of the
+    /// bodies without the origin, or of the origin the wrong way, is a
+    /// 32 m jump) and ends at the commanded speed.
+    #[cfg(feature = "f32-engine")]
+    #[test]
+    fn the_floating_origin_follows_a_long_flight_without_a_jump() {
+        let p = vehicle("crazyflie.ron");
+        let mut w = RigidWorld::new(&p, &[Vector3::new(0.0, 0.0, 1.0)], None, &cfg());
+        let v_cmd = Vector3::new(3.0, 0.0, 0.0);
+        let (mut pos, mut vel) = ([Vector3::zeros()], [Vector3::zeros()]);
+        w.robot_positions(&mut pos);
+        let (mut last_p, mut last_v) = (pos[0], vel[0]);
+        let mut worst = 0.0f64;
+        for _ in 0..steps(25.0) {
+            w.step(&[v_cmd], None);
+            w.robot_positions(&mut pos);
+            w.robot_velocities(&mut vel);
+            let moved = pos[0] - last_p;
+            // rapier moves the body with each substep's velocity; the mean
+            // of the step's end velocities is within its change of those.
+            let slack = (vel[0] - last_v).norm() * cfg().dt;
+            worst = worst.max((moved - 0.5 * (vel[0] + last_v) * cfg().dt).norm() - slack);
+            (last_p, last_v) = (pos[0], vel[0]);
+        }
+        let origin = w.origin.position();
+        eprintln!(
+            "floating origin after 25 s at 3 m/s: {origin}, robot at {}, worst step error {worst:e} m",
+            pos[0]
+        );
+        assert!(origin.x >= 64.0, "the origin did not follow: {origin}");
+        assert!(
+            (pos[0].x - origin.x).abs() <= crate::physics::convert::RECENTRE_DISTANCE + 1.0,
+            "engine position {} from the origin",
+            pos[0].x - origin.x
+        );
+        assert!(worst < 1e-4, "a jump in the track: {worst} m");
+        assert!((vel[0] - v_cmd).norm() < 1e-3, "velocity {}", vel[0]);
     }
 
     /// Two drones flown at ±`speed` along x, centres offset by `dy`, for `secs`.
