@@ -69,6 +69,35 @@ pub struct EngineSettings {
 /// rapier's default `num_solver_iterations`.
 pub const DEFAULT_SOLVER_ITERATIONS: usize = 4;
 
+/// `summary.json`'s `engine`: the rapier settings a rigid run used, each
+/// resolved to rapier's default where the world left it out, and the
+/// engine's precision.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct EngineSummary {
+    pub solver_iterations: usize,
+    pub ccd: bool,
+    /// m
+    pub prediction_distance: f64,
+    /// "f64", or "f32" from the experimental `f32-engine` build.
+    pub precision: &'static str,
+}
+
+impl EngineSettings {
+    /// What the summary reports; `None` for rapier's defaults in the f64
+    /// engine, so the summary of a world that sets nothing is unchanged.
+    pub fn summary(&self) -> Option<EngineSummary> {
+        if *self == Self::default() && !Origin::FLOATING {
+            return None;
+        }
+        Some(EngineSummary {
+            solver_iterations: self.solver_iterations.unwrap_or(DEFAULT_SOLVER_ITERATIONS),
+            ccd: self.ccd.unwrap_or(false),
+            prediction_distance: self.prediction_distance.unwrap_or(DEFAULT_PREDICTION_DISTANCE),
+            precision: if Origin::FLOATING { "f32" } else { "f64" },
+        })
+    }
+}
+
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RigidConfig {
     /// Physics and control step (s).

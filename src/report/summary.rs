@@ -112,6 +112,12 @@ pub struct Summary {
     /// without `comms`, whose summary is unchanged.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub comms: Option<crate::comms::stats::CommsSummary>,
+    /// The rapier settings a rigid run used (`Rigid(solver_iterations, ccd,
+    /// prediction_distance)`, resolved to rapier's defaults) and the
+    /// engine's precision; absent (not null) for a world that sets none of
+    /// them in the default f64 build, whose summary is unchanged.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub engine: Option<crate::physics::rigid_world::EngineSummary>,
     /// Why the run failed (`outcome` other than "completed"), with what to
     /// do; `None` for a completed run.
     pub outcome_detail: Option<String>,
@@ -257,6 +263,9 @@ pub fn assemble(scenario: &Scenario, mut run: RunResult, expectations: Vec<Verdi
         crash: run.outcome.crash(),
         converged_gamma_ratio: crate::metrics::convergence::CONVERGED_RATIO,
         comms: run.comms,
+        engine: matches!(scenario.dynamics, DynamicsModel::Rigid { .. })
+            .then(|| scenario.engine.summary())
+            .flatten(),
         outcome_detail: run.outcome.message(),
         law: run.law,
     };

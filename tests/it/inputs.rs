@@ -312,6 +312,26 @@ fn rigid_engine_settings_are_optional_and_each_bad_value_is_located() {
         assert!(e.message.contains(message), "{new}: {text}");
         assert!(text.contains("help: ") && text.contains(help), "{new}: {text}");
     }
+    // The summary says which settings flew (resolved to rapier's defaults),
+    // and says nothing for a world that sets none in the default build.
+    let precision = if cfg!(feature = "f32-engine") { "f32" } else { "f64" };
+    let set = base
+        .replace("    ccd: true,\n", "")
+        .replace("    prediction_distance: 0.002,\n", "");
+    let s =
+        dronesim::scenario::Scenario::from_source(&repo().join("engine.ron"), &set).unwrap_or_else(|e| panic!("{e}"));
+    let e = simulate(&s.with_duration(0.01).unwrap())
+        .summary
+        .engine
+        .expect("engine settings reported");
+    assert_eq!(
+        (e.solver_iterations, e.ccd, e.prediction_distance, e.precision),
+        (2, false, 0.02, precision)
+    );
+    let s =
+        dronesim::scenario::Scenario::from_source(&repo().join("engine.ron"), &plain).unwrap_or_else(|e| panic!("{e}"));
+    let e = simulate(&s.with_duration(0.01).unwrap()).summary.engine;
+    assert_eq!(e.map(|e| e.precision), (precision == "f32").then_some("f32"));
     // The Integrator has no engine: the fields are not part of it (ron rejects them).
     let e = load_error(&GOOD.replace("dt: 0.001,", "dt: 0.001, dynamics: Integrator(solver_iterations: 2),"));
     assert!(e.starts_with("bad.ron:"), "{e}");
