@@ -39,6 +39,40 @@ fn snapshot(dir: &Path) -> Option<BTreeMap<String, Vec<u8>>> {
     )
 }
 
+/// Asserts that `got` (a [`snapshot`]) is the set `expected` byte for byte,
+/// naming the first file that differs (not printing the sets' bytes).
+fn assert_set(got: Option<BTreeMap<String, Vec<u8>>>, expected: &BTreeMap<String, Vec<u8>>, what: &str) {
+    let got = got.unwrap_or_else(|| panic!("{what}: no directory"));
+    assert_eq!(
+        got.keys().collect::<Vec<_>>(),
+        expected.keys().collect::<Vec<_>>(),
+        "{what}: not the same files"
+    );
+    for (name, bytes) in expected {
+        assert!(
+            got[name] == *bytes,
+            "{what}: {name} differs ({} bytes, expected {})",
+            got[name].len(),
+            bytes.len()
+        );
+    }
+}
+
+/// The world file (written into `dir`) and the sets of a 1 s and a 2 s run
+/// of it into `dir/old` and `dir/new`, written without interruption (runs
+/// are deterministic).
+fn world_and_sets(dir: &Path) -> (std::path::PathBuf, BTreeMap<String, Vec<u8>>, BTreeMap<String, Vec<u8>>) {
+    let world = dir.join("w.ron");
+    std::fs::write(&world, WORLD).unwrap();
+    run(&world, &dir.join("old"), "1");
+    run(&world, &dir.join("new"), "2");
+    (
+        world,
+        snapshot(&dir.join("old")).unwrap(),
+        snapshot(&dir.join("new")).unwrap(),
+    )
+}
+
 /// The entries of `dir` (the output directory and anything left beside it).
 fn entries(dir: &Path) -> Vec<String> {
     let mut v: Vec<String> = std::fs::read_dir(dir)
@@ -111,14 +145,7 @@ fn interrupted(world: &Path, out: &Path, stage: &str, sig: i32) -> (Option<i32>,
 #[test]
 fn issue_29_a_signal_during_the_commit_leaves_one_whole_set() {
     let dir = tempfile::tempdir().unwrap();
-    let world = dir.path().join("w.ron");
-    std::fs::write(&world, WORLD).unwrap();
-    // The two sets, written without interruption (runs are deterministic).
-    let refs = tempfile::tempdir().unwrap();
-    run(&world, &refs.path().join("old"), "1");
-    run(&world, &refs.path().join("new"), "2");
-    let old = snapshot(&refs.path().join("old")).unwrap();
-    let new = snapshot(&refs.path().join("new")).unwrap();
+    let (world, old, new) = world_and_sets(dir.path());
     assert_ne!(old.get("summary.json"), new.get("summary.json"));
     assert!(old.contains_key(".dronesim-output") && new.contains_key("trajectory.csv"));
     for stage in ["staged", "locked", "swapped", "cleaned"] {
@@ -134,19 +161,11 @@ fn issue_29_a_signal_during_the_commit_leaves_one_whole_set() {
             } else {
                 (&new, "new")
             };
-            let got = snapshot(&out).unwrap_or_else(|| panic!("{what}: no output directory"));
-            assert_eq!(
-                got.keys().collect::<Vec<_>>(),
-                expected.keys().collect::<Vec<_>>(),
-                "{what}: not the {which} set's files"
-            );
-            for (name, bytes) in expected {
-                assert!(got[name] == *bytes, "{what}: {name} is not the {which} set's");
-            }
+            assert_set(snapshot(&out), expected, &format!("{what}: the {which} set"));
             assert_eq!(entries(place.path()), ["o"], "{what}: left beside the output");
             // The next run works and replaces it whole.
             run(&world, &out, "1");
-            assert_eq!(snapshot(&out).as_ref(), Some(&old), "{what}: the next run's set");
+            assert_set(snapshot(&out), &old, &format!("{what}: the next run's set"));
             assert_eq!(entries(place.path()), ["o"], "{what}: left after the next run");
         }
     }
@@ -158,11 +177,7 @@ fn issue_29_a_signal_during_the_commit_leaves_one_whole_set() {
 #[test]
 fn issue_29_a_signal_during_the_first_commit_leaves_nothing_or_the_whole_set() {
     let dir = tempfile::tempdir().unwrap();
-    let world = dir.path().join("w.ron");
-    std::fs::write(&world, WORLD).unwrap();
-    let refs = tempfile::tempdir().unwrap();
-    run(&world, &refs.path().join("new"), "2");
-    let new = snapshot(&refs.path().join("new")).unwrap();
+    let (world, _, new) = world_and_sets(dir.path());
     for (stage, whole) in [("staged", false), ("locked", true), ("cleaned", true)] {
         for (sig, code) in [(libc::SIGINT, 130), (libc::SIGTERM, 143)] {
             let place = tempfile::tempdir().unwrap();
@@ -171,7 +186,7 @@ fn issue_29_a_signal_during_the_first_commit_leaves_nothing_or_the_whole_set() {
             let what = format!("first commit, {stage}, signal {sig}");
             assert_eq!(status, Some(code), "{what}: exit code; stderr:\n{stderr}");
             if whole {
-                assert_eq!(snapshot(&out).as_ref(), Some(&new), "{what}: not the whole new set");
+                assert_set(snapshot(&out), &new, &format!("{what}: not the whole new set"));
                 assert_eq!(entries(place.path()), ["o"], "{what}: left beside the output");
             } else {
                 assert!(entries(place.path()).is_empty(), "{what}: {:?}", entries(place.path()));
@@ -188,30 +203,24 @@ fn issue_29_a_signal_during_the_first_commit_leaves_nothing_or_the_whole_set() {
 #[test]
 fn issue_29_a_kill_during_the_commit_is_cleaned_by_the_next_run() {
     let dir = tempfile::tempdir().unwrap();
-    let world = dir.path().join("w.ron");
-    std::fs::write(&world, WORLD).unwrap();
-    let refs = tempfile::tempdir().unwrap();
-    run(&world, &refs.path().join("old"), "1");
-    run(&world, &refs.path().join("new"), "2");
-    let old = snapshot(&refs.path().join("old")).unwrap();
-    let new = snapshot(&refs.path().join("new")).unwrap();
+    let (world, old, new) = world_and_sets(dir.path());
     for (stage, in_target, staged) in [("staged", &old, &new), ("swapped", &new, &old)] {
         let place = tempfile::tempdir().unwrap();
         let out = place.path().join("o");
         run(&world, &out, "1");
         let (status, _) = interrupted(&world, &out, stage, libc::SIGKILL);
         assert_eq!(status, None, "{stage}: killed");
-        assert_eq!(snapshot(&out).as_ref(), Some(in_target), "{stage}: the target");
+        assert_set(snapshot(&out), in_target, &format!("{stage}: the target"));
         let left: Vec<String> = entries(place.path()).into_iter().filter(|e| e != "o").collect();
         assert_eq!(left.len(), 1, "{stage}: {left:?}");
         assert!(left[0].starts_with(".o.staging-"), "{stage}: {left:?}");
-        assert_eq!(
-            snapshot(&place.path().join(&left[0])).as_ref(),
-            Some(staged),
-            "{stage}: the staging directory"
+        assert_set(
+            snapshot(&place.path().join(&left[0])),
+            staged,
+            &format!("{stage}: the staging directory"),
         );
         run(&world, &out, "1");
-        assert_eq!(snapshot(&out).as_ref(), Some(&old), "{stage}: the next run's set");
+        assert_set(snapshot(&out), &old, &format!("{stage}: the next run's set"));
         assert_eq!(entries(place.path()), ["o"], "{stage}: left after the next run");
     }
 }
