@@ -346,3 +346,83 @@ fn the_papers_controller_in_code_is_refused_on_a_comms_world() {
     );
     assert!(Simulation::new(&s).finish().summary.comms.is_some());
 }
+
+/// The consensus law's closed forms (`theory::laws`, docs/theory.md
+/// §"Classical laws") in the cases the tests above do not fly, each against
+/// the run's fitted rate: continuous control with a target (ė = −K (L + I) e,
+/// slowest eigenvalue 1: γ at 2K) and without one (the relative errors obey
+/// L alone, λ₂ = M = 4 on the complete graph: γ at 2KM); and no rate, with
+/// the reason, where the linear model does not hold (max_speed, sensing
+/// noise, a moving target without feed-forward). K = 1.5 so that
+/// 2K·λ, 2K/λ, 2 + Kλ and 2K + λ all differ.
+#[test]
+fn consensus_closed_forms_without_hold_and_without_target_and_none_where_they_fail() {
+    let law = ", controller: (gain: 1.5, law: Consensus())";
+    let mut with_target = tetra_for(4.0, law);
+    with_target.control_stride = None;
+    let no_target_src = TETRA
+        .replace("target: Static((0.5, 0.0, 0.0))", "target: None")
+        .replace("duration: 3.0", "duration: 1.5")
+        .replace("LAW", law);
+    let mut no_target = scenario(&no_target_src);
+    no_target.control_stride = None;
+    for (s, want) in [(&with_target, 2.0 * 1.5), (&no_target, 2.0 * 1.5 * 4.0)] {
+        let r = simulate(s);
+        let th = &r.summary.theory;
+        assert_eq!(th.gamma_rate, Some(want), "{:?}", th.model);
+        assert!(th.model.as_deref().unwrap().contains("continuous control, consensus"));
+        // The tail (below 1e-2 γ₀, where the fast mode K(M + 1) has
+        // decayed). Physics steps of 10 ms: the run is the hold at dt, whose
+        // rate −2 ln(1 − Kλ dt)/dt is within 5 % of the continuous one here.
+        let tail = r.summary.tail_gamma_rate.expect("a tail").rate;
+        assert!((tail - want).abs() < 0.05 * want, "tail {tail}, theory {want}");
+    }
+    let mut fast = tetra_for(0.2, law);
+    fast.controller.max_speed = Some(0.5);
+    let mut noisy = tetra_for(0.2, law);
+    noisy.sensing_noise = Some((0.01, 3));
+    let moving = scenario(
+        &TETRA
+            .replace("duration: 3.0", "duration: 0.2")
+            .replace(
+                "target: Static((0.5, 0.0, 0.0))",
+                "target: Sinusoid(center: (0.5, 0.0, 0.0), amplitude: (0.3, 0.0, 0.0), omega: (1.0, 0.0, 0.0))",
+            )
+            .replace("LAW", law),
+    );
+    for (s, why) in [
+        (&fast, "max_speed or sensing noise"),
+        (&noisy, "max_speed or sensing noise"),
+        (&moving, "moving target without feed-forward"),
+    ] {
+        let th = simulate(s).summary.theory;
+        assert_eq!(th.gamma_rate, None, "{why}");
+        assert!(th.reason.as_deref().unwrap().contains(why), "{:?}", th.reason);
+    }
+}
+
+/// A classical law on rigid bodies has no rate (`theory::laws`), but the
+/// theory still reports how long the actuators were at a limit, as for the
+/// paper's law: with K = 4 and robots 1.5–3 m from their places the tilt
+/// cap is reached at the start, so both fractions are read from the run
+/// and the tilt one is positive.
+#[test]
+fn a_classical_law_on_rigid_bodies_reports_the_saturation_without_a_rate() {
+    for law in ["Distance()", "Consensus()"] {
+        let s = scenario(
+            &TETRA
+                .replace("duration: 3.0, dt: 0.01", "duration: 0.5, dt: 0.002")
+                .replace(
+                    "LAW",
+                    &format!(", dynamics: Rigid(vehicle: \"crazyflie\"), controller: (gain: 4.0, law: {law})"),
+                ),
+        );
+        let th = simulate(&s).summary.theory;
+        assert_eq!(th.gamma_rate, None, "{law}");
+        let sat = th.saturation.unwrap_or_else(|| panic!("{law}: no saturation"));
+        assert!(
+            (0.0..=1.0).contains(&sat.rotor_fraction) && sat.tilt_fraction > 0.0 && sat.tilt_fraction <= 1.0,
+            "{law}: {sat:?}"
+        );
+    }
+}
