@@ -233,3 +233,24 @@ fn each_bad_field_is_located_at_its_own_line() {
         assert!(e.message.contains(name), "{new}: {e}");
     }
 }
+
+/// `sim::run::expected_rows` (the row count the CLI's streaming recorder
+/// sizes its figure decimation by) against the rows a run actually
+/// records, and the hand count: a row at step 0, one every
+/// `record_stride` steps, and the last step's row when the stride does
+/// not divide the step count (100 steps: stride 1 → 101, 10 → 11,
+/// 7 → 14 + 1 + 1 = 16, 30 → 3 + 1 + 1 = 5, 100 → 2, 150 → 0 + 1 + 1 = 2).
+#[test]
+fn sim_run_expected_rows_are_the_rows_a_run_records() {
+    for (stride, want) in [(1, 101), (10, 11), (7, 16), (30, 5), (100, 2), (150, 2)] {
+        let mut s = scenario(GOOD);
+        s.record_stride = stride;
+        assert_eq!(s.step_count(), 100 * 10, "GOOD flies 1000 steps");
+        s.duration /= 10.0;
+        assert_eq!(s.step_count(), 100);
+        let r = dronesim::sim::run::run(&s);
+        assert_eq!(r.steps, 100, "stride {stride}");
+        assert_eq!(r.rows_recorded, want, "stride {stride}: rows recorded");
+        assert_eq!(dronesim::sim::run::expected_rows(&s), want, "stride {stride}");
+    }
+}
