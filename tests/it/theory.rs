@@ -501,3 +501,33 @@ fn issue_24_a_crazyflie_at_k_15_and_100_hz_is_rejected_with_a_gain_that_works() 
         ok.warnings
     );
 }
+
+/// How a non-finite run is reported (`sim::outcome`, `sim::dynamics`):
+/// the robot, what diverged and a help line, in `outcome_detail`. Law (6)
+/// held over h = 0.1 s at K = 1e6: the command held from an update moves
+/// each error linearly, by the factor 1 − K (t − t_k), so a period
+/// multiplies it by −99 999 and its first 1 ms step by −999. The errors
+/// (≈ 1 m at the start) are ≈ 1e150 m at t = 3.0 s (γ, a sum of ~100
+/// squares, ≈ 1e302: finite) and ≈ 1e153 m one step later, where their
+/// squares overflow γ: the cost check fires at t = 3.001 s, long before a
+/// position is non-finite.
+#[test]
+fn sim_outcome_detail_names_what_diverged_and_the_help() {
+    let mut s = world("octahedron.ron");
+    s.control_stride = Some(100);
+    s.controller.gain = 1e6;
+    s.duration = 30.0;
+    let r = simulate(&s);
+    assert_eq!(r.summary.outcome, "non_finite");
+    let detail = r.summary.outcome_detail.clone().expect("a detail");
+    let (head, help) = detail.split_once("\n  help: ").expect("a help line");
+    assert!(head.starts_with("robot r"), "{detail}");
+    assert!(
+        head.ends_with("'s distance to the others overflowed the cost γ at t = 3.001 s"),
+        "{detail}"
+    );
+    assert_eq!(
+        help,
+        "the controller diverged: try a smaller dt, a lower gain, or a higher control_rate"
+    );
+}
