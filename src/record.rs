@@ -394,4 +394,228 @@ mod tests {
             a.omega_world()
         );
     }
+
+    fn att(k: f64) -> RobotAttitude {
+        RobotAttitude {
+            quaternion: [1.0, 0.0, 0.0, k],
+            omega_b: Vector3::new(0.5, -0.25, k),
+            rotor_thrusts: [0.1, 0.2, 0.3, k],
+            vel_cmd: Vector3::new(2.0, 0.0, -k),
+        }
+    }
+
+    fn row(t: f64, target: Option<Vector3<f64>>, robots: Vec<Vector3<f64>>, gamma: f64) -> Row {
+        Row {
+            t,
+            target,
+            robots,
+            gamma,
+            rotation: Matrix3::identity(),
+            attitude: None,
+            view: RowView::default(),
+            aero: None,
+        }
+    }
+
+    /// The CSV contract written out by hand (module docs): header, full
+    /// precision cells, empty target cells, attitude and aero columns
+    /// (with the downwash magnitude, |(3, 4, 0)| = 5).
+    #[test]
+    fn csv_of_a_hand_built_trajectory() {
+        let empty = Trajectory::default();
+        assert_eq!(empty.to_csv(), "");
+        let plain = Trajectory {
+            rows: vec![
+                row(
+                    0.0,
+                    Some(Vector3::new(1.0, 2.0, 3.0)),
+                    vec![Vector3::new(0.1, -0.5, 2.0)],
+                    7.25,
+                ),
+                row(0.1, None, vec![Vector3::new(1e-9, 4.0, -3.5)], 0.0),
+            ],
+        };
+        assert_eq!(
+            plain.to_csv(),
+            "t,target_x,target_y,target_z,r0_x,r0_y,r0_z,gamma\n\
+             0,1,2,3,0.1,-0.5,2,7.25\n\
+             0.1,,,,0.000000001,4,-3.5,0\n"
+        );
+        let mut r = row(
+            0.5,
+            None,
+            vec![Vector3::new(1.0, 0.0, 0.0), Vector3::new(0.0, 1.0, 0.0)],
+            1.5,
+        );
+        r.attitude = Some(vec![att(0.0), att(1.0)]);
+        r.aero = Some(vec![
+            RobotAero {
+                downwash: Vector3::new(3.0, 4.0, 0.0),
+                wind: Vector3::new(0.0, 0.0, -1.0),
+            },
+            RobotAero {
+                downwash: Vector3::zeros(),
+                wind: Vector3::new(0.5, 0.0, 0.0),
+            },
+        ]);
+        let full = Trajectory { rows: vec![r] };
+        let mut want = String::from("t,target_x,target_y,target_z,r0_x,r0_y,r0_z,r1_x,r1_y,r1_z,gamma");
+        for i in 0..2 {
+            want += &format!(
+                ",r{i}_qw,r{i}_qx,r{i}_qy,r{i}_qz,r{i}_wx,r{i}_wy,r{i}_wz,r{i}_f1,r{i}_f2,r{i}_f3,r{i}_f4,r{i}_cmd_x,r{i}_cmd_y,r{i}_cmd_z"
+            );
+        }
+        for i in 0..2 {
+            want += &format!(",r{i}_dw_fx,r{i}_dw_fy,r{i}_dw_fz,r{i}_dw_f,r{i}_wind_fx,r{i}_wind_fy,r{i}_wind_fz");
+        }
+        want += "\n0.5,,,,1,0,0,0,1,0,1.5";
+        want += ",1,0,0,0,0.5,-0.25,0,0.1,0.2,0.3,0,2,0,-0";
+        want += ",1,0,0,1,0.5,-0.25,1,0.1,0.2,0.3,1,2,0,-1";
+        want += ",3,4,0,5,0,0,-1";
+        want += ",0,0,0,0,0.5,0,0\n";
+        assert_eq!(full.to_csv(), want);
+        assert_eq!(
+            csv_header_for(2, true, true),
+            want.lines().next().unwrap().to_string() + "\n"
+        );
+    }
+
+    /// FNV-1a (64-bit: offset basis 0xcbf29ce484222325, prime 0x100000001b3)
+    /// written out here over the documented order of the values.
+    fn fnv1a(values: &[f64]) -> u64 {
+        let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+        for v in values {
+            for b in v.to_bits().to_le_bytes() {
+                h ^= u64::from(b);
+                h = h.wrapping_mul(0x0100_0000_01b3);
+            }
+        }
+        h
+    }
+
+    #[test]
+    fn state_hash_is_fnv1a_of_every_recorded_value() {
+        let a = row(
+            0.0,
+            Some(Vector3::new(1.0, 2.0, 3.0)),
+            vec![Vector3::new(0.1, -0.5, 2.0)],
+            7.25,
+        );
+        let mut b = row(0.1, None, vec![Vector3::new(1e-9, 4.0, -3.5)], 0.0);
+        b.attitude = Some(vec![att(2.0)]);
+        b.aero = Some(vec![RobotAero {
+            downwash: Vector3::new(3.0, 4.0, 0.0),
+            wind: Vector3::new(0.0, 0.0, -1.0),
+        }]);
+        let t = Trajectory { rows: vec![a, b] };
+        let want = fnv1a(&[
+            0.0, 1.0, 2.0, 3.0, 0.1, -0.5, 2.0, 7.25, // row 0
+            0.1, 1e-9, 4.0, -3.5, 0.0, // row 1, no target
+            1.0, 0.0, 0.0, 2.0, 0.5, -0.25, 2.0, 0.1, 0.2, 0.3, 2.0, 2.0, 0.0, -2.0, // attitude
+            3.0, 4.0, 0.0, 0.0, 0.0, -1.0, // aero (no magnitude)
+        ]);
+        assert_eq!(t.state_hash(), want);
+        assert_eq!(Trajectory::default().state_hash(), fnv1a(&[]));
+        let mut rec = Recorder::keep_all();
+        t.rows.iter().for_each(|r| rec.push(r.clone()));
+        let done = rec.finish();
+        assert_eq!((done.hash, done.rows, done.thinned), (want, 2, false));
+        assert_eq!(done.trajectory, t);
+    }
+
+    /// Closed forms of the figures' row budget: 2^19 robot-rows, clamped
+    /// to [64, 2000] rows.
+    #[test]
+    fn figure_rows_and_stride_closed_forms() {
+        assert_eq!(MAX_FIGURE_ROBOT_ROWS, 524_288);
+        for (n, rows) in [
+            (0, 2000),
+            (1, 2000),
+            (262, 2000),
+            (300, 1747),
+            (512, 1024),
+            (4096, 128),
+            (16_384, 64),
+        ] {
+            assert_eq!(figure_rows(n), rows, "{n} robots");
+        }
+        for (rows, robots, stride) in [(0, 1, 1), (2000, 1, 1), (2001, 1, 2), (4001, 1, 3), (1025, 512, 2)] {
+            assert_eq!(figure_stride(rows, robots), stride, "{rows} rows of {robots}");
+        }
+    }
+
+    #[test]
+    fn recorders_want_the_view_only_when_asked() {
+        assert!(!Recorder::keep_all().wants_view());
+        assert!(Recorder::keep_all_with_view().wants_view());
+        let dir = tempfile::tempdir().unwrap();
+        let f = std::fs::File::create(dir.path().join("t.csv")).unwrap();
+        assert!(Recorder::streaming(f, 10, 1).wants_view());
+    }
+
+    /// A stream of 8 rows expected to be 4001 (stride ⌈4001/2000⌉ = 3)
+    /// keeps rows 0, 3, 6 and the last (7), writes every row to the file
+    /// exactly as `to_csv`, and hashes all of them.
+    #[test]
+    fn streaming_writes_every_row_and_keeps_every_stride_th() {
+        let rows: Vec<Row> = (0..8)
+            .map(|i| {
+                row(
+                    f64::from(i) * 0.1,
+                    None,
+                    vec![Vector3::new(f64::from(i), 0.0, 1.0)],
+                    0.5,
+                )
+            })
+            .collect();
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("t.csv");
+        let mut rec = Recorder::streaming(std::fs::File::create(&path).unwrap(), 4001, 1);
+        rows.iter().for_each(|r| rec.push(r.clone()));
+        let done = rec.finish();
+        assert!(done.error.is_none());
+        let all = Trajectory { rows: rows.clone() };
+        assert_eq!(std::fs::read_to_string(&path).unwrap(), all.to_csv());
+        assert_eq!((done.hash, done.rows, done.thinned), (all.state_hash(), 8, true));
+        let kept: Vec<f64> = done.trajectory.rows.iter().map(|r| r.robots[0].x).collect();
+        assert_eq!(kept, [0.0, 3.0, 6.0, 7.0]);
+        // Seven rows: row 6 is both a stride row and the last, kept once.
+        let path7 = dir.path().join("t7.csv");
+        let mut rec = Recorder::streaming(std::fs::File::create(&path7).unwrap(), 4001, 1);
+        rows[..7].iter().for_each(|r| rec.push(r.clone()));
+        let kept: Vec<f64> = rec.finish().trajectory.rows.iter().map(|r| r.robots[0].x).collect();
+        assert_eq!(kept, [0.0, 3.0, 6.0]);
+        // Stride 1 (2000 expected rows): nothing thinned.
+        let path1 = dir.path().join("t1.csv");
+        let mut rec = Recorder::streaming(std::fs::File::create(&path1).unwrap(), 2000, 1);
+        rows.iter().for_each(|r| rec.push(r.clone()));
+        let done = rec.finish();
+        assert_eq!((done.trajectory.rows.len(), done.thinned), (8, false));
+    }
+
+    #[test]
+    fn an_empty_stream_still_writes_its_header() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("t.csv");
+        let header = csv_header_for(1, false, false);
+        let rec = Recorder::streaming(std::fs::File::create(&path).unwrap(), 10, 1).header_when_empty(header.clone());
+        let done = rec.finish();
+        assert!(done.error.is_none());
+        assert_eq!(done.rows, 0);
+        assert_eq!(std::fs::read_to_string(&path).unwrap(), header);
+        // Without the header the file stays empty; with rows it is written once.
+        let bare = dir.path().join("bare.csv");
+        Recorder::streaming(std::fs::File::create(&bare).unwrap(), 10, 1).finish();
+        assert_eq!(std::fs::read_to_string(&bare).unwrap(), "");
+        let one = dir.path().join("one.csv");
+        let mut rec =
+            Recorder::streaming(std::fs::File::create(&one).unwrap(), 10, 1).header_when_empty(header.clone());
+        let r = row(0.0, None, vec![Vector3::new(1.0, 2.0, 3.0)], 0.0);
+        rec.push(r.clone());
+        rec.finish();
+        assert_eq!(
+            std::fs::read_to_string(&one).unwrap(),
+            Trajectory { rows: vec![r] }.to_csv()
+        );
+    }
 }
