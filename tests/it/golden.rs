@@ -645,3 +645,118 @@ fn issue_26_golden_messages_have_compact_numbers_and_csv_column_names() {
         assert!((a.parse::<f64>().unwrap() / g - 1.0).abs() < 1e-6, "{msg}");
     }
 }
+
+/// `golden::report` (references made in code): the pair `bless_report`
+/// writes is the thinned trajectory (rows at t = 0, 0.1, 0.2, 0.3 of a 0.3 s
+/// run) and the summary as pretty JSON with a final newline, with no
+/// temporary file left; `check_report` passes the same run, names a moved
+/// robot (trajectory) and an edited summary field, and refuses a missing
+/// or unreadable reference.
+#[test]
+fn golden_report_bless_and_check_in_code() {
+    use dronesim::golden::report::{bless_report, check_report};
+    let mut r = simulate(&world("line.ron").with_duration(0.3).unwrap());
+    let d = tempfile::tempdir().unwrap();
+    let dir = d.path().join("refs/nested");
+    bless_report(&r, &dir, "mine").unwrap();
+    let mut files: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .collect();
+    files.sort();
+    assert_eq!(files, ["mine.csv", "mine.summary.json"]);
+    let csv = std::fs::read_to_string(dir.join("mine.csv")).unwrap();
+    assert!(csv.starts_with("t,target_x,target_y,target_z,r0_x"), "{csv}");
+    let times: Vec<f64> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').next().unwrap().parse().unwrap())
+        .collect();
+    assert_eq!(times.len(), 4, "{csv}");
+    for (t, want) in times.iter().zip([0.0, 0.1, 0.2, 0.3]) {
+        assert!((t - want).abs() < 1e-9, "{times:?}");
+    }
+    let json = std::fs::read_to_string(dir.join("mine.summary.json")).unwrap();
+    assert!(
+        json.ends_with("}\n") && json.contains("\n  \""),
+        "pretty JSON with a final newline"
+    );
+    let parsed: serde_json::Value = serde_json::from_str(&json).unwrap();
+    assert_eq!(parsed, serde_json::to_value(&r.summary).unwrap());
+
+    let tol = Tolerance::default_for("integrator");
+    assert_eq!(check_report(&r, &dir, "mine", &tol).unwrap(), None);
+    let last = r.trajectory.rows.len() - 1;
+    r.trajectory.rows[last].robots[0].x += 1e-3;
+    let msg = check_report(&r, &dir, "mine", &tol)
+        .unwrap()
+        .expect("a moved robot is seen");
+    assert!(
+        msg.starts_with("trajectory: first divergence at t = 0.3 s, column r0_x"),
+        "{msg}"
+    );
+    r.trajectory.rows[last].robots[0].x -= 1e-3;
+    assert_eq!(check_report(&r, &dir, "mine", &tol).unwrap(), None);
+
+    let mut edited = parsed.clone();
+    edited["peak_speed"] = (parsed["peak_speed"].as_f64().unwrap() + 1.0).into();
+    std::fs::write(dir.join("mine.summary.json"), edited.to_string()).unwrap();
+    let msg = check_report(&r, &dir, "mine", &tol)
+        .unwrap()
+        .expect("an edited summary is seen");
+    assert!(msg.starts_with("summary.peak_speed: got"), "{msg}");
+
+    let e = check_report(&r, &dir, "other", &tol).unwrap_err().to_string();
+    assert!(e.contains("no reference") && e.contains("other.csv"), "{e}");
+    std::fs::write(dir.join("mine.summary.json"), "{ not json").unwrap();
+    let e = check_report(&r, &dir, "mine", &tol).unwrap_err().to_string();
+    assert!(e.contains("mine.summary.json"), "{e}");
+    std::fs::write(dir.join("mine.summary.json"), &json).unwrap();
+    std::fs::write(dir.join("mine.csv"), csv.replacen("\n0,", "\nzero,", 1)).unwrap();
+    let msg = check_report(&r, &dir, "mine", &tol)
+        .unwrap()
+        .expect("an unreadable CSV is reported");
+    assert!(msg.starts_with("reference CSV: row 1: `zero` is not a number"), "{msg}");
+}
+
+/// The JUnit XML written out by hand: counts, summed time (3 decimals), the
+/// five XML escapes, tab and newline kept, control characters and the
+/// non-characters U+FFFE/U+FFFF dropped (XML 1.0 cannot carry them), other
+/// characters (U+FFFD) kept; a failure's message is its first clause.
+#[test]
+fn golden_junit_report_written_out_by_hand() {
+    use dronesim::golden::junit;
+    use dronesim::golden::store::WorldResult;
+    let res = |name: &str, file: &str, seconds: f64, verdict: Verdict| WorldResult {
+        name: name.into(),
+        world: PathBuf::from(file),
+        seconds,
+        verdict,
+    };
+    let results = [
+        res(
+            "a&b<c>d\"e'f\tg\nh\u{1}i\u{1f}j k\u{FFFE}l\u{FFFF}m\u{FFFD}n",
+            "w/x.ron",
+            0.25,
+            Verdict::Pass,
+        ),
+        res(
+            "bad",
+            "w/bad.ron",
+            1.0,
+            Verdict::Fail("first divergence; largest <1>".into()),
+        ),
+        res("err", "w/e\u{7}rr.ron", 0.5, Verdict::Error("no reference".into())),
+    ];
+    let want = "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n\
+<testsuite name=\"s &amp; t\" tests=\"3\" failures=\"1\" errors=\"1\" skipped=\"0\" time=\"1.750\">\n  \
+<testcase name=\"a&amp;b&lt;c&gt;d&quot;e&apos;f\tg\nhij klm\u{FFFD}n\" classname=\"dronesim.golden\" file=\"w/x.ron\" time=\"0.250\"/>\n  \
+<testcase name=\"bad\" classname=\"dronesim.golden\" file=\"w/bad.ron\" time=\"1.000\">\n    \
+<failure message=\"first divergence\" type=\"divergence\">first divergence; largest &lt;1&gt;</failure>\n  \
+</testcase>\n  \
+<testcase name=\"err\" classname=\"dronesim.golden\" file=\"w/err.ron\" time=\"0.500\">\n    \
+<error message=\"no reference\" type=\"input\">no reference</error>\n  \
+</testcase>\n\
+</testsuite>\n";
+    assert_eq!(junit::report("s & t", &results), want);
+}
