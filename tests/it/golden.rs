@@ -760,3 +760,156 @@ fn golden_junit_report_written_out_by_hand() {
 </testsuite>\n";
     assert_eq!(junit::report("s & t", &results), want);
 }
+
+/// `compare::trajectory` on CSVs written by hand: positions absolute
+/// (1e-6 m off at 10 km is seen, 5e-10 m off at 1 mm is not), γ relative
+/// (1e-10 of γ = 50 is not seen, 1e-8 of γ = 40 is, marked relative), empty
+/// target cells equal, the time column not a position, the largest
+/// deviation reported at the first time it occurs, and the message's
+/// numbers with as many digits as it takes to differ.
+#[test]
+fn golden_trajectory_comparison_of_hand_written_csv() {
+    let tol = Tolerance::default_for("integrator");
+    assert_eq!(tol.value, 1e-9);
+    let header = "t,target_x,target_y,target_z,r0_x,r0_y,r0_z,gamma\n";
+    let csv = |rows: [[&str; 4]; 2]| {
+        let mut s = header.to_string();
+        for r in rows {
+            s += &format!("{},,,,{},{},1,{}\n", r[0], r[1], r[2], r[3]);
+        }
+        s
+    };
+    let want = csv([["0", "10000", "0.001", "50"], ["0.1", "10000", "0.001", "40"]]);
+    let cmp = |got: &str| compare::trajectory(got, &want, &tol).unwrap();
+    assert_eq!(cmp(&want), None, "empty target cells match");
+    // Absolute on positions.
+    let d = cmp(&csv([
+        ["0", "10000", "0.001", "50"],
+        ["0.1", "10000.000001", "0.001", "40"],
+    ]))
+    .expect("1e-6 m at 10 km");
+    assert_eq!(
+        d.first,
+        "first divergence at t = 0.1 s, column r0_x: got 10000.000001, reference 10000 (tolerance 1e-9)"
+    );
+    assert_eq!(
+        cmp(&csv([
+            ["0", "10000", "0.0010000005", "50"],
+            ["0.1", "10000", "0.001", "40"]
+        ])),
+        None
+    );
+    // Relative on γ.
+    let g50 = (50.0f64 * (1.0 + 1e-10)).to_string();
+    assert_eq!(
+        cmp(&csv([["0", "10000", "0.001", &g50], ["0.1", "10000", "0.001", "40"]])),
+        None
+    );
+    let g40 = (40.0f64 * (1.0 + 1e-8)).to_string();
+    let d = cmp(&csv([["0", "10000", "0.001", "50"], ["0.1", "10000", "0.001", &g40]])).expect("1e-8 of γ");
+    assert!(
+        d.first.starts_with("first divergence at t = 0.1 s, column gamma: got")
+            && d.first.ends_with("(tolerance 1e-9, relative)"),
+        "{d}"
+    );
+    let gamma_dev: f64 = d
+        .largest
+        .split("γ ")
+        .nth(1)
+        .unwrap()
+        .split(' ')
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!((gamma_dev / 1e-8 - 1.0).abs() < 1e-6, "{d}");
+    assert!(d.largest.ends_with("(relative) at t = 0.1 s"), "{d}");
+    assert!(d.largest.starts_with("largest deviation: 0 m in t at t = 0 s,"), "{d}");
+    // Equal largest deviations (2^-20 exactly, in m and relative): the first time is reported.
+    let x = (10000.0 + 2f64.powi(-20)).to_string();
+    let (w2, g3) = ("64".to_string(), (64.0 * (1.0 + 2f64.powi(-20))).to_string());
+    let want2 = csv([["0", "10000", "0.001", "32"], ["0.1", "10000", "0.001", &w2]]);
+    let g32 = (32.0 * (1.0 + 2f64.powi(-20))).to_string();
+    let d = compare::trajectory(
+        &csv([["0", &x, "0.001", &g32], ["0.1", &x, "0.001", &g3]]),
+        &want2,
+        &tol,
+    )
+    .unwrap()
+    .unwrap();
+    assert_eq!(
+        d.largest, "largest deviation: 9.536743e-7 m in r0_x at t = 0 s, γ 9.536743e-7 (relative) at t = 0 s",
+        "{d}"
+    );
+    // The time column is not a position: a 5e-7 s shift is the first
+    // divergence, the largest position deviation is r0_z's 1e-7 m.
+    let shifted = format!("{header}0,,,,10000,0.001,1,50\n0.1000005,,,,10000,0.001,1.0000001,40\n");
+    let d = cmp(&shifted).unwrap();
+    assert!(d.first.starts_with("first divergence at t = 0.1 s, column t:"), "{d}");
+    assert!(
+        d.largest.starts_with("largest deviation: 1e-7 m in r0_z at t = 0.1 s"),
+        "{d}"
+    );
+    // One row short.
+    let short = format!("{header}0,,,,10000,0.001,1,50\n");
+    assert_eq!(cmp(&short).unwrap().first, "1 rows, reference has 2");
+}
+
+/// `compare::thin` keeps rows within 1e-6 of a multiple of 0.1 s (strictly)
+/// and the last: t = 1e-7 is exactly 1e-6 of a step (1e-7 / 0.1 = 1e-6 in
+/// f64) and dropped.
+#[test]
+fn golden_thin_keeps_the_tenths_and_the_last_row() {
+    let mut t = simulate(&world("line.ron").with_duration(0.3).unwrap()).trajectory;
+    let proto = t.rows[0].clone();
+    t.rows = [0.0, 1e-7, 0.05, 0.1, 0.2000000999, 0.25, 0.27]
+        .iter()
+        .map(|&time| {
+            let mut r = proto.clone();
+            r.t = time;
+            r
+        })
+        .collect();
+    assert_eq!((1e-7f64 / 0.1 - 0.0).abs(), 1e-6);
+    let kept: Vec<f64> = thin(&t).rows.iter().map(|r| r.t).collect();
+    assert_eq!(kept, [0.0, 0.1, 0.2000000999, 0.27]);
+}
+
+/// `compare::summary` on JSON written by hand: a longer list is a
+/// difference, list elements compare as numbers within the tolerance,
+/// warnings and the theory's model and reason texts are not compared
+/// (they quote paths and numbers), other texts are.
+#[test]
+fn golden_summary_comparison_of_hand_written_json() {
+    use serde_json::json;
+    let tol = Tolerance::default_for("integrator");
+    let want = json!({
+        "list": [1.0, 2.0],
+        "warnings": ["file a.ron"],
+        "theory": {"model": "m at 1.5", "reason": "r", "law": "Aranda"},
+        "small": 0.5,
+    });
+    let cmp = |got: serde_json::Value| compare::summary("s", &got, &want, &tol);
+    assert_eq!(cmp(want.clone()), None);
+    let mut g = want.clone();
+    g["list"] = json!([1.0, 2.0, 3.0]);
+    assert_eq!(
+        cmp(g).as_deref(),
+        Some("s.list: got [1.0,2.0,3.0], reference [1.0,2.0]")
+    );
+    let mut g = want.clone();
+    g["list"][1] = json!(2.0 + 1e-12);
+    assert_eq!(cmp(g), None, "within the tolerance");
+    let mut g = want.clone();
+    g["warnings"][0] = json!("file /elsewhere/a.ron");
+    g["theory"]["model"] = json!("m at 1.5000001");
+    g["theory"]["reason"] = json!("other");
+    g["small"] = json!(0.5 + 9e-10);
+    assert_eq!(cmp(g), None, "texts not compared; absolute below 1");
+    let mut g = want.clone();
+    g["theory"]["law"] = json!("other");
+    assert_eq!(
+        cmp(g).as_deref(),
+        Some("s.theory.law: got \"other\", reference \"Aranda\"")
+    );
+}
