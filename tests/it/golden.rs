@@ -645,3 +645,271 @@ fn issue_26_golden_messages_have_compact_numbers_and_csv_column_names() {
         assert!((a.parse::<f64>().unwrap() / g - 1.0).abs() < 1e-6, "{msg}");
     }
 }
+
+/// `golden::report` (references made in code): the pair `bless_report`
+/// writes is the thinned trajectory (rows at t = 0, 0.1, 0.2, 0.3 of a 0.3 s
+/// run) and the summary as pretty JSON with a final newline, with no
+/// temporary file left; `check_report` passes the same run, names a moved
+/// robot (trajectory) and an edited summary field, and refuses a missing
+/// or unreadable reference.
+#[test]
+fn golden_report_bless_and_check_in_code() {
+    use dronesim::golden::report::{bless_report, check_report};
+    let mut r = simulate(&world("line.ron").with_duration(0.3).unwrap());
+    let d = tempfile::tempdir().unwrap();
+    let dir = d.path().join("refs/nested");
+    bless_report(&r, &dir, "mine").unwrap();
+    let mut files: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .collect();
+    files.sort();
+    assert_eq!(files, ["mine.csv", "mine.summary.json"]);
+    let csv = std::fs::read_to_string(dir.join("mine.csv")).unwrap();
+    assert!(csv.starts_with("t,target_x,target_y,target_z,r0_x"), "{csv}");
+    let times: Vec<f64> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').next().unwrap().parse().unwrap())
+        .collect();
+    assert_eq!(times.len(), 4, "{csv}");
+    for (t, want) in times.iter().zip([0.0, 0.1, 0.2, 0.3]) {
+        assert!((t - want).abs() < 1e-9, "{times:?}");
+    }
+    let json = std::fs::read_to_string(dir.join("mine.summary.json")).unwrap();
+    assert!(
+        json.ends_with("}\n") && json.contains("\n  \""),
+        "pretty JSON with a final newline"
+    );
+    let parsed: serde_json::Value = serde_json::from_str(&json).unwrap();
+    assert_eq!(parsed, serde_json::to_value(&r.summary).unwrap());
+
+    let tol = Tolerance::default_for("integrator");
+    assert_eq!(check_report(&r, &dir, "mine", &tol).unwrap(), None);
+    let last = r.trajectory.rows.len() - 1;
+    r.trajectory.rows[last].robots[0].x += 1e-3;
+    let msg = check_report(&r, &dir, "mine", &tol)
+        .unwrap()
+        .expect("a moved robot is seen");
+    assert!(
+        msg.starts_with("trajectory: first divergence at t = 0.3 s, column r0_x"),
+        "{msg}"
+    );
+    r.trajectory.rows[last].robots[0].x -= 1e-3;
+    assert_eq!(check_report(&r, &dir, "mine", &tol).unwrap(), None);
+
+    let mut edited = parsed.clone();
+    edited["peak_speed"] = (parsed["peak_speed"].as_f64().unwrap() + 1.0).into();
+    std::fs::write(dir.join("mine.summary.json"), edited.to_string()).unwrap();
+    let msg = check_report(&r, &dir, "mine", &tol)
+        .unwrap()
+        .expect("an edited summary is seen");
+    assert!(msg.starts_with("summary.peak_speed: got"), "{msg}");
+
+    let e = check_report(&r, &dir, "other", &tol).unwrap_err().to_string();
+    assert!(e.contains("no reference") && e.contains("other.csv"), "{e}");
+    std::fs::write(dir.join("mine.summary.json"), "{ not json").unwrap();
+    let e = check_report(&r, &dir, "mine", &tol).unwrap_err().to_string();
+    assert!(e.contains("mine.summary.json"), "{e}");
+    std::fs::write(dir.join("mine.summary.json"), &json).unwrap();
+    std::fs::write(dir.join("mine.csv"), csv.replacen("\n0,", "\nzero,", 1)).unwrap();
+    let msg = check_report(&r, &dir, "mine", &tol)
+        .unwrap()
+        .expect("an unreadable CSV is reported");
+    assert!(msg.starts_with("reference CSV: row 1: `zero` is not a number"), "{msg}");
+}
+
+/// The JUnit XML written out by hand: counts, summed time (3 decimals), the
+/// five XML escapes, tab and newline kept, control characters and the
+/// non-characters U+FFFE/U+FFFF dropped (XML 1.0 cannot carry them), other
+/// characters (U+FFFD) kept; a failure's message is its first clause.
+#[test]
+fn golden_junit_report_written_out_by_hand() {
+    use dronesim::golden::junit;
+    use dronesim::golden::store::WorldResult;
+    let res = |name: &str, file: &str, seconds: f64, verdict: Verdict| WorldResult {
+        name: name.into(),
+        world: PathBuf::from(file),
+        seconds,
+        verdict,
+    };
+    let results = [
+        res(
+            "a&b<c>d\"e'f\tg\nh\u{1}i\u{1f}j k\u{FFFE}l\u{FFFF}m\u{FFFD}n",
+            "w/x.ron",
+            0.25,
+            Verdict::Pass,
+        ),
+        res(
+            "bad",
+            "w/bad.ron",
+            1.0,
+            Verdict::Fail("first divergence; largest <1>".into()),
+        ),
+        res("err", "w/e\u{7}rr.ron", 0.5, Verdict::Error("no reference".into())),
+    ];
+    let want = "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n\
+<testsuite name=\"s &amp; t\" tests=\"3\" failures=\"1\" errors=\"1\" skipped=\"0\" time=\"1.750\">\n  \
+<testcase name=\"a&amp;b&lt;c&gt;d&quot;e&apos;f\tg\nhij klm\u{FFFD}n\" classname=\"dronesim.golden\" file=\"w/x.ron\" time=\"0.250\"/>\n  \
+<testcase name=\"bad\" classname=\"dronesim.golden\" file=\"w/bad.ron\" time=\"1.000\">\n    \
+<failure message=\"first divergence\" type=\"divergence\">first divergence; largest &lt;1&gt;</failure>\n  \
+</testcase>\n  \
+<testcase name=\"err\" classname=\"dronesim.golden\" file=\"w/err.ron\" time=\"0.500\">\n    \
+<error message=\"no reference\" type=\"input\">no reference</error>\n  \
+</testcase>\n\
+</testsuite>\n";
+    assert_eq!(junit::report("s & t", &results), want);
+}
+
+/// `compare::trajectory` on CSVs written by hand: positions absolute
+/// (1e-6 m off at 10 km is seen, 5e-10 m off at 1 mm is not), γ relative
+/// (1e-10 of γ = 50 is not seen, 1e-8 of γ = 40 is, marked relative), empty
+/// target cells equal, the time column not a position, the largest
+/// deviation reported at the first time it occurs, and the message's
+/// numbers with as many digits as it takes to differ.
+#[test]
+fn golden_trajectory_comparison_of_hand_written_csv() {
+    let tol = Tolerance::default_for("integrator");
+    assert_eq!(tol.value, 1e-9);
+    let header = "t,target_x,target_y,target_z,r0_x,r0_y,r0_z,gamma\n";
+    let csv = |rows: [[&str; 4]; 2]| {
+        let mut s = header.to_string();
+        for r in rows {
+            s += &format!("{},,,,{},{},1,{}\n", r[0], r[1], r[2], r[3]);
+        }
+        s
+    };
+    let want = csv([["0", "10000", "0.001", "50"], ["0.1", "10000", "0.001", "40"]]);
+    let cmp = |got: &str| compare::trajectory(got, &want, &tol).unwrap();
+    assert_eq!(cmp(&want), None, "empty target cells match");
+    // Absolute on positions.
+    let d = cmp(&csv([
+        ["0", "10000", "0.001", "50"],
+        ["0.1", "10000.000001", "0.001", "40"],
+    ]))
+    .expect("1e-6 m at 10 km");
+    assert_eq!(
+        d.first,
+        "first divergence at t = 0.1 s, column r0_x: got 10000.000001, reference 10000 (tolerance 1e-9)"
+    );
+    assert_eq!(
+        cmp(&csv([
+            ["0", "10000", "0.0010000005", "50"],
+            ["0.1", "10000", "0.001", "40"]
+        ])),
+        None
+    );
+    // Relative on γ.
+    let g50 = (50.0f64 * (1.0 + 1e-10)).to_string();
+    assert_eq!(
+        cmp(&csv([["0", "10000", "0.001", &g50], ["0.1", "10000", "0.001", "40"]])),
+        None
+    );
+    let g40 = (40.0f64 * (1.0 + 1e-8)).to_string();
+    let d = cmp(&csv([["0", "10000", "0.001", "50"], ["0.1", "10000", "0.001", &g40]])).expect("1e-8 of γ");
+    assert!(
+        d.first.starts_with("first divergence at t = 0.1 s, column gamma: got")
+            && d.first.ends_with("(tolerance 1e-9, relative)"),
+        "{d}"
+    );
+    let gamma_dev: f64 = d
+        .largest
+        .split("γ ")
+        .nth(1)
+        .unwrap()
+        .split(' ')
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!((gamma_dev / 1e-8 - 1.0).abs() < 1e-6, "{d}");
+    assert!(d.largest.ends_with("(relative) at t = 0.1 s"), "{d}");
+    assert!(d.largest.starts_with("largest deviation: 0 m in t at t = 0 s,"), "{d}");
+    // Equal largest deviations (2^-20 exactly, in m and relative): the first time is reported.
+    let x = (10000.0 + 2f64.powi(-20)).to_string();
+    let (w2, g3) = ("64".to_string(), (64.0 * (1.0 + 2f64.powi(-20))).to_string());
+    let want2 = csv([["0", "10000", "0.001", "32"], ["0.1", "10000", "0.001", &w2]]);
+    let g32 = (32.0 * (1.0 + 2f64.powi(-20))).to_string();
+    let d = compare::trajectory(
+        &csv([["0", &x, "0.001", &g32], ["0.1", &x, "0.001", &g3]]),
+        &want2,
+        &tol,
+    )
+    .unwrap()
+    .unwrap();
+    assert_eq!(
+        d.largest, "largest deviation: 9.536743e-7 m in r0_x at t = 0 s, γ 9.536743e-7 (relative) at t = 0 s",
+        "{d}"
+    );
+    // The time column is not a position: a 5e-7 s shift is the first
+    // divergence, the largest position deviation is r0_z's 1e-7 m.
+    let shifted = format!("{header}0,,,,10000,0.001,1,50\n0.1000005,,,,10000,0.001,1.0000001,40\n");
+    let d = cmp(&shifted).unwrap();
+    assert!(d.first.starts_with("first divergence at t = 0.1 s, column t:"), "{d}");
+    assert!(
+        d.largest.starts_with("largest deviation: 1e-7 m in r0_z at t = 0.1 s"),
+        "{d}"
+    );
+    // One row short.
+    let short = format!("{header}0,,,,10000,0.001,1,50\n");
+    assert_eq!(cmp(&short).unwrap().first, "1 rows, reference has 2");
+}
+
+/// `compare::thin` keeps rows within 1e-6 of a multiple of 0.1 s (strictly)
+/// and the last: t = 1e-7 is exactly 1e-6 of a step (1e-7 / 0.1 = 1e-6 in
+/// f64) and dropped.
+#[test]
+fn golden_thin_keeps_the_tenths_and_the_last_row() {
+    let mut t = simulate(&world("line.ron").with_duration(0.3).unwrap()).trajectory;
+    let proto = t.rows[0].clone();
+    t.rows = [0.0, 1e-7, 0.05, 0.1, 0.2000000999, 0.25, 0.27]
+        .iter()
+        .map(|&time| {
+            let mut r = proto.clone();
+            r.t = time;
+            r
+        })
+        .collect();
+    assert_eq!((1e-7f64 / 0.1 - 0.0).abs(), 1e-6);
+    let kept: Vec<f64> = thin(&t).rows.iter().map(|r| r.t).collect();
+    assert_eq!(kept, [0.0, 0.1, 0.2000000999, 0.27]);
+}
+
+/// `compare::summary` on JSON written by hand: a longer list is a
+/// difference, list elements compare as numbers within the tolerance,
+/// warnings and the theory's model and reason texts are not compared
+/// (they quote paths and numbers), other texts are.
+#[test]
+fn golden_summary_comparison_of_hand_written_json() {
+    use serde_json::json;
+    let tol = Tolerance::default_for("integrator");
+    let want = json!({
+        "list": [1.0, 2.0],
+        "warnings": ["file a.ron"],
+        "theory": {"model": "m at 1.5", "reason": "r", "law": "Aranda"},
+        "small": 0.5,
+    });
+    let cmp = |got: serde_json::Value| compare::summary("s", &got, &want, &tol);
+    assert_eq!(cmp(want.clone()), None);
+    let mut g = want.clone();
+    g["list"] = json!([1.0, 2.0, 3.0]);
+    assert_eq!(
+        cmp(g).as_deref(),
+        Some("s.list: got [1.0,2.0,3.0], reference [1.0,2.0]")
+    );
+    let mut g = want.clone();
+    g["list"][1] = json!(2.0 + 1e-12);
+    assert_eq!(cmp(g), None, "within the tolerance");
+    let mut g = want.clone();
+    g["warnings"][0] = json!("file /elsewhere/a.ron");
+    g["theory"]["model"] = json!("m at 1.5000001");
+    g["theory"]["reason"] = json!("other");
+    g["small"] = json!(0.5 + 9e-10);
+    assert_eq!(cmp(g), None, "texts not compared; absolute below 1");
+    let mut g = want.clone();
+    g["theory"]["law"] = json!("other");
+    assert_eq!(
+        cmp(g).as_deref(),
+        Some("s.theory.law: got \"other\", reference \"Aranda\"")
+    );
+}
