@@ -23,8 +23,11 @@ use std::time::Duration;
 const WORLD: &str = "(name: \"w\", duration: 1.0, formation: Tetrahedron(radius: 1.0), target: Static((0.0, 0.0, 0.0)),
   robots: Random(count: 4, seed: 1, center: (0.0, 0.0, 0.0), half_extent: (1.0, 1.0, 1.0)))";
 
+/// An output set: every file's name and bytes.
+type Set = BTreeMap<String, Vec<u8>>;
+
 /// Every file of `dir` with its bytes (an absent directory: `None`).
-fn snapshot(dir: &Path) -> Option<BTreeMap<String, Vec<u8>>> {
+fn snapshot(dir: &Path) -> Option<Set> {
     let rd = std::fs::read_dir(dir).ok()?;
     Some(
         rd.map(|e| {
@@ -41,7 +44,7 @@ fn snapshot(dir: &Path) -> Option<BTreeMap<String, Vec<u8>>> {
 
 /// Asserts that `got` (a [`snapshot`]) is the set `expected` byte for byte,
 /// naming the first file that differs (not printing the sets' bytes).
-fn assert_set(got: Option<BTreeMap<String, Vec<u8>>>, expected: &BTreeMap<String, Vec<u8>>, what: &str) {
+fn assert_set(got: Option<Set>, expected: &Set, what: &str) {
     let got = got.unwrap_or_else(|| panic!("{what}: no directory"));
     assert_eq!(
         got.keys().collect::<Vec<_>>(),
@@ -61,7 +64,7 @@ fn assert_set(got: Option<BTreeMap<String, Vec<u8>>>, expected: &BTreeMap<String
 /// The world file (written into `dir`) and the sets of a 1 s and a 2 s run
 /// of it into `dir/old` and `dir/new`, written without interruption (runs
 /// are deterministic).
-fn world_and_sets(dir: &Path) -> (std::path::PathBuf, BTreeMap<String, Vec<u8>>, BTreeMap<String, Vec<u8>>) {
+fn world_and_sets(dir: &Path) -> (std::path::PathBuf, Set, Set) {
     let world = dir.join("w.ron");
     std::fs::write(&world, WORLD).unwrap();
     run(&world, &dir.join("old"), "1");
