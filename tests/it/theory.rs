@@ -39,14 +39,22 @@ fn a_dip_below_the_threshold_of_a_diverging_run_is_not_convergence() {
     assert!(!v.passed && v.detail.contains("did not settle"), "{v:?}");
 }
 
-/// A run that ends non-finite is never converged, whatever γ did before.
-#[test]
-fn a_non_finite_run_is_never_converged() {
+/// The octahedron under law (6) held over h = 0.1 s (control stride 100)
+/// at K = 1e6 for 30 s: a run that ends non-finite (the derivation is at
+/// `sim_outcome_detail_names_what_diverged_and_the_help`).
+fn diverging_octahedron() -> (Scenario, dronesim::RunReport) {
     let mut s = world("octahedron.ron");
     s.control_stride = Some(100);
     s.controller.gain = 1e6;
     s.duration = 30.0;
     let r = simulate(&s);
+    (s, r)
+}
+
+/// A run that ends non-finite is never converged, whatever γ did before.
+#[test]
+fn a_non_finite_run_is_never_converged() {
+    let (s, r) = diverging_octahedron();
     assert_eq!(r.summary.outcome, "non_finite");
     assert_eq!(r.summary.time_to_converge, None);
     // On the parsed values (serde_json writes NaN as null, so the text
@@ -513,11 +521,7 @@ fn issue_24_a_crazyflie_at_k_15_and_100_hz_is_rejected_with_a_gain_that_works() 
 /// position is non-finite.
 #[test]
 fn sim_outcome_detail_names_what_diverged_and_the_help() {
-    let mut s = world("octahedron.ron");
-    s.control_stride = Some(100);
-    s.controller.gain = 1e6;
-    s.duration = 30.0;
-    let r = simulate(&s);
+    let (_, r) = diverging_octahedron();
     assert_eq!(r.summary.outcome, "non_finite");
     let detail = r.summary.outcome_detail.clone().expect("a detail");
     let (head, help) = detail.split_once("\n  help: ").expect("a help line");
