@@ -410,3 +410,218 @@ mod eigen_tests {
         assert!(eigenvalues_bounded(&nan).is_none());
     }
 }
+
+/// Round 5 (issue 29 item 4): the boundaries of the proximity queries and
+/// the bounded decompositions, against their documented contracts.
+#[cfg(test)]
+mod contract_tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    fn brute_within(points: &[Vector3<f64>], i: usize, r: f64) -> Vec<usize> {
+        (0..points.len())
+            .filter(|&j| j != i && (points[j] - points[i]).norm_squared() <= r * r)
+            .collect()
+    }
+
+    /// A neighbour exactly r away along x (squared distance exactly r²) is
+    /// in the set on both sides, one ulp beyond r is not; the slab counts
+    /// the points with x within r of x, the boundary ones included, and not
+    /// those 1e-6 of r beyond it (the slab is widened by a relative 1e-9).
+    #[test]
+    fn the_radius_is_inclusive_on_both_sides_of_the_slab() {
+        let beyond = 1.0 + f64::EPSILON;
+        let pts = [
+            Vector3::new(0.0, 0.0, 0.0),
+            Vector3::new(1.0, 0.0, 0.0),
+            Vector3::new(-1.0, 0.0, 0.0),
+            Vector3::new(0.0, 1.0, 0.0),
+            Vector3::new(beyond, 0.0, 0.0),
+            Vector3::new(-beyond, 0.0, 0.0),
+            Vector3::new(0.5, 0.5, 0.5),
+            Vector3::new(2.0, 0.0, 0.0),
+            Vector3::new(-1.0 - 1e-6, 3.0, 0.0),
+            Vector3::new(1.0 + 1e-6, 0.0, -3.0),
+        ];
+        let index = XSorted::new(&pts);
+        let mut out = Vec::new();
+        index.within(&pts, 0, 1.0, &mut out);
+        assert_eq!(out, vec![1, 2, 3, 6]);
+        assert_eq!(out, brute_within(&pts, 0, 1.0));
+        // x in [−1, 1]: points 0, 1, 2, 3, 4 and 5 (x = ±(1 + ε), inside the
+        // widening), 6; not 7 (x = 2) nor 8, 9 (1e-6 of r beyond).
+        assert_eq!(index.slab_len(0.0, 1.0), 7);
+        // From point 1 at x = 1 with r = 1: the slab is x in [0, 2].
+        index.within(&pts, 1, 1.0, &mut out);
+        assert_eq!(out, brute_within(&pts, 1, 1.0));
+        assert!(out.contains(&0) && out.contains(&7) && out.contains(&4));
+        // x in [0, 2]: 0, 1, 3, 4, 6, 7, 9.
+        assert_eq!(index.slab_len(1.0, 1.0), 7);
+        // A slab of half-width 3 around x = 0 holds all but none: every x is within 2.
+        assert_eq!(index.slab_len(0.0, 3.0), pts.len());
+        assert_eq!(index.slab_len(10.0, 1.0), 0);
+    }
+
+    /// r = 0: the duplicates of point i, and the neighbours whose squared
+    /// distance underflows to 0 (1e-300 away: 1e-600 rounds to 0 ≤ 0²), on
+    /// both sides in x; 1e-150 away (1e-300 > 0) is not. Every point
+    /// returned lies in the slab, which also holds point i itself.
+    #[test]
+    fn a_zero_radius_returns_duplicates_and_underflowing_neighbours() {
+        let pts = [
+            Vector3::new(0.0, 0.0, 0.0),
+            Vector3::new(0.0, 0.0, 0.0),
+            Vector3::new(-1e-300, 0.0, 0.0),
+            Vector3::new(1e-300, 0.0, 0.0),
+            Vector3::new(1e-150, 0.0, 0.0),
+            Vector3::new(-1e-150, 0.0, 0.0),
+            Vector3::new(0.0, 1e-300, 0.0),
+            Vector3::new(3.0, 0.0, 0.0),
+        ];
+        let index = XSorted::new(&pts);
+        let mut out = Vec::new();
+        index.within(&pts, 0, 0.0, &mut out);
+        assert_eq!(out, vec![1, 2, 3, 6]);
+        assert_eq!(out, brute_within(&pts, 0, 0.0));
+        assert!(index.slab_len(0.0, 0.0) > out.len(), "{}", index.slab_len(0.0, 0.0));
+        // Duplicates away from the origin (x = 3, no underflow there).
+        let pts = [
+            Vector3::new(3.0, 1.0, 0.0),
+            Vector3::new(3.0, 1.0, 0.0),
+            Vector3::new(3.0, 1.5, 0.0),
+        ];
+        let index = XSorted::new(&pts);
+        index.within(&pts, 1, 0.0, &mut out);
+        assert_eq!(out, vec![0]);
+        assert_eq!(index.slab_len(3.0, 0.0), 3);
+    }
+
+    /// Many neighbours (the bit-set path, > 32) across several 64-bit
+    /// words: the ascending brute-force set, for every point of a dense
+    /// cloud of 200.
+    #[test]
+    fn many_neighbours_come_back_ascending_across_words() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let pts: Vec<Vector3<f64>> = (0..200)
+            .map(|_| Vector3::from_fn(|_, _| rng.random_range(-1.0..1.0)))
+            .collect();
+        let index = XSorted::new(&pts);
+        let mut out = Vec::new();
+        let mut large = 0;
+        for i in 0..pts.len() {
+            index.within(&pts, i, 1.2, &mut out);
+            large += usize::from(out.len() > 32 && out.iter().any(|&j| j >= 128));
+            assert_eq!(out, brute_within(&pts, i, 1.2), "i = {i}");
+        }
+        assert!(large > 150, "{large}");
+    }
+
+    /// "Closer than `threshold`": a pair exactly at the threshold (d = 0.5
+    /// exactly, along x and along a 3-4-5 diagonal) is not reported; just
+    /// above it, both are, each once with i < j and its distance.
+    #[test]
+    fn pairs_at_exactly_the_threshold_are_not_within_it() {
+        let pts = [
+            Vector3::new(0.0, 0.0, 0.0),
+            Vector3::new(0.5, 0.0, 0.0),
+            Vector3::new(0.0, 0.3, 0.4),
+        ];
+        let mut order = Vec::new();
+        let mut got = Vec::new();
+        pairs_within(&pts, 0.5, &mut order, |i, j, d| got.push((i, j, d)));
+        assert!(got.is_empty(), "{got:?}");
+        pairs_within(&pts, 0.5 + 1e-12, &mut order, |i, j, d| got.push((i, j, d)));
+        got.sort_by_key(|a| (a.0, a.1));
+        assert_eq!(got, vec![(0, 1, 0.5), (0, 2, 0.5)]);
+        // The closest pair of the three, at 0.5, is one of the two tied ones.
+        let (d, i, j) = min_pair_distance(&pts, &mut order).unwrap();
+        assert_eq!(d, 0.5);
+        assert!((i, j) == (0, 1) || (i, j) == (0, 2), "{i} {j}");
+    }
+
+    /// Ties for the closest pair: the first pair the sweep meets is kept.
+    /// With every point at the same x the sweep runs in index order (sort
+    /// ties by index), so the lexicographically first pair, (0, 1) here of
+    /// three equal unit gaps along y.
+    #[test]
+    fn a_tie_for_the_closest_pair_keeps_the_first_pair_swept() {
+        let pts = [
+            Vector3::new(0.0, 0.0, 0.0),
+            Vector3::new(0.0, 1.0, 0.0),
+            Vector3::new(0.0, 2.0, 0.0),
+            Vector3::new(0.0, 3.0, 0.0),
+        ];
+        let mut order = Vec::new();
+        assert_eq!(min_pair_distance(&pts, &mut order), Some((1.0, 0, 1)));
+        // The sweep cut-off is on x only: a closer pair far along y is found.
+        let pts = [
+            Vector3::new(0.0, 0.0, 0.0),
+            Vector3::new(0.1, 5.0, 0.0),
+            Vector3::new(0.2, 5.0, 0.0),
+            Vector3::new(0.9, 0.0, 0.0),
+        ];
+        let (d, i, j) = min_pair_distance(&pts, &mut order).unwrap();
+        assert_eq!((i, j), (1, 2));
+        assert!((d - 0.1).abs() < 1e-15, "{d}");
+    }
+
+    /// A set with its farthest point exactly PLANE_TOL = 1e-9 m off the
+    /// plane of the others is degenerate ("within 1e-9 m of one plane"):
+    /// it contains nothing, not even a point of that plane inside it; 2e-9
+    /// m off, it spans 3-D and holds a point of its interior.
+    #[test]
+    fn a_hull_exactly_plane_tol_thick_is_flat() {
+        let set = |h: f64| {
+            vec![
+                Vector3::new(0.0, 0.0, 0.0),
+                Vector3::new(2.0, 0.0, 0.0),
+                Vector3::new(0.0, 1.0, 0.0),
+                Vector3::new(0.5, 0.5, h),
+            ]
+        };
+        assert!(!spans_3d(&set(1e-9)));
+        assert!(!inside_convex_hull(&set(1e-9), &Vector3::new(0.5, 0.3, 0.0), 0.0));
+        assert!(spans_3d(&set(2e-9)));
+        assert!(spans_3d(&set(-2e-9)));
+        // (0.5, 0.4, 1e-10) lies inside the thin tetrahedron of height 2e-9.
+        assert!(inside_convex_hull(&set(2e-9), &Vector3::new(0.5, 0.4, 1e-10), 0.0));
+    }
+
+    /// The SVD is nalgebra's own, bit for bit ("the same algorithm and
+    /// tolerance as nalgebra's `svd`"), singular values descending; the
+    /// symmetric eigenvalues are nalgebra's `symmetric_eigenvalues`; both
+    /// refuse non-finite entries.
+    #[test]
+    fn bounded_decompositions_are_nalgebras_where_they_converge() {
+        use nalgebra::{DMatrix, Matrix3};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(17);
+        for _ in 0..200 {
+            let a = Matrix3::from_fn(|_, _| rng.random_range(-3.0..3.0));
+            let ours = svd3_bounded(&a).expect("converges");
+            let theirs = a.svd(true, true);
+            assert_eq!(ours.singular_values, theirs.singular_values, "{a}");
+            assert_eq!(ours.u, theirs.u);
+            assert_eq!(ours.v_t, theirs.v_t);
+            let s = ours.singular_values;
+            assert!(s[0] >= s[1] && s[1] >= s[2]);
+            let back = ours.u.unwrap() * Matrix3::from_diagonal(&s) * ours.v_t.unwrap();
+            assert!((back - a).norm() < 1e-12 * a.norm().max(1.0), "{a}");
+            let m = DMatrix::from_column_slice(3, 3, (a + a.transpose()).as_slice());
+            let ev = symmetric_eigenvalues_bounded(&m).expect("converges");
+            let want: Vec<f64> = m.symmetric_eigenvalues().iter().copied().collect();
+            assert_eq!(ev, want);
+        }
+        let mut bad = Matrix3::identity();
+        bad[(1, 2)] = f64::NAN;
+        assert!(svd3_bounded(&bad).is_none());
+        bad[(1, 2)] = f64::INFINITY;
+        assert!(svd3_bounded(&bad).is_none());
+        let bad = DMatrix::from_row_slice(2, 2, &[1.0, f64::NAN, f64::NAN, 1.0]);
+        assert!(symmetric_eigenvalues_bounded(&bad).is_none());
+        // The 2 × 2 [[2, 1], [1, 2]] has eigenvalues 1 and 3.
+        let m = DMatrix::from_row_slice(2, 2, &[2.0, 1.0, 1.0, 2.0]);
+        let mut ev = symmetric_eigenvalues_bounded(&m).unwrap();
+        ev.sort_by(f64::total_cmp);
+        assert!((ev[0] - 1.0).abs() < 1e-14 && (ev[1] - 3.0).abs() < 1e-14, "{ev:?}");
+    }
+}
