@@ -1145,4 +1145,219 @@ mod tests {
             assert!((yaw - rate * 0.1).abs() < tol, "robot {i}: yaw {yaw}");
         }
     }
+
+    /// Round 5 (issue 29 item 4). `robot_accelerations` is the documented
+    /// sum: actual rotor thrust along the body z axis, linear drag, gravity.
+    /// A new world's rotors are at hover thrust m g (per rotor m g / 4);
+    /// with the body tilted by R and moving at v that is
+    /// a = g R ẑ − (d/m) v − g ẑ, written out here.
+    #[test]
+    fn accelerations_are_thrust_along_the_body_axis_drag_and_gravity() {
+        let p = vehicle("crazyflie.ron");
+        let robots = [Vector3::new(0.0, 0.0, 1.0), Vector3::new(3.0, 0.0, 1.0)];
+        let mut w = RigidWorld::new(&p, &robots, None, &cfg());
+        let thrust: f64 = w.attitude(0).rotor_thrusts.iter().sum();
+        assert!((thrust - p.mass * GRAVITY).abs() < 1e-12, "{thrust}");
+        let mut acc = [Vector3::repeat(9.0); 2];
+        w.robot_accelerations(&mut acc);
+        for a in &acc {
+            assert!(a.norm() < 1e-12, "hover at rest: {a}");
+        }
+        let tilt = UnitQuaternion::from_euler_angles(0.3, -0.2, 0.7);
+        w.world.bodies[w.robots[1]].set_rotation(quat_to_engine(&tilt), true);
+        let v = [Vector3::new(0.5, -1.0, 2.0), Vector3::new(-3.0, 1.5, 0.25)];
+        w.set_robot_velocities(&v);
+        w.robot_accelerations(&mut acc);
+        let c = p.drag_coefficient / p.mass;
+        let want0 = -c * v[0];
+        let want1 = GRAVITY * (tilt * Vector3::z()) - c * v[1] - GRAVITY * Vector3::z();
+        let tol = if F32 { 1e-5 } else { 1e-12 };
+        assert!((acc[0] - want0).norm() < tol, "{} vs {want0}", acc[0]);
+        assert!((acc[1] - want1).norm() < tol, "{} vs {want1}", acc[1]);
+        // The velocities read back are the ones set; before the first step
+        // nothing was gathered, after it the start-of-step velocities are.
+        let mut vel = [Vector3::zeros(); 2];
+        w.robot_velocities(&mut vel);
+        assert_eq!(vel, v);
+        assert_eq!(ContactSource::velocity_before_step(&w, 0), None);
+        w.step(&[], None);
+        assert_eq!(ContactSource::velocity_before_step(&w, 0), Some(v[0]));
+        assert_eq!(ContactSource::velocity_before_step(&w, 1), Some(v[1]));
+        assert_eq!(ContactSource::velocity_before_step(&w, 2), None);
+    }
+
+    /// `first_unphysical` at rapier's caps, per the doc: a speed at
+    /// `max_linear_velocity` (400 m/s) or a body rate at π/4 rad per step,
+    /// or a force or torque that reaches one of them within a step
+    /// (|F| dt / m, |τ| dt / I_min), is flagged, from just under the cap
+    /// (the clip lands on it up to rounding: 1e-12 of it); 1 % under is
+    /// not. Non-finite velocity comes before non-finite force, and the
+    /// first robot (in index order) with a fault is named.
+    #[test]
+    fn engine_caps_and_non_finite_states_are_flagged_at_the_documented_thresholds() {
+        let p = vehicle("crazyflie.ron");
+        let dt = cfg().dt;
+        let (ix, iy, iz) = p.inertia;
+        let i_min = ix.min(iy).min(iz);
+        let max_lin = 400.0;
+        let max_ang = std::f64::consts::FRAC_PI_4 / dt;
+        let fresh = || {
+            RigidWorld::new(
+                &p,
+                &[Vector3::new(0.0, 0.0, 1.0), Vector3::new(5.0, 0.0, 1.0)],
+                None,
+                &cfg(),
+            )
+        };
+        let w = fresh();
+        assert_eq!(w.first_unphysical(), None);
+        let near = 1.0 - 1e-12;
+        let under = 0.99;
+        let dir = Vector3::new(0.6, 0.0, -0.8);
+        for (scale, want) in [(1.0, true), (near, true), (under, false)] {
+            let flagged = |w: &RigidWorld| match w.first_unphysical() {
+                None => false,
+                Some((1, BodyFault::SpeedCapped)) => true,
+                other => panic!("{other:?}"),
+            };
+            let mut w = fresh();
+            w.world.bodies[w.robots[1]].set_linvel(to_engine(&(dir * max_lin * scale)), true);
+            assert_eq!(flagged(&w), want, "linear speed {scale} of the cap");
+            let mut w = fresh();
+            w.world.bodies[w.robots[1]].set_angvel(to_engine(&(dir * max_ang * scale)), true);
+            assert_eq!(flagged(&w), want, "body rate {scale} of the cap");
+            let mut w = fresh();
+            let f = dir * (max_lin * p.mass / dt * scale);
+            w.world.bodies[w.robots[1]].add_force(to_engine(&f), true);
+            assert_eq!(flagged(&w), want, "force {scale} of the cap");
+            let mut w = fresh();
+            let tq = dir * (max_ang * i_min / dt * scale);
+            w.world.bodies[w.robots[1]].add_torque(to_engine(&tq), true);
+            assert_eq!(flagged(&w), want, "torque {scale} of the cap");
+        }
+        let nan = Vector3::new(0.0, f64::NAN, 0.0);
+        let mut w = fresh();
+        w.world.bodies[w.robots[1]].set_linvel(to_engine(&nan), true);
+        assert_eq!(w.first_unphysical(), Some((1, BodyFault::NonFiniteVelocity)));
+        let mut w = fresh();
+        w.world.bodies[w.robots[1]].set_angvel(to_engine(&nan), true);
+        assert_eq!(w.first_unphysical(), Some((1, BodyFault::NonFiniteVelocity)));
+        let mut w = fresh();
+        w.world.bodies[w.robots[1]].add_force(to_engine(&nan), true);
+        assert_eq!(w.first_unphysical(), Some((1, BodyFault::NonFiniteForce)));
+        w.world.bodies[w.robots[1]].set_linvel(to_engine(&nan), true);
+        assert_eq!(w.first_unphysical(), Some((1, BodyFault::NonFiniteVelocity)));
+        let mut w = fresh();
+        w.world.bodies[w.robots[1]].add_torque(to_engine(&nan), true);
+        assert_eq!(w.first_unphysical(), Some((1, BodyFault::NonFiniteForce)));
+        w.world.bodies[w.robots[0]].set_linvel(to_engine(&(dir * max_lin)), true);
+        assert_eq!(w.first_unphysical(), Some((0, BodyFault::SpeedCapped)));
+    }
+
+    /// The saturation fractions are the shares of steps in which any drone
+    /// clamped a rotor (resp. capped its tilt), counted here from each
+    /// drone's flags after every step: drone 1 starts rolled by 1 rad (the
+    /// roll error saturates single rotors while it rights itself), then
+    /// drone 0 dashes at 5 m/s sideways (the tilt cap); a hovering pair
+    /// saturates nothing.
+    #[test]
+    fn saturation_fractions_are_the_shares_of_steps_any_drone_saturated() {
+        let p = vehicle("crazyflie.ron");
+        let robots = [Vector3::new(0.0, 0.0, 1.0), Vector3::new(3.0, 0.0, 1.0)];
+        let mut w = RigidWorld::new(&p, &robots, None, &cfg());
+        assert_eq!(w.saturation_fractions(), (0.0, 0.0));
+        for _ in 0..200 {
+            w.step(&[Vector3::zeros(); 2], None);
+        }
+        assert_eq!(w.saturation_fractions(), (0.0, 0.0));
+        let mut w = RigidWorld::new(&p, &robots, None, &cfg());
+        let rolled = UnitQuaternion::from_scaled_axis(Vector3::new(1.0, 0.0, 0.0));
+        w.world.bodies[w.robots[1]].set_rotation(quat_to_engine(&rolled), true);
+        let (mut rotor, mut tilt) = (0u32, 0u32);
+        let n = 600;
+        for k in 0..n {
+            let dash = if k < 300 {
+                Vector3::zeros()
+            } else {
+                Vector3::new(5.0, 0.0, 0.0)
+            };
+            w.step(&[dash, Vector3::zeros()], None);
+            rotor += u32::from(w.states.iter().any(|s| s.rotor_saturated));
+            tilt += u32::from(w.states.iter().any(|s| s.tilt_limited));
+        }
+        assert!(rotor > 5 && rotor < 300 && tilt > 10 && tilt < n, "{rotor} {tilt}");
+        let (fr, ft) = w.saturation_fractions();
+        assert_eq!(fr, f64::from(rotor) / f64::from(n), "{fr}");
+        assert_eq!(ft, f64::from(tilt) / f64::from(n), "{ft}");
+    }
+
+    /// `pushed` is whether the solver applied an impulse: two drones at
+    /// rest 0.5 mm apart (inside the prediction distance, so the narrow
+    /// phase holds the pair) are offered with their exact gap, unpushed;
+    /// driven into each other they are pushed.
+    #[test]
+    fn a_resting_pair_inside_the_prediction_distance_is_offered_unpushed() {
+        let p = vehicle("crazyflie.ron");
+        let gap = 0.0005;
+        let d = 2.0 * p.radius + gap;
+        let robots = [Vector3::new(0.0, 0.0, 1.0), Vector3::new(d, 0.0, 1.0)];
+        let mut w = RigidWorld::new(&p, &robots, None, &cfg());
+        w.step(&[Vector3::zeros(); 2], None);
+        let mut seen = Vec::new();
+        w.for_each_contact_candidate(&mut |a, b, g, pushed| seen.push((a, b, g, pushed)));
+        assert_eq!(seen.len(), 1, "{seen:?}");
+        let (a, b, g, pushed) = seen[0];
+        assert_eq!((a, b), (Agent::Robot(0), Agent::Robot(1)));
+        assert!((g - gap).abs() < 1e-6, "{g}");
+        assert!(!pushed);
+        assert_eq!(w.contact_label(), "engine");
+        // Closing at 1 m/s, the 0.5 mm close within the step: pushed.
+        let mut w = RigidWorld::new(&p, &robots, None, &cfg());
+        w.set_robot_velocities(&[Vector3::new(0.5, 0.0, 0.0), Vector3::new(-0.5, 0.0, 0.0)]);
+        w.step(&[], None);
+        let mut pushed = Vec::new();
+        w.for_each_contact_candidate(&mut |_, _, _, p| pushed.push(p));
+        assert_eq!(pushed, vec![true]);
+    }
+
+    /// The summary's `engine` block: none for rapier's defaults in the f64
+    /// engine; any setting gives the block with the others resolved to
+    /// rapier's defaults (4 iterations, CCD off, 0.02 m).
+    #[test]
+    fn engine_summary_resolves_unset_fields_to_rapiers_defaults() {
+        let precision = if F32 { "f32" } else { "f64" };
+        let default = EngineSettings::default().summary();
+        if F32 {
+            assert!(default.is_some());
+        } else {
+            assert_eq!(default, None);
+        }
+        let s = EngineSettings {
+            ccd: Some(true),
+            ..EngineSettings::default()
+        };
+        assert_eq!(
+            s.summary(),
+            Some(EngineSummary {
+                solver_iterations: 4,
+                ccd: true,
+                prediction_distance: 0.02,
+                precision,
+            })
+        );
+        let s = EngineSettings {
+            solver_iterations: Some(9),
+            prediction_distance: Some(0.005),
+            ccd: None,
+        };
+        assert_eq!(
+            s.summary(),
+            Some(EngineSummary {
+                solver_iterations: 9,
+                ccd: false,
+                prediction_distance: 0.005,
+                precision,
+            })
+        );
+    }
 }
