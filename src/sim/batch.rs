@@ -169,4 +169,74 @@ mod tests {
             assert_eq!(text(r), text(&crate::simulate(w)), "{}", w.name);
         }
     }
+
+    /// The counts the stepping calls return, per the docs: a member of N
+    /// steps advances on its first N `Simulation::step` calls and finishes
+    /// on call N + 1 (it records the final state without advancing), so
+    /// after c calls it is running while c ≤ N. Two members of 10 and 20
+    /// steps (dt = 1 ms, 0.01 s and 0.02 s), flown by external commands.
+    #[test]
+    fn the_batch_counts_are_the_members_still_running() {
+        let of = |name: &str, duration: f64| {
+            let src = format!(
+                "(name: \"{name}\", duration: {duration}, dt: 0.001, formation: Octahedron(radius: 1.0),
+                  target: Static((0.0, 0.0, 0.0)),
+                  robots: Random(count: 6, seed: 3, center: (0.0, 0.0, 0.0), half_extent: (2.0, 2.0, 2.0)))"
+            );
+            let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+            Scenario::from_source(&root.join("batch.ron"), &src).expect("valid test world")
+        };
+        let (short, long) = (of("short", 0.01), of("long", 0.02));
+        assert_eq!((short.step_count(), long.step_count()), (10, 20));
+        let running_after = |c: usize| [10usize, 20].iter().filter(|&&n| c <= n).count();
+        let make = || {
+            Batch::new(vec![
+                Simulation::external(&short).unwrap(),
+                Simulation::external(&long).unwrap(),
+            ])
+        };
+        assert!(Batch::new(Vec::new()).is_empty());
+        let mut b = make();
+        assert!(!b.is_empty());
+        assert_eq!((b.len(), b.running()), (2, 2));
+        for c in 1..=25 {
+            assert_eq!(b.step(), running_after(c), "after {c} steps");
+            assert_eq!(b.running(), running_after(c));
+        }
+        assert_eq!(b.sims()[0].steps_taken(), 10);
+        assert_eq!(b.sims()[1].steps_taken(), 20);
+        // `steps(k)`: k calls at once.
+        let mut b = make();
+        assert_eq!(b.steps(4), 2);
+        assert_eq!(b.sims()[0].steps_taken(), 4);
+        assert_eq!(b.steps(7), 1);
+        assert_eq!(b.steps(9), 1);
+        assert_eq!(b.steps(1), 1);
+        assert_eq!(b.steps(1), 0);
+        assert_eq!(b.sims()[1].steps_taken(), 20);
+        // Control updates every step here (no control period): the same
+        // counts as `step`.
+        let mut b = make();
+        for c in 1..=22 {
+            assert_eq!(b.step_control(), running_after(c), "after {c} control steps");
+        }
+        // Commands reach the member named, through both doors; a wrong
+        // count is refused.
+        let mut b = make();
+        assert!(b.set_commands(0, &[Vector3::x(); 5]).is_err());
+        b.set_commands(0, &[Vector3::x(); 6]).unwrap();
+        b.sims_mut()[1]
+            .set_commands(&[Vector3::new(0.0, -2.0, 0.0); 6])
+            .unwrap();
+        let (p0, p1) = (b.sims()[0].positions(), b.sims()[1].positions());
+        b.steps(100);
+        let reports = b.finish();
+        assert_eq!(reports.len(), 2);
+        assert_eq!((reports[0].summary.steps, reports[1].summary.steps), (10, 20));
+        let (q0, q1) = (&reports[0].trajectory.rows, &reports[1].trajectory.rows);
+        let (last0, last1) = (q0.last().unwrap(), q1.last().unwrap());
+        // 1 m/s along x for 0.01 s, 2 m/s along −y for 0.02 s.
+        assert!((last0.robots[0] - p0[0] - Vector3::new(0.01, 0.0, 0.0)).norm() < 1e-12);
+        assert!((last1.robots[3] - p1[3] - Vector3::new(0.0, -0.04, 0.0)).norm() < 1e-12);
+    }
 }
