@@ -219,4 +219,91 @@ mod tests {
         let closed = p.drag_area * 0.27 * (-2.0 * 0.02f64.powi(2) / (bw * bw)).exp() / (PI * bw * bw);
         assert!((a / closed - 1.0).abs() < 1e-12, "{a} vs {closed}");
     }
+
+    /// The wake is the open-closed slab 0 < s ≤ range below the disks: a
+    /// body level with the source (s = 0), above it or beyond the range
+    /// feels nothing, in the speed, the force and both `force_at` paths,
+    /// and "nothing" is the zero vector itself (+0.0 in every component,
+    /// as `Vector3::zeros()`), so it prints and sums like no force at all.
+    /// On the range itself the wake still acts (the bound is inclusive).
+    #[test]
+    fn the_wake_is_the_slab_below_the_disks_and_outside_it_the_force_is_plus_zero() {
+        let p = cf();
+        let t = 0.27;
+        let down = -Vector3::z();
+        for s in [0.0, -0.0, -0.1, p.range * 1.001, p.range + 0.5] {
+            assert_eq!(p.velocity(t, s, 0.0), 0.0, "speed at s = {s}");
+            assert_eq!(p.velocity(t, s, 0.01), 0.0, "speed at s = {s}, r = 0.01");
+            assert_eq!(p.force(t, s, 0.0), 0.0, "force at s = {s}");
+        }
+        assert!(p.velocity(t, p.range, 0.0) > 0.0, "the range is inside the wake");
+        assert!(p.force(t, p.range, 0.0) > 0.0);
+        let positive_zero = |f: Vector3<f64>| f.iter().all(|c| c.to_bits() == 0);
+        // Level with the source (beside it, within the source width), above
+        // it, and beyond the range, on and off the axis.
+        for d in [
+            Vector3::new(0.02, 0.0, 0.0),
+            Vector3::new(0.0, 0.03, 0.0),
+            Vector3::new(0.01, 0.0, 0.2),
+            Vector3::new(0.0, 0.0, -1.6),
+            Vector3::new(0.01, 0.01, -2.0),
+        ] {
+            let slow = p.force_at(t, &down, &d);
+            let fast = p.wake().force_at(t, &down, &d);
+            assert!(positive_zero(slow), "slow path at {d}: {slow:?}");
+            assert!(positive_zero(fast), "per-step path at {d}: {fast:?}");
+        }
+        // A tilted axis (negative components) too.
+        let axis = Vector3::new(-0.6, 0.0, -0.8);
+        let beside = Vector3::new(0.0, 0.02, 0.0);
+        assert_eq!(beside.dot(&axis), 0.0);
+        assert!(positive_zero(p.force_at(t, &axis, &beside)));
+        assert!(positive_zero(p.wake().force_at(t, &axis, &beside)));
+    }
+
+    /// The radial cut is inclusive: at exactly r = 2b the speed is
+    /// e^{−r²/b²} = e^{−4} of the centreline speed and the force
+    /// e^{−8} of the centreline force (the value `CUTOFF_WIDTHS`'s doc
+    /// gives), just beyond it they are 0.
+    #[test]
+    fn at_exactly_two_widths_the_wake_still_acts() {
+        let p = cf();
+        let (t, s) = (0.27, 0.4);
+        let b = p.width(s);
+        let edge = CUTOFF_WIDTHS * b;
+        let ratio = p.velocity(t, s, edge) / p.velocity(t, s, 0.0);
+        assert!((ratio / (-4.0f64).exp() - 1.0).abs() < 1e-12, "{ratio}");
+        assert_eq!(p.velocity(t, s, edge * (1.0 + 1e-12)), 0.0);
+        // The per-step path, with numbers chosen so that the edge is hit
+        // exactly in floating point: b₀ = 0.25, k = 0.25, s = 1 → b = 0.5,
+        // and the body 1 m off the axis: r² = 1 = (2b)².
+        let w = Wake {
+            source_width: 0.25,
+            spread: 0.25,
+            range: 2.0,
+            drag_area_over_pi: 1.0,
+        };
+        let down = -Vector3::z();
+        let on_axis = w.force_at(t, &down, &Vector3::new(0.0, 0.0, -1.0));
+        let at_edge = w.force_at(t, &down, &Vector3::new(1.0, 0.0, -1.0));
+        // F = (C_d S_f/π) T e^{−2r²/b²} / b² with C_d S_f/π = 1.
+        assert!((on_axis.z + t / 0.25).abs() < 1e-15, "{on_axis}");
+        assert!(
+            (at_edge.z / on_axis.z / (-8.0f64).exp() - 1.0).abs() < 1e-12,
+            "{at_edge}"
+        );
+        assert_eq!(
+            w.force_at(t, &down, &Vector3::new(1.0 + 1e-12, 0.0, -1.0)),
+            Vector3::zeros()
+        );
+        // Level with this source, 0.1 m beside it (inside 2b₀ = 0.5): nothing.
+        assert_eq!(w.force_at(t, &down, &Vector3::new(0.1, 0.0, 0.0)), Vector3::zeros());
+        // Both paths are F along the axis with the closed-form magnitude.
+        let d = Vector3::new(0.03, -0.02, -0.5);
+        let bw = p.width(0.5);
+        let closed = p.drag_area * t * (-2.0 * 0.0013 / (bw * bw)).exp() / (PI * bw * bw);
+        for f in [p.force_at(t, &down, &d), p.wake().force_at(t, &down, &d)] {
+            assert!((f - down * closed).norm() <= 1e-12 * closed, "{f} vs {closed}");
+        }
+    }
 }
