@@ -379,4 +379,121 @@ mod tests {
             }
         }
     }
+
+    /// The gust is w(t) = mean + amplitude · sin(2π t / period) (the
+    /// variant's doc) at phases where the sine is ½, −1, √2/2 and 0.
+    #[test]
+    fn the_gust_is_the_documented_sinusoid() {
+        let (mean, amp, period) = (Vector3::new(1.0, -0.5, 0.0), Vector3::new(0.0, 2.0, -1.0), 4.0);
+        let mut g = Wind::new(
+            WindModel::Gust {
+                mean,
+                amplitude: amp,
+                period,
+            },
+            1e-3,
+        );
+        assert!(!g.is_calm());
+        for (t, sine) in [
+            (period / 12.0, 0.5),
+            (0.75 * period, -1.0),
+            (period / 8.0, 0.5f64.sqrt()),
+            (2.0 * period, 0.0),
+        ] {
+            let want = mean + amp * sine;
+            let got = g.next(t);
+            assert!((got - want).norm() < 1e-12, "t = {t}: {got} vs {want}");
+        }
+        assert!(!Wind::new(WindModel::Constant(Vector3::new(0.5, 0.0, 0.0)), 1e-3).is_calm());
+    }
+
+    /// Dryden, recomputed here from the documented model alone and driven
+    /// by the same seeded normal stream (ChaCha8 seeded with `seed`; the
+    /// start states of u, v, w, then per step one normal for u and two
+    /// each for v and w): u is an Ornstein–Uhlenbeck process of variance
+    /// σ_u² stepped exactly, x ← a x + σ√(1 − a²) n with a = e^{−λh};
+    /// v and w are the state (x₁, x₂) of ẋ₁ = −λx₁ + η, ẋ₂ = −λx₂ + x₁
+    /// stepped by the matrix exponential e^{−λh}[[1, 0], [h, 1]] plus the
+    /// lower Cholesky factor of the one-step noise covariance
+    /// Q = ∫₀ʰ e^{−2λs} (1, s)ᵀ(1, s) ds (Simpson's rule here, not the
+    /// code's series), started from the stationary covariance (the
+    /// Lyapunov equation's P = (1/2λ, 1/4λ², 1/4λ³)), and read out as
+    /// y = σλ^{3/2}(√3/λ x₁ + (1 − √3) x₂), whose variance c P cᵀ is σ²;
+    /// the wind is mean + u e_u + v e_v + w e_w in the hand-built frame.
+    /// The bits of a seed's wind are a contract (same seed, same run), and
+    /// a sign flipped anywhere (same statistics, different wind) fails.
+    #[test]
+    fn dryden_is_the_exact_transition_driven_by_the_seeded_stream() {
+        let p = DrydenParams {
+            mean: Vector3::new(2.0, 1.0, 2.0),
+            intensity: Vector3::new(1.0, 0.7, 0.4),
+            scale_length: Vector3::new(6.0, 3.0, 1.5),
+            seed: 9,
+        };
+        let (dt, speed) = (0.02, 3.0);
+        let eu = p.mean / speed;
+        let ev = Vector3::new(-1.0, 2.0, 0.0) / 5f64.sqrt();
+        let ew = eu.cross(&ev);
+        let mut rng = ChaCha8Rng::seed_from_u64(p.seed);
+        let mut normal = move || -> f64 { StandardNormal.sample(&mut rng) };
+        let lam = |k: usize| speed / p.scale_length[k];
+        let chol = |a: f64, b: f64, c: f64| {
+            let l11 = a.sqrt();
+            let l21 = b / l11;
+            (l11, l21, (c - l21 * l21).sqrt())
+        };
+        let simpson = |f: &dyn Fn(f64) -> f64| {
+            let m = 2000;
+            let h = dt / m as f64;
+            (0..=m)
+                .map(|i| {
+                    let w = if i == 0 || i == m {
+                        1.0
+                    } else if i % 2 == 1 {
+                        4.0
+                    } else {
+                        2.0
+                    };
+                    w * f(i as f64 * h)
+                })
+                .sum::<f64>()
+                * h
+                / 3.0
+        };
+        // u.
+        let a = (-lam(0) * dt).exp();
+        let mut xu = p.intensity.x * normal();
+        // v and w: (λ, σ, Cholesky factor of Q, state).
+        type Channel = (f64, f64, (f64, f64, f64), (f64, f64));
+        let mut lateral: Vec<Channel> = Vec::new();
+        for k in [1, 2] {
+            let l = lam(k);
+            let q = |n: i32| simpson(&|s: f64| (-2.0 * l * s).exp() * s.powi(n));
+            let lq = chol(q(0), q(1), q(2));
+            let lp = chol(1.0 / (2.0 * l), 1.0 / (4.0 * l * l), 1.0 / (4.0 * l.powi(3)));
+            let (n1, n2) = (normal(), normal());
+            lateral.push((l, p.intensity[k], lq, (lp.0 * n1, lp.1 * n1 + lp.2 * n2)));
+            // The read-out has variance σ² under P.
+            let c = (3f64.sqrt() * l.sqrt(), l.powf(1.5) * (1.0 - 3f64.sqrt()));
+            let var = c.0 * c.0 / (2.0 * l) + 2.0 * c.0 * c.1 / (4.0 * l * l) + c.1 * c.1 / (4.0 * l.powi(3));
+            assert!((var - 1.0).abs() < 1e-12, "read-out variance {var} σ²");
+        }
+        let mut wind = Wind::new(WindModel::Dryden(p), dt);
+        let mut biggest = 0.0f64;
+        for step in 0..300 {
+            xu = a * xu + p.intensity.x * (1.0 - a * a).sqrt() * normal();
+            let mut y = [0.0; 2];
+            for (yk, (l, sigma, (l11, l21, l22), x)) in y.iter_mut().zip(lateral.iter_mut()) {
+                let (n1, n2) = (normal(), normal());
+                let e = (-*l * dt).exp();
+                *x = (e * x.0 + *l11 * n1, e * (dt * x.0 + x.1) + *l21 * n1 + *l22 * n2);
+                *yk = *sigma * l.powf(1.5) * (3f64.sqrt() / *l * x.0 + (1.0 - 3f64.sqrt()) * x.1);
+            }
+            let want = p.mean + eu * xu + ev * y[0] + ew * y[1];
+            let got = wind.next(step as f64 * dt);
+            assert!((got - want).norm() < 1e-9, "step {step}: {got} vs {want}");
+            biggest = biggest.max((want - p.mean).norm());
+        }
+        assert!(biggest > 0.5, "the turbulence is there: {biggest}");
+    }
 }
