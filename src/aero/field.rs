@@ -361,4 +361,224 @@ mod tests {
         assert_eq!(out[1], expect);
         assert_eq!(field.counters(), (1, 1));
     }
+
+    /// The candidate test as the module doc and docs/aero.md ("Finding the
+    /// pairs") state it, with d = p_body − p_source, δ = ANGLE_SKIN, ε = SKIN:
+    /// |d| ≤ reach + ε, d·a₀ ≥ −(|d| + ε)δ − ε and
+    /// |d − (d·a₀)a₀| ≤ 2b₀ + ε + (2k + sin δ)(|d| + ε).
+    fn documented(p: &DownwashParams, a0: &Vector3<f64>, d: &Vector3<f64>) -> bool {
+        let (eps, delta) = (SKIN, ANGLE_SKIN);
+        let n = d.norm();
+        let axial = d.dot(a0);
+        let off_axis = (d - a0 * axial).norm();
+        n <= p.reach() + eps
+            && axial >= -(n + eps) * delta - eps
+            && off_axis <= 2.0 * p.source_width() + eps + (2.0 * p.spread + delta.sin()) * (n + eps)
+    }
+
+    fn at(pos: Vector3<f64>, flow: Vector3<f64>) -> Source {
+        Source {
+            pos,
+            flow,
+            thrust: 0.27,
+        }
+    }
+
+    fn field_of(p: &DownwashParams) -> AeroField {
+        let cfg = AeroConfig {
+            downwash: Some(*p),
+            wind: WindModel::None,
+        };
+        AeroField::new(&cfg, 1e-3, 0.5)
+    }
+
+    /// The candidate lists after one step.
+    fn lists(p: &DownwashParams, sources: &[Source]) -> Vec<Vec<u32>> {
+        let mut field = field_of(p);
+        let mut out = vec![Vector3::zeros(); sources.len()];
+        field.downwash(sources, &mut out);
+        field.verlet.targets.clone()
+    }
+
+    /// Every list is exactly the documented set (not merely a superset that
+    /// gives the same forces): 400 drones in a 3 m cube, axes from vertical
+    /// to horizontal in every azimuth.
+    #[test]
+    fn candidate_lists_are_exactly_the_documented_set() {
+        let p = cf();
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        let n = 400;
+        let sources: Vec<Source> = (0..n)
+            .map(|_| {
+                let pos = Vector3::from_fn(|_, _| rng.random_range(-1.5..1.5));
+                let (tilt, az): (f64, f64) = (rng.random_range(0.0..1.6), rng.random_range(0.0..6.3));
+                at(
+                    pos,
+                    -Vector3::new(tilt.sin() * az.cos(), tilt.sin() * az.sin(), tilt.cos()),
+                )
+            })
+            .collect();
+        let got = lists(&p, &sources);
+        let mut listed = 0;
+        for i in 0..n {
+            let (a0, pi) = (sources[i].flow, sources[i].pos);
+            let want: Vec<u32> = (0..n)
+                .filter(|&j| j != i && documented(&p, &a0, &(sources[j].pos - pi)))
+                .map(|j| j as u32)
+                .collect();
+            assert_eq!(got[i], want, "source {i}");
+            listed += want.len();
+        }
+        assert!(listed > 5 * n && listed < n * (n - 1) / 2, "{listed} candidates");
+    }
+
+    /// The smallest x in [lo, hi] with `outside(x)` (bisection; `outside`
+    /// false at lo, true at hi, monotone).
+    fn boundary(lo: f64, hi: f64, outside: impl Fn(f64) -> bool) -> f64 {
+        let (mut lo, mut hi) = (lo, hi);
+        assert!(!outside(lo) && outside(hi));
+        for _ in 0..200 {
+            let mid = 0.5 * (lo + hi);
+            if outside(mid) {
+                hi = mid;
+            } else {
+                lo = mid;
+            }
+        }
+        hi
+    }
+
+    /// Each bound of the documented test, approached from both sides (a
+    /// relative margin of 1e-9): a body just inside it is listed (else its
+    /// wake force could be missed), one just outside is not (else the list
+    /// is wider than the bound says). The reach bound is inclusive to the
+    /// bit: a body at exactly |d| = reach + ε is listed.
+    #[test]
+    fn a_body_just_inside_a_bound_is_listed_and_one_just_outside_is_not() {
+        let p = cf();
+        let (eps, delta) = (SKIN, ANGLE_SKIN);
+        let down = -Vector3::z();
+        let listed = |d: Vector3<f64>, flow: Vector3<f64>| -> bool {
+            match lists(&p, &[at(Vector3::zeros(), flow), at(d, down)])[0].as_slice() {
+                [] => false,
+                [1] => true,
+                other => panic!("{other:?}"),
+            }
+        };
+        let width = |n: f64| 2.0 * p.source_width() + eps + (2.0 * p.spread + delta.sin()) * (n + eps);
+        let cut = p.reach() + eps;
+        // Off the axis, 0.5 m below a level source.
+        let s = 0.5;
+        let r = boundary(0.0, 2.0, |r| r > width((r * r + s * s).sqrt()));
+        assert!(
+            listed(Vector3::new(r * (1.0 - 1e-9), 0.0, -s), down),
+            "inside the width, r = {r}"
+        );
+        assert!(
+            !listed(Vector3::new(r * (1.0 + 1e-9), 0.0, -s), down),
+            "outside the width, r = {r}"
+        );
+        assert!(listed(Vector3::new(0.0, -r * (1.0 - 1e-9), -s), down));
+        assert!(!listed(Vector3::new(0.0, -r * (1.0 + 1e-9), -s), down));
+        // Above the source's disk plane, 0.1 m off its axis.
+        let off = 0.1;
+        let h = boundary(0.0, 1.0, |h| -h < -((off * off + h * h).sqrt() + eps) * delta - eps);
+        assert!(
+            listed(Vector3::new(off, 0.0, h * (1.0 - 1e-9)), down),
+            "inside the top, h = {h}"
+        );
+        assert!(
+            !listed(Vector3::new(off, 0.0, h * (1.0 + 1e-9)), down),
+            "above the top, h = {h}"
+        );
+        // Along the axis, at the reach, for a level and a tilted source.
+        let tilted = -Vector3::new(0.5f64.sin(), 0.0, 0.5f64.cos());
+        for a in [down, tilted] {
+            assert!(listed(a * cut * (1.0 - 1e-9), a), "inside the reach along {a}");
+            assert!(!listed(a * cut * (1.0 + 1e-9), a), "beyond the reach along {a}");
+        }
+        // Exactly at the reach (|d|² = cut² to the bit, and the body's x is
+        // exactly the sweep window's edge), on a horizontal axis either way.
+        let minus_x = -Vector3::x();
+        assert_eq!(Vector3::new(-cut, 0.0, 0.0).norm_squared(), cut * cut);
+        assert!(listed(Vector3::new(-cut, 0.0, 0.0), minus_x), "at the reach, −x");
+        assert!(listed(Vector3::new(cut, 0.0, 0.0), Vector3::x()), "at the reach, +x");
+        assert!(!listed(Vector3::new(-cut * (1.0 + 1e-12), 0.0, 0.0), minus_x));
+    }
+
+    /// A source's list is refreshed once its axis has turned MORE than
+    /// δ = ANGLE_SKIN (a dot product with the built axis below cos δ), and
+    /// only that source's: an axis turned by exactly cos δ keeps its list.
+    #[test]
+    fn only_a_source_turned_more_than_the_angle_skin_is_refreshed() {
+        let p = cf();
+        let mut field = field_of(&p);
+        let down = -Vector3::z();
+        let mut sources: Vec<Source> = (0..3)
+            .map(|k| at(Vector3::new(10.0 * k as f64, 0.0, 0.0), down))
+            .collect();
+        let step = |field: &mut AeroField, sources: &[Source]| {
+            let mut out = vec![Vector3::zeros(); sources.len()];
+            field.downwash(sources, &mut out);
+            field.counters()
+        };
+        assert_eq!(step(&mut field, &sources), (1, 0));
+        let c = ANGLE_SKIN.cos();
+        sources[0].flow = Vector3::new((1.0 - c * c).sqrt(), 0.0, -c);
+        assert_eq!(sources[0].flow.dot(&down), c, "turned by exactly δ");
+        assert_eq!(step(&mut field, &sources), (1, 0), "not more than δ: kept");
+        let c = (ANGLE_SKIN + 1e-6).cos();
+        sources[0].flow = Vector3::new((1.0 - c * c).sqrt(), 0.0, -c);
+        assert_eq!(step(&mut field, &sources), (1, 1), "more than δ: refreshed");
+        assert_eq!(field.verlet.axis_at[0], sources[0].flow);
+        assert_eq!(step(&mut field, &sources), (1, 1), "refreshed with the new axis");
+        sources[2].flow = Vector3::new(0.0, 0.5f64.sin(), -0.5f64.cos());
+        assert_eq!(step(&mut field, &sources), (1, 2));
+    }
+
+    /// All lists are rebuilt once some drone has moved MORE than half the
+    /// skin since the last rebuild: exactly half keeps them.
+    #[test]
+    fn lists_are_rebuilt_after_a_move_of_more_than_half_the_skin() {
+        let p = cf();
+        let mut field = field_of(&p);
+        let down = -Vector3::z();
+        let mut sources = vec![at(Vector3::zeros(), down), at(Vector3::new(5.0, 0.0, 0.0), down)];
+        let step = |field: &mut AeroField, sources: &[Source]| {
+            let mut out = vec![Vector3::zeros(); sources.len()];
+            field.downwash(sources, &mut out);
+            field.counters().0
+        };
+        assert_eq!(step(&mut field, &sources), 1);
+        // A move whose square is (ε/2)² to the bit.
+        let half2 = 0.25 * SKIN * SKIN;
+        let guess = half2.sqrt().to_bits();
+        let dx = (guess - 8..=guess + 8)
+            .map(f64::from_bits)
+            .find(|x| x * x == half2)
+            .expect("some x has x² = (ε/2)² exactly");
+        sources[0].pos.x = dx;
+        assert_eq!(step(&mut field, &sources), 1, "exactly half the skin: kept");
+        sources[0].pos.x = f64::from_bits(dx.to_bits() + 1);
+        assert!(sources[0].pos.x * sources[0].pos.x > half2);
+        assert_eq!(step(&mut field, &sources), 2, "more than half: rebuilt");
+        assert_eq!(step(&mut field, &sources), 2, "measured from the new positions");
+    }
+
+    /// Downwash is on exactly when configured; wind exactly when a model
+    /// other than `None` is (a constant or a gust, even a weak one).
+    #[test]
+    fn has_downwash_and_has_wind_say_what_was_configured() {
+        let with = |downwash, wind| AeroField::new(&AeroConfig { downwash, wind }, 1e-3, 0.5);
+        assert!(with(Some(cf()), WindModel::None).has_downwash());
+        assert!(!with(None, WindModel::Constant(Vector3::x())).has_downwash());
+        assert!(!with(Some(cf()), WindModel::None).has_wind());
+        assert!(with(None, WindModel::Constant(Vector3::new(0.0, 0.1, 0.0))).has_wind());
+        let gust = WindModel::Gust {
+            mean: Vector3::zeros(),
+            amplitude: Vector3::x(),
+            period: 2.0,
+        };
+        assert!(with(Some(cf()), gust).has_wind());
+    }
 }
