@@ -548,3 +548,122 @@ fn check_one(world: &Path, dir: &Path, manifest: Option<&Manifest>, opts: &Optio
     };
     result(r.seconds, verdict)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn opts() -> Options {
+        Options {
+            tolerance: None,
+            exact: false,
+            jobs: 1,
+            allow_failing: false,
+        }
+    }
+
+    /// A directory argument stands for the `*.ron` files in it, sorted:
+    /// not its other files, not a subdirectory whose name ends in `.ron`.
+    #[test]
+    fn a_directory_stands_for_its_ron_files_only() {
+        let tmp = tempfile::tempdir().unwrap();
+        let d = tmp.path();
+        for f in ["b.ron", "a.ron", "notes.txt", "ron", "c.ron.bak"] {
+            std::fs::write(d.join(f), "()").unwrap();
+        }
+        std::fs::create_dir(d.join("sub.ron")).unwrap();
+        let got = expand(&[d.to_path_buf()]).unwrap();
+        assert_eq!(got, vec![d.join("a.ron"), d.join("b.ron")]);
+    }
+
+    /// `ron_tokens` keeps a space exactly where dropping it would join two
+    /// word characters (ASCII letters and digits, `_`, `.`, `-`, `+`: the
+    /// ones RON identifiers and numbers are made of), turns runs of
+    /// whitespace and comments into that one space, and drops every other
+    /// space (the doc's `a b` vs `ab`).
+    #[test]
+    fn a_space_survives_only_between_two_word_characters() {
+        for (src, want) in [
+            ("a b", "a b"),
+            ("1 2", "1 2"),
+            ("Z 9", "Z 9"),
+            ("_ x", "_ x"),
+            ("x _", "x _"),
+            (". x", ". x"),
+            ("x .", "x ."),
+            ("- x", "- x"),
+            ("x -", "x -"),
+            ("+ x", "+ x"),
+            ("x +", "x +"),
+            ("a\t\n  b", "a b"),
+            ("a /* c */ b", "a b"),
+            ("a // c\n b", "a b"),
+            ("a ( b", "a(b"),
+            (" ( a ) ", "(a)"),
+            ("k :  v ,", "k:v,"),
+            ("x: \"ab\" ,", "x:\"ab\","),
+        ] {
+            assert_eq!(ron_tokens(src), want, "{src:?}");
+        }
+    }
+
+    /// `--dir` naming a regular file: its manifest cannot be looked at
+    /// (ENOTDIR), which is an error, not "there is no manifest" (that is
+    /// only for a directory without one).
+    #[test]
+    fn a_manifest_that_cannot_be_looked_at_is_an_error_not_absent() {
+        let tmp = tempfile::tempdir().unwrap();
+        assert_eq!(read_manifest(tmp.path()).unwrap(), None);
+        let file = tmp.path().join("golden");
+        std::fs::write(&file, "not a directory").unwrap();
+        let e = read_manifest(&file).expect_err("a file is not a golden directory");
+        assert!(e.to_string().contains("golden"), "{e}");
+    }
+
+    /// The file layout: a manifest owns itself and, per world, `<stem>.csv`
+    /// and `<stem>.summary.json` (what a bless may replace).
+    #[test]
+    fn a_manifest_owns_itself_and_two_references_per_world() {
+        let entry = Entry {
+            world_file: "w.ron".into(),
+            world_hash: "0".into(),
+            dynamics: "integrator".into(),
+            tolerance: Tolerance {
+                value: 1e-9,
+                exact: false,
+            },
+            vehicle_file: None,
+            vehicle_hash: None,
+            world_tokens_hash: None,
+            columns: None,
+            summary_fields: None,
+        };
+        let m = Manifest {
+            dronesim_version: "0".into(),
+            worlds: [("b".to_string(), entry.clone()), ("a".to_string(), entry)].into(),
+        };
+        assert_eq!(
+            own_files(&m),
+            ["manifest.json", "a.csv", "a.summary.json", "b.csv", "b.summary.json"]
+        );
+    }
+
+    /// A reference is its CSV and its summary: either one missing is "no
+    /// reference" with the bless command to make it (exit 2), before any run.
+    #[test]
+    fn half_a_reference_is_no_reference() {
+        for present in ["w.csv", "w.summary.json"] {
+            let tmp = tempfile::tempdir().unwrap();
+            std::fs::write(tmp.path().join(present), "{}\n").unwrap();
+            let world = tmp.path().join("w.ron");
+            let r = check(std::slice::from_ref(&world), tmp.path(), &opts()).unwrap();
+            match &r[0].verdict {
+                Verdict::Error(m) => assert!(
+                    m.contains("no reference for w") && m.contains("dronesim golden bless"),
+                    "{present}: {m}"
+                ),
+                v => panic!("{present}: {v:?}"),
+            }
+        }
+    }
+}
