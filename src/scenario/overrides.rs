@@ -366,7 +366,7 @@ fn value_span(bytes: &[u8], from: usize, to: usize) -> (usize, usize) {
         while i < to && bytes[i].is_ascii_whitespace() {
             i += 1;
         }
-        match skip_comment_or_string(bytes, i) {
+        match (i < to).then(|| skip_comment_or_string(bytes, i)).flatten() {
             Some(j) if i < to && bytes[i] == b'/' => i = j,
             _ => break,
         }
@@ -470,6 +470,21 @@ mod tests {
     fn bad_set_syntax_is_refused() {
         for bad in ["gain", "=2", "controller..gain=2", "a.b=", "1x=2"] {
             assert!(bad.parse::<SetArg>().is_err(), "{bad}");
+        }
+    }
+
+    /// A `--set` into a world file cut off after a field's colon (or in
+    /// the whitespace after it) is no panic: the text is edited and the
+    /// parse then reports where the file ends.
+    #[test]
+    fn a_set_into_a_file_cut_off_after_a_colon_does_not_panic() {
+        for (text, edited) in [
+            ("(dt:", "(dt: 0.5"),
+            ("(a: 1, dt:   ", "(a: 1, dt: 0.5"),
+            ("(a: 1,\n dt:\n", "(a: 1,\n dt: 0.5"),
+        ] {
+            let o = Overridden::apply(Path::new("w.ron"), text, &[set("dt=0.5")]).unwrap();
+            assert_eq!(o.edited, edited, "{text:?}");
         }
     }
 }
