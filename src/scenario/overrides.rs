@@ -482,9 +482,136 @@ mod tests {
             ("(dt:", "(dt: 0.5"),
             ("(a: 1, dt:   ", "(a: 1, dt: 0.5"),
             ("(a: 1,\n dt:\n", "(a: 1,\n dt: 0.5"),
+            // Cut off in a name, in a value, after a string: inserted or replaced.
+            ("(a: 1, dt", "(dt: 0.5, a: 1, dt"),
+            ("(a: 1, dt ", "(dt: 0.5, a: 1, dt "),
+            ("(a: 1, dt: 2", "(a: 1, dt: 0.5"),
+            ("(name: \"w\"", "(dt: 0.5, name: \"w\""),
+            ("(a: (b: 1", "(dt: 0.5, a: (b: 1"),
         ] {
             let o = Overridden::apply(Path::new("w.ron"), text, &[set("dt=0.5")]).unwrap();
             assert_eq!(o.edited, edited, "{text:?}");
         }
+        let e = Overridden::apply(
+            Path::new("w.ron"),
+            "(dynamics: Integrator",
+            &[set("dynamics.vehicle=1")],
+        )
+        .unwrap_err();
+        assert!(e.to_string().contains("`dynamics` is `Integrator` in w.ron"), "{e}");
+        let o = Overridden::apply(Path::new("w.ron"), "(a: (b: 1", &[set("a.b=2")]).unwrap();
+        assert_eq!(o.edited, "(a: (b: 2");
+    }
+
+    /// The bracket closing the one at `open`, counted over all three
+    /// kinds, skipping strings and comments; the end of the text if none.
+    #[test]
+    fn matching_close_skips_strings_and_comments_and_counts_every_bracket() {
+        let t = "(a: (b), c: [1, {2}], s: \")\", // )\n d: 1)";
+        let b = t.as_bytes();
+        assert_eq!(matching_close(b, 0), t.len() - 1);
+        assert_eq!(matching_close(b, 4), 6);
+        assert_eq!(matching_close(b, t.find('[').unwrap()), t.find(']').unwrap());
+        assert_eq!(matching_close(b, t.find('{').unwrap()), t.find('}').unwrap());
+        assert_eq!(matching_close(b"(a: (b", 0), 6);
+        assert_eq!(matching_close(b"(a: (b", 4), 6);
+    }
+
+    /// A field is a whole name at depth 0 followed (after any spaces) by a
+    /// colon: not a value that spells it, not the end of a longer name, not
+    /// a field of a nested structure.
+    #[test]
+    fn find_field_matches_whole_names_at_depth_zero_before_a_colon() {
+        let t = "(max_speed: 2.0, a: dt, robots: R(seed: 1), gain  : 1.5, dt: 3)";
+        let b = t.as_bytes();
+        let to = t.len() - 1;
+        let at = |s: &str| t.find(s).unwrap();
+        assert_eq!(find_field(b, 1, to, "max_speed"), Some((1, at("2.0"), at("2.0") + 3)));
+        assert_eq!(
+            find_field(b, 1, to, "gain"),
+            Some((at("gain"), at("1.5"), at("1.5") + 3))
+        );
+        assert_eq!(find_field(b, 1, to, "dt"), Some((at("dt: 3"), at("3)"), at("3)") + 1)));
+        assert_eq!(
+            find_field(b, 1, to, "robots"),
+            Some((at("robots"), at("R(seed"), at("1)") + 2))
+        );
+        for absent in ["speed", "seed", "max", "a_", "R"] {
+            assert_eq!(find_field(b, 1, to, absent), None, "{absent}");
+        }
+    }
+
+    /// A value's span: from its first character (comments before it
+    /// skipped) to its last, nested brackets and strings included, the
+    /// separating comma, trailing comments and the closing bracket not.
+    #[test]
+    fn value_span_is_the_value_without_comments_or_its_separator() {
+        for (t, v) in [
+            ("(a: (1, [2, 3]), b: 3)", "(1, [2, 3])"),
+            ("(a: /* was 2 */ 1.5 , b: 2)", "1.5"),
+            ("(a: // old\n  1.5)", "1.5"),
+            ("(a: \"x, y\" // c\n)", "\"x, y\""),
+            ("(a: Some((b: 1)))", "Some((b: 1))"),
+            ("(a: 1", "1"),
+            ("(a:", ""),
+            ("(a:  ", ""),
+        ] {
+            let b = t.as_bytes();
+            let from = t.find(':').unwrap() + 1;
+            let to = if t.ends_with(')') { t.len() - 1 } else { t.len() };
+            let (s, e) = value_span(b, from, to);
+            assert_eq!(&t[s..e], v, "{t:?}");
+            if !v.is_empty() {
+                assert_eq!(s, t.find(v).unwrap(), "{t:?}");
+            }
+        }
+    }
+
+    /// The `(` that opens a value's fields: its own, a variant's (spaces
+    /// allowed before it), `Some`'s inner one; none for a unit variant, a
+    /// list, a string or a number.
+    #[test]
+    fn struct_paren_opens_a_structure_a_variant_or_some() {
+        for (t, want) in [
+            ("Some((x: 1))", Some(5)),
+            ("Some( (x: 1))", Some(6)),
+            ("Some(3)", Some(4)),
+            ("Random(count: 6, center: (0.0, 0.0, 0.0))", Some(6)),
+            ("Random (count: 6)", Some(7)),
+            ("(gain: 1.0)", Some(0)),
+            ("Integrator", None),
+            ("[(1.0, 2.0)]", None),
+            ("\"(x)\"", None),
+            ("2.0 (x)", None),
+        ] {
+            assert_eq!(struct_paren(t.as_bytes(), 0, t.len()), want, "{t}");
+        }
+    }
+
+    /// Through `apply`: into `Some((…))`, past a comment before a
+    /// structure, a name written with a space before its colon, a name that
+    /// ends a longer one (added), a top-level name that is only nested
+    /// (added at the top); a string is not a structure.
+    #[test]
+    fn sets_reach_into_some_and_past_comments() {
+        let t = "(\n  name: \"w\",\n  controller: /* tuned */ (gain : 1.0, max_speed: 2.0),\n  comms: (radio: Some((rate: 100.0))),\n  robots: Random(count: 6, seed: 1),\n)\n";
+        let sets = [
+            set("comms.radio.range=4.0"),
+            set("controller.gain=2"),
+            set("controller.speed=3"),
+            set("seed=7"),
+        ];
+        let o = Overridden::apply(Path::new("w.ron"), t, &sets).unwrap();
+        assert_eq!(
+            o.edited,
+            "(seed: 7, \n  name: \"w\",\n  controller: /* tuned */ (speed: 3, gain: 2, max_speed: 2.0),\n  comms: (radio: Some((range: 4.0, rate: 100.0))),\n  robots: Random(count: 6, seed: 1),\n)\n"
+        );
+        let e = Overridden::apply(Path::new("w.ron"), t, &[set("name.first=1")]).unwrap_err();
+        assert!(
+            e.to_string().starts_with(
+                "--set name.first=1: cannot set `name.first`: `name` is `\"w\"` in w.ron, not a structure with fields"
+            ),
+            "{e}"
+        );
     }
 }
