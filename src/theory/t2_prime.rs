@@ -259,4 +259,111 @@ mod tests {
         let d = 4.0 + 0.09;
         assert!((re - 2.0 / d).abs() < 1e-6 && (im + 0.3 / d).abs() < 1e-6, "{re} {im}");
     }
+    /// σ of the cubic τs³ + s² + K_v s + K_v κ by other algebra: its real
+    /// root by bisection (p is increasing below the real root's bracket:
+    /// p(−∞) = −∞, p(0) = K_v κ > 0, and there is one real root when the
+    /// other two are complex), the remaining pair from the deflated
+    /// quadratic τs² + (1 + τ r)s + (K_v + r(1 + τ r)) (synthetic division),
+    /// σ the smallest of −r and −Re(pair); τ = 0: the quadratic's roots.
+    fn sigma_by_bisection(kv: f64, kappa: f64, tau: f64) -> f64 {
+        let quad_sigma = |a: f64, b: f64, c: f64| {
+            let disc = b * b - 4.0 * a * c;
+            if disc < 0.0 {
+                b / (2.0 * a)
+            } else {
+                (b - disc.sqrt()) / (2.0 * a)
+            }
+        };
+        if tau == 0.0 {
+            return quad_sigma(1.0, kv, kv * kappa);
+        }
+        let p = |s: f64| ((tau * s + 1.0) * s + kv) * s + kv * kappa;
+        let (mut lo, mut hi) = (-1.0, 0.0);
+        while p(lo) > 0.0 {
+            lo *= 2.0;
+        }
+        for _ in 0..200 {
+            let mid = 0.5 * (lo + hi);
+            if p(mid) > 0.0 {
+                hi = mid;
+            } else {
+                lo = mid;
+            }
+        }
+        let r = 0.5 * (lo + hi);
+        let (b1, c1) = (1.0 + tau * r, kv + r * (1.0 + tau * r));
+        (-r).min(quad_sigma(tau, b1, c1))
+    }
+
+    /// sigma() against the bisection root for lagged and lag-free loops,
+    /// over- and underdamped (K_v = 4, κ from 0.3 to 6, τ from 0 to 0.2).
+    #[test]
+    fn sigma_is_the_slowest_root_found_by_bisection() {
+        for (kv, kappa, tau) in [
+            (4.0, 0.3, 0.0),
+            (4.0, 2.5, 0.0),
+            (4.0, 1.0, 0.07),
+            (4.0, 0.3, 0.07),
+            (4.0, 6.0, 0.07),
+            (3.0, 1.5, 0.2),
+            (9.0, 0.8, 0.03),
+        ] {
+            let lp = RigidLoop { kv, kappa, tau };
+            let want = sigma_by_bisection(kv, kappa, tau);
+            assert!(
+                (lp.sigma() - want).abs() < 1e-9 * want.max(1.0),
+                "K_v {kv} κ {kappa} τ {tau}: {} vs {want}",
+                lp.sigma()
+            );
+            assert!((lp.zeta() - kv.sqrt() / (2.0 * kappa.sqrt())).abs() < 1e-12);
+        }
+    }
+
+    /// H(iω) of the floor filter at ω ≠ 0 against nalgebra's complex
+    /// arithmetic on (τs² + s + K_v(1 − ff)) / (τs³ + s² + K_v s + K_v κ).
+    #[test]
+    fn floor_filter_at_a_frequency() {
+        use nalgebra::Complex as C;
+        let (kv, kappa, tau) = (4.0, 2.0, 0.07);
+        let lp = RigidLoop { kv, kappa, tau };
+        for w in [0.3, 1.7, 12.0] {
+            for ff in [false, true] {
+                let s = C::new(0.0, w);
+                let lead = if ff { 0.0 } else { kv };
+                let h = (s * s * tau + s + lead) / (s * s * s * tau + s * s + s * kv + kv * kappa);
+                let (re, im) = lp.response(w, ff);
+                assert!(
+                    (re - h.re).abs() < 1e-12 && (im - h.im).abs() < 1e-12,
+                    "ω {w} ff {ff}: {re} {im} vs {h}"
+                );
+            }
+        }
+    }
+
+    /// The small complex type against hand-computed values.
+    #[test]
+    fn complex_arithmetic_by_hand() {
+        let (a, b) = (Complex::new(1.0, 2.0), Complex::new(3.0, -1.0));
+        assert_eq!(a + b, Complex::new(4.0, 1.0));
+        assert_eq!(a - b, Complex::new(-2.0, 3.0));
+        assert_eq!(a * b, Complex::new(5.0, 5.0));
+        assert_eq!(a + 2.0, Complex::new(3.0, 2.0));
+        assert_eq!(a - 2.0, Complex::new(-1.0, 2.0));
+        assert_eq!(a * 2.0, Complex::new(2.0, 4.0));
+        assert_eq!(-a, Complex::new(-1.0, -2.0));
+        // (1 + 2i)/(3 − i) = (1 + 2i)(3 + i)/10 = (1 + 7i)/10.
+        let q = a / b;
+        assert!((q.re - 0.1).abs() < 1e-15 && (q.im - 0.7).abs() < 1e-15, "{q:?}");
+        let mut m = a;
+        m *= b;
+        assert_eq!(m, Complex::new(5.0, 5.0));
+        let mut s = a;
+        s -= b;
+        assert_eq!(s, Complex::new(-2.0, 3.0));
+        // √(3 + 4i) = 2 + i, √(3 − 4i) = 2 − i, √(−4) = 2i, √9 = 3.
+        assert_eq!(Complex::new(3.0, 4.0).sqrt(), Complex::new(2.0, 1.0));
+        assert_eq!(Complex::new(3.0, -4.0).sqrt(), Complex::new(2.0, -1.0));
+        assert_eq!(Complex::new(-4.0, 0.0).sqrt(), Complex::new(0.0, 2.0));
+        assert_eq!(Complex::new(9.0, 0.0).sqrt(), Complex::new(3.0, 0.0));
+    }
 }
