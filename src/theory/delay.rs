@@ -193,4 +193,141 @@ mod tests {
             );
         }
     }
+    /// W₀(x) for real x ≥ −1/e by bisection on w e^w = x, which is
+    /// increasing for w ≥ −1 (a different method from Halley's).
+    fn w0_by_bisection(x: f64) -> f64 {
+        let (mut lo, mut hi) = (-1.0, 1.0f64.max(x));
+        for _ in 0..300 {
+            let mid = 0.5 * (lo + hi);
+            if mid * mid.exp() < x {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        0.5 * (lo + hi)
+    }
+
+    /// W₀(x) for x < −1/e: with w = a + ib, Im(w e^w) = 0 gives
+    /// a = −b cot b, and then Re(w e^w) = −b e^{−b cot b} / sin b, which
+    /// falls from −1/e (b → 0) to −∞ (b → π): b by bisection.
+    fn w0_complex_by_bisection(x: f64) -> Complex<f64> {
+        let g = |b: f64| -b * (-b / b.tan()).exp() / b.sin();
+        let (mut lo, mut hi) = (1e-12, PI - 1e-12);
+        for _ in 0..300 {
+            let mid = 0.5 * (lo + hi);
+            if g(mid) > x {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        let b = 0.5 * (lo + hi);
+        Complex::new(-b / b.tan(), b)
+    }
+
+    /// W₀ against the bisection roots on every start region of the code
+    /// (near the branch point on both sides, (−1/e, 3), beyond 3, below
+    /// −1/e far out), to 1e-13 relative (1e-9 within 1e-9 of the branch
+    /// point, where w e^w is flat).
+    #[test]
+    fn lambert_w_matches_roots_found_by_bisection() {
+        assert_eq!(lambert_w0(0.0), Complex::new(0.0, 0.0));
+        for x in [
+            -0.367_879_441,
+            -0.35,
+            -0.3,
+            -0.2,
+            -0.18,
+            -0.1,
+            -1e-3,
+            1e-3,
+            0.2,
+            1.0,
+            2.5,
+            2.999,
+            3.0,
+            3.5,
+            10.0,
+            1e3,
+            1e8,
+        ] {
+            let w = lambert_w0(x);
+            let want = w0_by_bisection(x);
+            let tol = if (E * x + 1.0).abs() < 1e-8 { 1e-6 } else { 1e-13 };
+            assert!(
+                w.im == 0.0 && (w.re - want).abs() <= tol * want.abs().max(1.0),
+                "x {x}: {w} vs {want}"
+            );
+        }
+        for x in [-0.3679, -0.38, -0.45, -0.55, -0.6, -1.0, -FRAC_PI_2, -3.0, -10.0, -1e4] {
+            let w = lambert_w0(x);
+            let want = w0_complex_by_bisection(x);
+            assert!(
+                (w - want).norm() <= 1e-11 * want.norm().max(1.0),
+                "x {x}: {w} vs {want}"
+            );
+            let r = w * w.exp() - Complex::new(x, 0.0);
+            assert!(r.norm() < 1e-13 * x.abs().max(1.0), "x {x}: residual {r}");
+        }
+    }
+
+    /// The continuous delayed rate −2 Re s*, s* = W₀(−K d)/d, against the
+    /// bisection roots: real below K d = 1/e, complex between 1/e and π/2,
+    /// none beyond; the K d < π/2 test at and around its edge (exactly
+    /// π/2 = 2 · π/4 is not stable).
+    #[test]
+    fn continuous_rate_and_stability_edge() {
+        for (k, d) in [(2.0, 0.1), (1.0, 0.3), (4.0, 0.2), (1.0, 1.2), (3.0, 0.5)] {
+            let x = -k * d;
+            let re = if x >= -1.0 / E {
+                w0_by_bisection(x)
+            } else {
+                w0_complex_by_bisection(x).re
+            } / d;
+            let rate = continuous_gamma_rate(k, d).expect("stable");
+            assert!(
+                (rate + 2.0 * re).abs() < 1e-9 * rate.abs(),
+                "K {k} d {d}: {rate} vs {}",
+                -2.0 * re
+            );
+            assert!(continuous_stable(k, d), "K {k} d {d}");
+        }
+        assert_eq!(continuous_gamma_rate(1.0, 1.7), None, "K d = 1.7 > π/2");
+        assert_eq!(continuous_gamma_rate(2.0, 2.0), None);
+        assert!(!continuous_stable(2.0, FRAC_PI_2 / 2.0), "K d = π/2 exactly");
+        assert!(continuous_stable(2.0, FRAC_PI_2 / 2.0 * (1.0 - 1e-12)));
+        assert!(!continuous_stable(1.0, 1.6) && !continuous_stable(2.0, 0.8) && continuous_stable(0.5, 2.5));
+        assert!(continuous_stable(2.0, 0.5), "K d = 1 < π/2 (K/d = 4 is not)");
+    }
+
+    /// Companion roots against the quadratic's closed form for m = 1
+    /// (z² − z + K h: real roots (1 ± √(1 − 4Kh))/2 below K h = 1/4,
+    /// |z| = √(Kh) above), the sampled rate −2 ln ρ/h, and the edges of
+    /// `sampled_gamma_rate`: unstable and deadbeat (ρ = 0 at m = 0,
+    /// K h = 1) give None, m = 256 is solved and 257 is not.
+    #[test]
+    fn sampled_rate_closed_forms_and_edges() {
+        let h = 0.05;
+        for kh in [0.1f64, 0.2, 0.5, 0.9] {
+            let rho = if kh < 0.25 {
+                (1.0 + (1.0 - 4.0 * kh).sqrt()) / 2.0
+            } else {
+                kh.sqrt()
+            };
+            assert!((sampled_spectral_radius(kh, 1) - rho).abs() < 1e-12, "K h {kh}");
+            let rate = sampled_gamma_rate(kh / h, h, 1).unwrap();
+            assert!((rate + 2.0 * rho.ln() / h).abs() < 1e-9 * rate, "K h {kh}: {rate}");
+        }
+        assert!((sampled_gamma_rate(0.3 / h, h, 0).unwrap() + 2.0 * 0.7f64.ln() / h).abs() < 1e-9);
+        assert!((sampled_gamma_rate(1.7 / h, h, 0).unwrap() + 2.0 * 0.7f64.ln() / h).abs() < 1e-9);
+        assert_eq!(sampled_spectral_radius(1.0, 0), 0.0);
+        assert_eq!(sampled_gamma_rate(1.0 / h, h, 0), None, "deadbeat: ρ = 0");
+        assert_eq!(sampled_gamma_rate(1.2 / h, h, 1), None, "K h = 1.2 > 1 at m = 1");
+        assert_eq!(sampled_gamma_rate(2.5 / h, h, 0), None, "K h = 2.5 > 2 at m = 0");
+        let kh = 0.5 * sampled_limit(MAX_SPECTRAL_PERIODS);
+        let at = sampled_gamma_rate(kh / h, h, MAX_SPECTRAL_PERIODS).expect("m = 256 is solved");
+        assert!(at > 0.0 && at.is_finite());
+        assert_eq!(sampled_gamma_rate(kh / h, h, MAX_SPECTRAL_PERIODS + 1), None);
+    }
 }
