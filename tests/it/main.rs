@@ -14,6 +14,7 @@ mod golden;
 mod inputs;
 mod interrupted_commit;
 mod laws;
+mod mutants_theory;
 mod paper;
 mod prediction;
 mod replay;
