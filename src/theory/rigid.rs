@@ -230,3 +230,109 @@ fn whole_curve_error(s: &Scenario, lin: &VehicleLinearisation, h: f64, m: &Metri
     }
     (count > 0).then(|| (sum / count as f64).sqrt())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scenario::DynamicsModel;
+
+    /// The stretched octahedron of `tests/it/theory.rs::one_axis_world`
+    /// (Crazyflie, K = 1, 100 Hz, static target): the robots on ±x and ±y
+    /// start 2 cm off in z in a pattern that leaves R unchanged, so the run
+    /// stays in the linearisation's small-signal regime.
+    fn one_axis(duration: f64) -> (Scenario, VehicleParams) {
+        let src = format!(
+            r#"(name: "one_axis", duration: {duration}, dt: 0.001,
+            dynamics: Rigid(vehicle: "crazyflie"), control_rate: 100.0,
+            controller: (gain: 1.0),
+            formation: Offsets([(1.5, 0.0, 0.0), (-1.5, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, -1.0, 0.0), (0.0, 0.0, 0.7), (0.0, 0.0, -0.7)]),
+            target: Static((0.0, 0.0, 0.0)),
+            robots: Positions([(1.5, 0.0, 0.02), (-1.5, 0.0, 0.02), (0.0, 1.0, -0.02), (0.0, -1.0, -0.02), (0.0, 0.0, 0.7), (0.0, 0.0, -0.7)]),
+            record: (every: 0.01, replay: false))"#
+        );
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("inline.ron");
+        let s = Scenario::from_source(&path, &src).unwrap_or_else(|e| panic!("{e}"));
+        let vehicle = match &s.dynamics {
+            DynamicsModel::Rigid { vehicle, .. } => vehicle.clone(),
+            _ => unreachable!(),
+        };
+        (s, vehicle)
+    }
+
+    /// ln γ_model(t) read back through `whole_curve_error` alone: with the
+    /// series [(0, γ₀), (t, g), (end, g_end)] (γ₀ the run's own start,
+    /// which the model's tick 0 reproduces), 3 rms² = (lm(t) − ln g)² + C,
+    /// so two probes g = 1 and g = e give lm(t) = (3 (rms₁² − rms_e²) + 1)/2.
+    fn probe(s: &Scenario, lin: &VehicleLinearisation, h: f64, m: &Metrics, t: f64, end: f64) -> f64 {
+        let g0 = m.gamma_series[0].1;
+        let rms2 = |g: f64| {
+            let mut p = m.clone();
+            p.gamma_series = vec![(0.0, g0), (t, g), (end, 0.5 * g0)];
+            whole_curve_error(s, lin, h, &p).unwrap().powi(2)
+        };
+        (3.0 * (rms2(1.0) - rms2(std::f64::consts::E)) + 1.0) / 2.0
+    }
+
+    /// The whole-curve model against the run and against its documented
+    /// reading rules: at the control ticks it follows the run's γ (the
+    /// linearised vehicles fly the same law from the same start; 2 cm
+    /// pushes, unsaturated: within 2e-3 in ln γ over the first 1.5 s, where
+    /// γ falls by e^{−4.7}); between ticks ln γ_model is interpolated
+    /// linearly; a tick does not depend on how long the series is; rows
+    /// with γ ≤ 0 or below 1e-12 γ₀ are left out (the rms is unchanged);
+    /// a series with no usable row has no error, and more than 2e6
+    /// robot-updates (6 robots × (n + 1) ticks) are not computed.
+    #[test]
+    fn whole_curve_error_reads_the_linearised_curve_as_documented() {
+        let (s, vehicle) = one_axis(1.6);
+        let run = crate::sim::run::run(&s);
+        let m = run.metrics;
+        let lin = VehicleLinearisation::new(&vehicle);
+        let h = period(&s);
+        assert_eq!(h, 0.01);
+        let end = 1.555;
+        // Ticks against the run.
+        let g0 = m.gamma_series[0].1;
+        assert!(probe(&s, &lin, h, &m, 0.0, end).abs() > 0.0);
+        assert!((probe(&s, &lin, h, &m, 0.0, end) - g0.ln()).abs() < 1e-9);
+        for &(t, g) in m.gamma_series.iter().filter(|r| r.0 > 0.0 && r.0 <= 1.5) {
+            let k = (t / h).round();
+            let lm = probe(&s, &lin, h, &m, k * h, end);
+            assert!((lm - g.ln()).abs() < 2e-3, "t {t}: model {lm}, run {}", g.ln());
+        }
+        let fall = (m.gamma_series.iter().find(|r| r.0 > 1.49).unwrap().1 / g0).ln();
+        assert!(fall < -2.0, "ln γ(1.5)/γ₀ = {fall}");
+        // Linear interpolation of ln γ between ticks 30 and 31.
+        let (a, b) = (probe(&s, &lin, h, &m, 0.30, end), probe(&s, &lin, h, &m, 0.31, end));
+        for f in [0.25, 0.5, 0.9] {
+            let mid = probe(&s, &lin, h, &m, (30.0 + f) * h, end);
+            assert!((mid - (a + f * (b - a))).abs() < 1e-9, "f {f}: {mid} vs {a}..{b}");
+        }
+        assert!((b - a).abs() > 1e-3, "the curve moves between the ticks");
+        // A tick read as the last row (n = that tick) or inside the series.
+        let t_end = 1.5;
+        let mut last = m.clone();
+        last.gamma_series = vec![(0.0, g0), (t_end, 1.0)];
+        let as_last = 2.0 * whole_curve_error(&s, &lin, h, &last).unwrap().powi(2);
+        let inner = probe(&s, &lin, h, &m, t_end, end);
+        assert!((as_last.sqrt() - inner.abs()).abs() < 1e-9, "{as_last} vs {inner}²");
+        // Rows that are not used change nothing.
+        let base = whole_curve_error(&s, &lin, h, &m).unwrap();
+        let mut junk = m.clone();
+        let mut rows = junk.gamma_series.clone();
+        for (i, g) in [0.0, -1.0, 1e-13 * g0, 0.5e-12 * g0].into_iter().enumerate() {
+            rows.push((0.105 + 0.1 * i as f64, g));
+        }
+        rows.sort_by(|x, y| x.0.total_cmp(&y.0));
+        junk.gamma_series = rows;
+        assert_eq!(whole_curve_error(&s, &lin, h, &junk), Some(base));
+        // No usable row: no error (not NaN).
+        let mut none = m.clone();
+        none.gamma_series = vec![(0.0, 0.0), (0.5, 0.0)];
+        assert_eq!(whole_curve_error(&s, &lin, h, &none), None);
+        // 6 × (n + 1) > 2e6: n + 1 = 333 334 ticks are not computed.
+        let mut long = m.clone();
+        long.gamma_series = vec![(0.0, g0), (333_333.0 * h + 0.005, 1.0)];
+        assert_eq!(whole_curve_error(&s, &lin, h, &long), None);
+    }
+}
