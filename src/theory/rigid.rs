@@ -277,7 +277,7 @@ mod tests {
     /// reading rules: at the control ticks it follows the run's γ (the
     /// linearised vehicles fly the same law from the same start; 2 cm
     /// pushes, unsaturated: within 2e-3 in ln γ over the first 1.5 s, where
-    /// γ falls by e^{−4.7}); between ticks ln γ_model is interpolated
+    /// γ falls by e^{−3.3}); between ticks ln γ_model is interpolated
     /// linearly; a tick does not depend on how long the series is; rows
     /// with γ ≤ 0 or below 1e-12 γ₀ are left out (the rms is unchanged);
     /// a series with no usable row has no error, and more than 2e6
@@ -301,7 +301,7 @@ mod tests {
             assert!((lm - g.ln()).abs() < 2e-3, "t {t}: model {lm}, run {}", g.ln());
         }
         let fall = (m.gamma_series.iter().find(|r| r.0 > 1.49).unwrap().1 / g0).ln();
-        assert!(fall < -2.0, "ln γ(1.5)/γ₀ = {fall}");
+        assert!(fall < -3.0, "ln γ(1.5)/γ₀ = {fall}");
         // Linear interpolation of ln γ between ticks 30 and 31.
         let (a, b) = (probe(&s, &lin, h, &m, 0.30, end), probe(&s, &lin, h, &m, 0.31, end));
         for f in [0.25, 0.5, 0.9] {
