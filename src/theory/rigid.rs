@@ -241,13 +241,23 @@ mod tests {
     /// start 2 cm off in z in a pattern that leaves R unchanged, so the run
     /// stays in the linearisation's small-signal regime.
     fn one_axis(duration: f64) -> (Scenario, VehicleParams) {
+        one_axis_at(duration, 1.0, 'z')
+    }
+
+    /// The same at gain K, pushed in z (robots on ±x, ±y) or in x (on ±y, ±z).
+    fn one_axis_at(duration: f64, gain: f64, axis: char) -> (Scenario, VehicleParams) {
+        let robots = if axis == 'z' {
+            "(1.5, 0.0, 0.02), (-1.5, 0.0, 0.02), (0.0, 1.0, -0.02), (0.0, -1.0, -0.02), (0.0, 0.0, 0.7), (0.0, 0.0, -0.7)"
+        } else {
+            "(1.5, 0.0, 0.0), (-1.5, 0.0, 0.0), (-0.02, 1.0, 0.0), (-0.02, -1.0, 0.0), (0.02, 0.0, 0.7), (0.02, 0.0, -0.7)"
+        };
         let src = format!(
             r#"(name: "one_axis", duration: {duration}, dt: 0.001,
             dynamics: Rigid(vehicle: "crazyflie"), control_rate: 100.0,
-            controller: (gain: 1.0),
+            controller: (gain: {gain}),
             formation: Offsets([(1.5, 0.0, 0.0), (-1.5, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, -1.0, 0.0), (0.0, 0.0, 0.7), (0.0, 0.0, -0.7)]),
             target: Static((0.0, 0.0, 0.0)),
-            robots: Positions([(1.5, 0.0, 0.02), (-1.5, 0.0, 0.02), (0.0, 1.0, -0.02), (0.0, -1.0, -0.02), (0.0, 0.0, 0.7), (0.0, 0.0, -0.7)]),
+            robots: Positions([{robots}]),
             record: (every: 0.01, replay: false))"#
         );
         let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("inline.ron");
@@ -334,5 +344,124 @@ mod tests {
         let mut long = m.clone();
         long.gamma_series = vec![(0.0, g0), (333_333.0 * h + 0.005, 1.0)];
         assert_eq!(whole_curve_error(&s, &lin, h, &long), None);
+    }
+
+    /// σ of (T2′)'s cubic τs³ + s² + K_v s + K_v κ by bisection on its
+    /// real root and the deflated quadratic (as in `t2_prime`'s tests).
+    fn t2_sigma(kv: f64, kappa: f64, tau: f64) -> f64 {
+        let p = |s: f64| ((tau * s + 1.0) * s + kv) * s + kv * kappa;
+        let (mut lo, mut hi) = (-1.0, 0.0);
+        while p(lo) > 0.0 {
+            lo *= 2.0;
+        }
+        for _ in 0..200 {
+            let mid = 0.5 * (lo + hi);
+            if p(mid) > 0.0 {
+                hi = mid;
+            } else {
+                lo = mid;
+            }
+        }
+        let r = 0.5 * (lo + hi);
+        let (b, c) = (1.0 + tau * r, kv + r * (1.0 + tau * r));
+        let disc = b * b - 4.0 * tau * c;
+        let pair = if disc < 0.0 {
+            b / (2.0 * tau)
+        } else {
+            (b - disc.sqrt()) / (2.0 * tau)
+        };
+        (-r).min(pair)
+    }
+
+    /// `predict` on the one-axis world: (T2′)'s rate is 2σ of its cubic with
+    /// τ = K_d/K_p (bisection here); ζ and ω_n are those of the slowest
+    /// axis's slowest continuous eigenvalue (ζ = −Re s/|s|); the overshoot
+    /// is the largest axis's; the tail error is the tail rate over the
+    /// model's, minus 1; the reason carries the saturation note with the
+    /// fractions in percent (each limit alone, both, none) and the
+    /// slowest-eigenvalue note.
+    #[test]
+    fn predict_reports_t2_prime_damping_saturation_and_tail() {
+        let (s, vehicle) = one_axis(0.3);
+        let mut m = crate::sim::run::run(&s).metrics;
+        let c = super::super::Context::of(&s);
+        let lin = VehicleLinearisation::new(&vehicle);
+        let tail = 0.9;
+        m.tail_fit = Some(crate::metrics::tail::TailFit {
+            rate: tail,
+            t_first: 0.0,
+            t_last: 0.3,
+            samples: 30,
+            method: "least squares",
+        });
+        let none = Saturation {
+            rotor_fraction: 0.0,
+            tilt_fraction: 0.0,
+        };
+        let th = predict(&s, &c, &vehicle, &m, Some(none), 0.3);
+        let want = 2.0 * t2_sigma(vehicle.velocity_gain, 1.0, vehicle.rate_gain / vehicle.attitude_gain);
+        let t2 = th.t2_prime_gamma_rate.unwrap();
+        assert!((t2 - want).abs() < 1e-9 * want, "(T2′) {t2} vs {want}");
+        let axes = th.axes.clone().unwrap();
+        let slow = axes
+            .iter()
+            .min_by(|a, b| a.gamma_rate.total_cmp(&b.gamma_rate))
+            .unwrap();
+        let [re, im] = slow.eigenvalues[0];
+        assert!((-2.0 * re - th.gamma_rate.unwrap()).abs() < 1e-9, "{th:?}");
+        assert!((th.natural_frequency.unwrap() - re.hypot(im)).abs() < 1e-12, "{th:?}");
+        assert!((th.damping_ratio.unwrap() + re / re.hypot(im)).abs() < 1e-9, "{th:?}");
+        let most = axes.iter().map(|a| a.overshoot).fold(f64::NEG_INFINITY, f64::max);
+        assert_eq!(th.overshoot, Some(most));
+        assert!((th.tail_rate_error.unwrap() - (tail / th.gamma_rate.unwrap() - 1.0)).abs() < 1e-15);
+        assert_eq!(th.saturation, Some(none));
+        let reason = th.reason.unwrap();
+        assert!(reason.starts_with("no actuator reached a limit"), "{reason}");
+        assert!(
+            reason.contains("gamma_rate is the slowest eigenvalue with R held constant"),
+            "{reason}"
+        );
+        assert!(th.ln_gamma_rms_error.is_some());
+        for (rotor, tilt, text) in [
+            (0.25, 0.0, "a rotor clamped in 25.00 % and the tilt capped in 0.00 %"),
+            (0.0, 0.125, "a rotor clamped in 0.00 % and the tilt capped in 12.50 %"),
+            (0.5, 0.0625, "a rotor clamped in 50.00 % and the tilt capped in 6.25 %"),
+        ] {
+            let sat = Saturation {
+                rotor_fraction: rotor,
+                tilt_fraction: tilt,
+            };
+            let r = predict(&s, &c, &vehicle, &m, Some(sat), 0.3).reason.unwrap();
+            assert!(
+                r.starts_with("actuators at a limit in part of the run") && r.contains(text),
+                "{r}"
+            );
+        }
+        let r = predict(&s, &c, &vehicle, &m, None, 0.3).reason.unwrap();
+        assert!(r.starts_with("no actuator reached a limit"), "{r}");
+    }
+
+    /// The predicted overshoot of the horizontal axis (Crazyflie, K = 2:
+    /// an underdamped slowest pair) against the run pushed in x only, where
+    /// γ = γ₀ φ² with φ that axis's response: after φ's first zero (γ's
+    /// first minimum) the largest √(γ/γ₀) is the overshoot. Within 5 %.
+    #[test]
+    fn the_predicted_overshoot_is_the_runs() {
+        let (s, vehicle) = one_axis_at(4.0, 2.0, 'x');
+        let m = crate::sim::run::run(&s).metrics;
+        let c = super::super::Context::of(&s);
+        let th = predict(&s, &c, &vehicle, &m, None, 4.0);
+        let predicted = th.axes.unwrap()[0].overshoot;
+        let g = &m.gamma_series;
+        let g0 = g[0].1;
+        let first_min = (1..g.len() - 1)
+            .find(|&i| g[i].1 < g[i - 1].1 && g[i].1 <= g[i + 1].1)
+            .unwrap();
+        let measured = g[first_min..].iter().map(|r| (r.1 / g0).sqrt()).fold(0.0, f64::max);
+        assert!(predicted > 0.01, "an overshoot to compare: {predicted}");
+        assert!(
+            (measured / predicted - 1.0).abs() < 0.05,
+            "measured {measured}, predicted {predicted}"
+        );
     }
 }
