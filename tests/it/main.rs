@@ -15,6 +15,7 @@ mod inputs;
 mod interrupted_commit;
 mod laws;
 mod mutants_scenario;
+mod mutants_theory;
 mod paper;
 mod prediction;
 mod replay;
