@@ -211,7 +211,7 @@ mod tests {
         assert_eq!(b.sims()[0].steps_taken(), 4);
         assert_eq!(b.steps(7), 1);
         assert_eq!(b.steps(9), 1);
-        assert_eq!(b.steps(1), 1);
+        assert_eq!(b.steps(1), 0, "call 21: the 20-step member has finished");
         assert_eq!(b.steps(1), 0);
         assert_eq!(b.sims()[1].steps_taken(), 20);
         // Control updates every step here (no control period): the same

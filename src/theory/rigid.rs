@@ -385,7 +385,6 @@ mod tests {
         let (s, vehicle) = one_axis(0.3);
         let mut m = crate::sim::run::run(&s).metrics;
         let c = super::super::Context::of(&s);
-        let lin = VehicleLinearisation::new(&vehicle);
         let tail = 0.9;
         m.tail_fit = Some(crate::metrics::tail::TailFit {
             rate: tail,

@@ -299,18 +299,44 @@ def judge(tree, exes, m, tests, budget):
 def run_all(tree, exes, mutants, placed, outdir):
     jobs = int(os.environ.get("SCHEMATA_JOBS", "2"))
     budget = float(os.environ.get("SCHEMATA_BUDGET", "900"))
-    info = trace_pass(tree, exes, outdir, jobs)
+    tj = os.path.join(outdir, "trace.json")
+    if os.environ.get("SCHEMATA_REUSE_TRACE") and os.path.exists(tj):
+        # Same HEAD, same mutant set: the same site numbering, so the same trace.
+        info = {tuple(k.split("::", 1)): (v[0], v[1], set(v[2])) for k, v in json.load(open(tj)).items()}
+        info = {kn: v for kn, v in info.items() if v[0] == "pass"}
+        print(f"  trace reused: {len(info)} tests", flush=True)
+    else:
+        info = trace_pass(tree, exes, outdir, jobs)
     results = {}
+    # Each outcome is appended to progress.jsonl as it comes; a rerun into the same OUTDIR at the
+    # same HEAD takes those as judged and goes on with the rest (a killed run loses nothing).
+    prog = os.path.join(outdir, "progress.jsonl")
+    head = sh(["git", "rev-parse", "HEAD"], tree).stdout.strip()
+    by_name = {mutants[i]["name"]: i for i in placed}
+    if os.path.exists(prog):
+        for line in open(prog):
+            try:
+                d = json.loads(line)
+            except ValueError:
+                continue
+            if d.get("head") == head and d.get("name") in by_name:
+                results[by_name[d["name"]]] = tuple(d["result"])
+        print(f"  resumed: {len(results)} judged before", flush=True)
+    pf = open(prog, "a")
     t0 = time.time()
     with cf.ThreadPoolExecutor(max_workers=jobs) as ex:
         futs = {}
         for i in placed:
+            if i in results:
+                continue
             m = mutants[i]
             tests = sorted(((kn, v[1]) for kn, v in info.items() if m["site"] in v[2]), key=lambda x: x[1])
             futs[ex.submit(judge, tree, exes, m, tests, budget)] = i
         for n, fu in enumerate(cf.as_completed(futs), 1):
             i = futs[fu]
             results[i] = fu.result()
+            pf.write(json.dumps({"head": head, "name": mutants[i]["name"], "result": list(results[i])}) + "\n")
+            pf.flush()
             if n % 50 == 0 or results[i][0] != "caught":
                 print(f"  [{n}/{len(placed)} {time.time() - t0:.0f} s] {results[i][0]} {results[i][1]:.1f} s "
                       f"{mutants[i]['name']}", flush=True)
