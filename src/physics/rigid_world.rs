@@ -1360,4 +1360,88 @@ mod tests {
             })
         );
     }
+
+    /// Downwash with the Crazyflie's wake constants (docs/aero.md), still air.
+    fn downwash_only() -> AeroConfig {
+        let a = 4.0 * std::f64::consts::PI * 0.0231f64.powi(2);
+        AeroConfig {
+            downwash: Some(crate::aero::downwash::DownwashParams {
+                air_density: 1.225,
+                rotor_disk_area: a,
+                drag_area: 1.18 * a,
+                spread: 0.2,
+                range: 1.5,
+            }),
+            wind: crate::aero::wind::WindModel::None,
+        }
+    }
+
+    /// `aero_counters` is (full rebuilds, single-source refreshes) of the
+    /// downwash pair lists (aero::field's contract), and `None` without
+    /// downwash. A stacked hovering pair: the first step builds the lists
+    /// (1, 0) — a rebuild refreshes every list but counts no refresh;
+    /// turning the upper drone's thrust axis by 0.2 rad (more than the
+    /// 0.1 rad angle skin) refreshes its list alone (1, 1); moving the
+    /// lower one by 0.3 m (more than half the 0.1 m skin) rebuilds (2, 1).
+    #[test]
+    fn aero_counters_count_the_pair_list_rebuilds_and_refreshes() {
+        let p = vehicle("crazyflie.ron");
+        let robots = [Vector3::new(0.0, 0.0, 1.3), Vector3::new(0.0, 0.0, 1.0)];
+        let mut still = RigidWorld::new(&p, &robots, None, &cfg());
+        still.step(&[Vector3::zeros(); 2], None);
+        assert_eq!(still.aero_counters(), None, "no aero section");
+        let windy = RigidConfig {
+            aero: Some(AeroConfig {
+                downwash: None,
+                wind: crate::aero::wind::WindModel::Constant(Vector3::new(1.0, 0.0, 0.0)),
+            }),
+            ..cfg()
+        };
+        let mut still = RigidWorld::new(&p, &robots, None, &windy);
+        still.step(&[Vector3::zeros(); 2], None);
+        assert_eq!(still.aero_counters(), None, "wind only: no pair lists");
+
+        let aero = RigidConfig {
+            aero: Some(downwash_only()),
+            ..cfg()
+        };
+        let mut w = RigidWorld::new(&p, &robots, None, &aero);
+        w.step(&[Vector3::zeros(); 2], None);
+        assert_eq!(w.aero_counters(), Some((1, 0)), "first step: one build");
+        let turned = UnitQuaternion::from_scaled_axis(Vector3::new(0.2, 0.0, 0.0));
+        w.world.bodies[w.robots[0]].set_rotation(quat_to_engine(&turned), true);
+        w.step(&[Vector3::zeros(); 2], None);
+        assert_eq!(w.aero_counters(), Some((1, 1)), "axis turned 0.2 rad: one refresh");
+        let moved = w.origin.to_engine(&Vector3::new(0.3, 0.0, 1.0));
+        w.world.bodies[w.robots[1]].set_translation(moved, true);
+        w.step(&[Vector3::zeros(); 2], None);
+        assert_eq!(w.aero_counters(), Some((2, 1)), "moved 0.3 m: a rebuild");
+    }
+
+    /// The summary's peak downwash names the first robot, in the earliest
+    /// step, that felt the largest force: two identical stacked pairs 4 m
+    /// apart along x (x = 0 and 4 exactly, so every relative position and
+    /// hence the two lower drones' forces are the same bits) give robot 1,
+    /// not its equal twin robot 3, at t = 0.
+    #[test]
+    fn a_tied_peak_downwash_is_credited_to_the_first_robot_that_felt_it() {
+        let p = vehicle("crazyflie.ron");
+        let robots = [
+            Vector3::new(0.0, 0.0, 1.3),
+            Vector3::new(0.0, 0.0, 1.0),
+            Vector3::new(4.0, 0.0, 1.3),
+            Vector3::new(4.0, 0.0, 1.0),
+        ];
+        let aero = RigidConfig {
+            aero: Some(downwash_only()),
+            ..cfg()
+        };
+        let mut w = RigidWorld::new(&p, &robots, None, &aero);
+        w.step(&[Vector3::zeros(); 4], None);
+        let (f1, f3) = (w.aero_forces(1).unwrap().downwash, w.aero_forces(3).unwrap().downwash);
+        assert!(f1.z < 0.0 && f1 == f3, "the twins' forces: {f1} vs {f3}");
+        let s = w.aero_summary().unwrap();
+        assert_eq!(s.peak_downwash_force, f1.norm());
+        assert_eq!((s.peak_downwash_robot, s.peak_downwash_time), (Some(1), Some(0.0)));
+    }
 }
