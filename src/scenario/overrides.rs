@@ -614,4 +614,47 @@ mod tests {
             "{e}"
         );
     }
+
+    /// A later `--set` whose field holds an earlier one's edit and ends
+    /// exactly where that edit ends (a file cut off inside the field), or
+    /// starts where an earlier insertion starts and runs past it (an
+    /// inserted value with an open bracket), absorbs it: the field's key
+    /// then lies in the later `--set`, and a place after the edit maps back
+    /// to the original file's end.
+    #[test]
+    fn a_set_over_an_earlier_sets_edit_absorbs_it() {
+        let p = Path::new("w.ron");
+        // "(a: (b: 1" → a.b=2 edits "b: 1" → "(a: (b: 2"; a=5 replaces
+        // "a: (b: 2", which ends where the first edit ends → "(a: 5".
+        let o = Overridden::apply(p, "(a: (b: 1", &[set("a.b=2"), set("a=5")]).unwrap();
+        assert_eq!(o.edited, "(a: 5");
+        assert_eq!(o.locate(&["a"]).to_string(), "--set a=5");
+        // The edited text's end is the original's: 9 bytes, column 10.
+        assert_eq!(o.location_of(5).to_string(), "w.ron:1:10");
+        // "(b: 1)" → c=(1 inserts "c: (1, " → "(c: (1, b: 1)": the open
+        // bracket runs the value of `c` to the end; c=3 replaces all of it
+        // from the insertion's start → "(c: 3".
+        let o = Overridden::apply(p, "(b: 1)", &[set("c=(1"), set("c=3")]).unwrap();
+        assert_eq!(o.edited, "(c: 3");
+        assert_eq!(o.locate(&["c"]).to_string(), "--set c=3");
+        assert_eq!(o.location_of(5).to_string(), "w.ron:1:7");
+    }
+
+    /// A closing bracket at depth 0 ends a value (when the caller's range
+    /// runs past the structure's end).
+    #[test]
+    fn value_span_stops_at_a_closing_bracket_at_depth_zero() {
+        for (t, v) in [
+            ("(a: 1.5) tail", "1.5"),
+            ("(a: Some((b: 1))) tail", "Some((b: 1))"),
+            ("[a: [1, 2]] tail", "[1, 2]"),
+            ("{a: x } tail", "x"),
+        ] {
+            let b = t.as_bytes();
+            let from = t.find(':').unwrap() + 1;
+            let (s, e) = value_span(b, from, t.len());
+            assert_eq!(&t[s..e], v, "{t:?}");
+            assert_eq!(s, t.find(v).unwrap(), "{t:?}");
+        }
+    }
 }
