@@ -259,3 +259,49 @@ fn periods(c: &Checker, field: &[&str], what: &str, period: f64, h: f64) -> Resu
     }
     Ok(k as usize)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scenario::validate::InFile;
+    use std::path::Path;
+
+    /// `validate` at control period h = 0.01 s (dt 0.01 s, stride 1) and
+    /// gain `gain` for the comms section `text`.
+    fn check(gain: f64, text: &str) -> Result<Option<CommsParams>, InputError> {
+        let source = format!("(comms: {text})");
+        let loc = InFile {
+            path: Path::new("w.ron"),
+            source: &source,
+        };
+        let c = Checker { loc: &loc };
+        let f: CommsFile = ron::from_str(text).unwrap();
+        let controller = ControllerParams::law_only(gain);
+        let ctx = Context {
+            dt: 0.01,
+            control_stride: Some(1),
+            controller: &controller,
+            law: Law::Enclosing,
+            avoidance: &Strategy::None,
+            paper_law: true,
+        };
+        let mut warnings = Vec::new();
+        let r = validate(&c, Some(&f), &ctx, &mut warnings);
+        assert!(warnings.is_empty(), "{warnings:?}");
+        r
+    }
+
+    /// The delay bound K h < 2 sin(π/(4m+2)) is checked here for delayed
+    /// measurements only (m ≥ 1): one period old (m = 1) it is
+    /// 2 sin(π/6) = 1, so K h = 150 · 0.01 = 1.5 is refused; undelayed
+    /// (m = 0) the sampled law's own K h < 2 is the world's check
+    /// (`world::sampled_stability`, which runs first), so even K h = 2.5
+    /// passes here without a "measurements m = 0 periods old" error.
+    #[test]
+    fn the_delay_bound_is_checked_only_for_delayed_measurements() {
+        let e = check(150.0, "(sensing_latency: 0.01)").unwrap_err();
+        assert!(e.to_string().contains("measurements m = 1 control periods old"), "{e}");
+        let p = check(250.0, "(sensing_latency: 0.0)").unwrap().unwrap();
+        assert_eq!(p.sensing_delay_updates, 0);
+    }
+}
