@@ -1444,4 +1444,53 @@ mod tests {
         assert_eq!(s.peak_downwash_force, f1.norm());
         assert_eq!((s.peak_downwash_robot, s.peak_downwash_time), (Some(1), Some(0.0)));
     }
+
+    /// Re-centring (the f32 engine) moves the origin by the engine-frame
+    /// centroid of the robots rounded to whole metres and every body (the
+    /// target too) by minus that, so no world position changes. Robots at
+    /// (0, 0, 1), (2, 0, 1), (1, 3, 2) start around the origin
+    /// round((1, 1, 4/3)) = (1, 1, 1), engine centroid (0, 0, 1/3): within
+    /// 32 m, nothing moves. Every body then carried by (40.3, −20.2, 10.1)
+    /// puts the centroid at (40.3, −20.2, 10.43) (46 m out): the origin
+    /// moves by (40, −20, 10) to (41, −19, 11), the engine centroid lands
+    /// at (0.3, −0.2, 0.43).
+    #[cfg(feature = "f32-engine")]
+    #[test]
+    fn recentring_moves_the_origin_by_the_rounded_centroid_and_no_world_position() {
+        let p = vehicle("crazyflie.ron");
+        let robots = [
+            Vector3::new(0.0, 0.0, 1.0),
+            Vector3::new(2.0, 0.0, 1.0),
+            Vector3::new(1.0, 3.0, 2.0),
+        ];
+        let mut w = RigidWorld::new(&p, &robots, Some(Vector3::new(1.0, 1.0, 5.0)), &cfg());
+        let start = Vector3::new(1.0, 1.0, 1.0);
+        assert_eq!(w.origin.position(), start);
+        let world = |w: &RigidWorld| {
+            let mut pos = [Vector3::zeros(); 3];
+            w.robot_positions(&mut pos);
+            (pos, w.target_position().unwrap())
+        };
+        let before = world(&w);
+        w.recentre();
+        assert_eq!(w.origin.position(), start, "a third of a metre out: no re-centring");
+        assert_eq!(world(&w), before);
+        let carry = to_engine(&Vector3::new(40.3, -20.2, 10.1));
+        for h in w.robots.clone().iter().chain(&w.target) {
+            let t = w.world.bodies[*h].translation() + carry;
+            w.world.bodies[*h].set_translation(t, false);
+        }
+        let (pos, target) = world(&w);
+        w.recentre();
+        assert_eq!(w.origin.position(), Vector3::new(41.0, -19.0, 11.0));
+        let (after, target_after) = world(&w);
+        for (a, b) in after.iter().zip(&pos).chain([(&target_after, &target)]) {
+            assert!((a - b).norm() < 1e-5, "a world position moved: {b} -> {a}");
+        }
+        let centroid = w.robots.iter().fold(Vector3::zeros(), |a, h| {
+            a + from_engine(w.world.bodies[*h].translation())
+        }) / 3.0;
+        let want = Vector3::new(0.3, -0.2, 1.3 / 3.0);
+        assert!((centroid - want).norm() < 1e-5, "engine centroid {centroid}");
+    }
 }
