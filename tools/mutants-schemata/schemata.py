@@ -1,22 +1,34 @@
 #!/usr/bin/env python3
 """Mutation testing by mutant schemata, over cargo-mutants' own mutant list.
 
-cargo-mutants builds the crate once per mutant (~11 s here). This driver takes
-the same mutants (`cargo mutants --list --json`), writes all of them into the
-source at once, each behind `crate::__mutant_id() == ID` (the process reads
-DRONESIM_MUTANT once), builds once, and then runs the test binaries once per
-mutant with DRONESIM_MUTANT=ID. A mutant is caught when a judging test binary
-exits non-zero, missed when every judging run exits 0, timeout when killed.
+cargo-mutants builds the crate once per mutant. This driver takes the same
+mutants (`cargo mutants --list --json`, the same names), writes all of them
+into the source at once, each behind `crate::__mutant_at(SITE) == ID` (the
+process reads DRONESIM_MUTANT once; 0 = the original program), builds once,
+runs every test once unmutated recording which mutation sites it reaches
+(DRONESIM_MUTANT_TRACE), and then judges each mutant by the tests that reach
+its site, fastest first, stopping at the first failure:
 
-Mutants that do not compile in the schema (a type error in their arm, a
-`const` context, ...) are blamed from the compiler's error positions, taken out
-and handed back as `fallback`: run those with cargo-mutants itself.
+  caught     a reaching test failed
+  timeout    a reaching test ran past max(20 s, 5 x its unmutated time + 10 s)
+  missed     every reaching test passed
+  unreached  no test reaches the site (missed, and said why)
+  unjudged   SCHEMATA_BUDGET seconds of tests passed without a failure
+             (count it as missed until judged with a larger budget)
+  fallback   not in the schema: its code does not compile there. Blamed on
+             its own replacement ("arm": the replacement does not type-check,
+             which cargo-mutants reports as unviable) or on the whole site
+             ("site", e.g. a const context): judge those with cargo-mutants.
 
-usage: schemata.py TREE OUTDIR FILE[:LIBFILTER[:ITFILTER,...]] ...
-  TREE     a clean git work tree of the crate (its files are rewritten in place
-           and restored with `git checkout` at the end)
-  LIBFILTER  unit-test name filter for the lib test binary ('-' = skip the lib
-           phase); ITFILTER  comma-separated filters for tests/it ('-' = skip)
+Child processes (the CLI spawned by integration tests) inherit DRONESIM_MUTANT,
+so they run the same mutant. Each test runs in its own process group, killed
+as a group on timeout.
+
+usage: schemata.py TREE OUTDIR FILE ...
+  TREE   a clean git work tree of the crate (its files are rewritten in place
+         and restored with `git checkout` at the end)
+  OUTDIR results: caught/missed/... .txt, outcomes.json, progress.jsonl (one
+         line per judged mutant as it comes; a rerun at the same HEAD resumes)
 """
 import json, os, signal, subprocess, sys, time, re, concurrent.futures as cf
 

@@ -328,7 +328,7 @@ impl VisitMut for Rewriter {
                 let val = f.expr.clone();
                 let arms = ms.iter().map(|m| {
                     let id = lit(m.id);
-                    quote!(#id => { let __mut_b: #path = #rest; __mut_b.#member },)
+                    quote!(#id => { let __mut_b: &#path = &(#rest); ::core::clone::Clone::clone(&__mut_b.#member) },)
                 });
                 f.colon_token.get_or_insert_with(Default::default);
                 f.expr = parse_quote!((match #call { #(#arms)* _ => #val }));
