@@ -587,6 +587,72 @@ mod contract_tests {
         assert!(inside_convex_hull(&set(2e-9), &Vector3::new(0.5, 0.4, 1e-10), 0.0));
     }
 
+    /// Round 6: a flat set off the origin (a square with its centre in the
+    /// plane z = 5, first point not at the origin) is degenerate: every
+    /// point is 0 m from that plane, so the hull contains nothing, not even
+    /// the square's centre. The plane's normal is ±z and the offsets from
+    /// the first point all have z = 0; a test that measured from the origin
+    /// (|n·q| = 5) or took the normal of b − a and c + a would call it 3-D.
+    #[test]
+    fn a_flat_set_away_from_the_origin_is_flat() {
+        let square = [
+            Vector3::new(1.0, 1.0, 5.0),
+            Vector3::new(3.0, 1.0, 5.0),
+            Vector3::new(3.0, 3.0, 5.0),
+            Vector3::new(1.0, 3.0, 5.0),
+            Vector3::new(2.0, 2.0, 5.0),
+        ];
+        assert!(!spans_3d(&square));
+        assert!(!inside_convex_hull(&square, &Vector3::new(2.0, 2.0, 5.0), 0.0));
+        assert!(!inside_convex_hull(&square, &Vector3::new(1.5, 2.5, 5.0), 0.0));
+        // With the centre lifted by 1 m it is a pyramid (apex (2, 2, 6)),
+        // which holds (2, 2, 5.2) in its interior.
+        let mut pyramid = square;
+        pyramid[4].z = 6.0;
+        assert!(spans_3d(&pyramid));
+        assert!(inside_convex_hull(&pyramid, &Vector3::new(2.0, 2.0, 5.2), 0.0));
+    }
+
+    /// Round 6: `slab_len` counts points, so it is at most their number; at
+    /// r = 0 it is the points at exactly that x when no other x lies within
+    /// the 1e-300 widening (x = 0, 0 and 3 here: 2 at x = 0, 1 at x = 3,
+    /// none at x = 1).
+    #[test]
+    fn a_zero_width_slab_counts_the_points_at_that_x() {
+        let pts = [
+            Vector3::new(0.0, 0.0, 0.0),
+            Vector3::new(3.0, 0.0, 0.0),
+            Vector3::new(0.0, 1.0, 2.0),
+        ];
+        let index = XSorted::new(&pts);
+        assert_eq!(index.slab_len(0.0, 0.0), 2);
+        assert_eq!(index.slab_len(3.0, 0.0), 1);
+        assert_eq!(index.slab_len(1.0, 0.0), 0);
+        assert_eq!(index.slab_len(0.0, 1.0), 2);
+        assert_eq!(index.slab_len(0.0, 3.0), 3);
+    }
+
+    /// Round 6: the contract is the squared distance *as computed*. With
+    /// x_i = −200 and x_j = 2⁶⁰ − 128 the difference 2⁶⁰ + 72 rounds to 2⁶⁰
+    /// (the spacing above 2⁶⁰ is 256), so (p_j − p_i)² = 2¹²⁰ = r² exactly
+    /// for r = 2⁶⁰, and each is in the other's set. The relative widening
+    /// r·1e-9 (≈ 1.2e9 m here) keeps it in the slab; x_i + r itself rounds
+    /// to 2⁶⁰ − 256 < x_j (spacing 128 below 2⁶⁰), so a slab of r plus a
+    /// constant 1 m would lose j.
+    #[test]
+    fn a_neighbour_at_r_as_rounded_stays_in_a_huge_slab() {
+        let r = 2f64.powi(60);
+        let pts = [Vector3::new(-200.0, 0.0, 0.0), Vector3::new(r - 128.0, 0.0, 0.0)];
+        assert_eq!((pts[1] - pts[0]).norm_squared(), r * r);
+        let index = XSorted::new(&pts);
+        let mut out = Vec::new();
+        index.within(&pts, 0, r, &mut out);
+        assert_eq!(out, vec![1]);
+        index.within(&pts, 1, r, &mut out);
+        assert_eq!(out, vec![0]);
+        assert_eq!(out, brute_within(&pts, 1, r));
+    }
+
     /// The SVD is nalgebra's own, bit for bit ("the same algorithm and
     /// tolerance as nalgebra's `svd`"), singular values descending; the
     /// symmetric eigenvalues are nalgebra's `symmetric_eigenvalues`; both
