@@ -657,4 +657,215 @@ mod tests {
         assert_eq!(percentile(&v, 0.5), Some(3.0));
         assert_eq!(percentile(&v, 0.95), None);
     }
+    /// A trial row from the v1 columns, then the fields these tests vary.
+    #[allow(clippy::too_many_arguments)]
+    fn row(
+        index: usize,
+        (family, dynamics, strategy): (&str, &str, &str),
+        collisions: usize,
+        predicted: usize,
+        min_separation: f64,
+        time_to_converge: Option<f64>,
+        audit: [AuditCells; 2],
+    ) -> TrialRow {
+        let v1 = format!("{TRIALS_HEADER_V1}\n0,f,integrator,none,6,6,completed,0,0,0,false,0.5,0.4,,1e-7,true,abc\n");
+        let mut r = parse_trials_csv(&v1).unwrap().remove(0);
+        r.index = index;
+        r.family = family.into();
+        r.dynamics = dynamics.into();
+        r.strategy = strategy.into();
+        r.collisions_robot_robot = collisions;
+        r.predicted = predicted;
+        r.min_separation = min_separation;
+        r.time_to_converge = time_to_converge;
+        r.audit = audit;
+        r
+    }
+
+    fn audit(n: usize, d: (Option<f64>, Option<f64>), t: (Option<f64>, Option<f64>)) -> AuditCells {
+        AuditCells {
+            n,
+            distance_bias: d.0,
+            distance_sd: d.1,
+            time_bias: t.0,
+            time_sd: t.1,
+        }
+    }
+
+    /// Two cells: A = (f, integrator, none) with four trials, B = (g,
+    /// rigid, cbf) with one, rows given out of index order.
+    fn two_cells() -> Report {
+        let a = ("f", "integrator", "none");
+        let none = AuditCells::default();
+        // A's (20) audits: (n, mean, sd) = (2, 0.25, 0.5) and (2, 0.75, 0.5)
+        // in distance, (2, 1, 1) and (2, 3, 1) in time, and a trial with
+        // no predictions whose stale mean and sd must not count.
+        let rows = vec![
+            row(3, a, 0, 2, 0.25, Some(3.5), [none, none]),
+            row(
+                0,
+                a,
+                1,
+                2,
+                0.5,
+                Some(1.25),
+                [audit(2, (Some(0.25), Some(0.5)), (Some(1.0), Some(1.0))), none],
+            ),
+            row(
+                1,
+                a,
+                0,
+                4,
+                0.75,
+                Some(2.0),
+                [audit(2, (Some(0.75), Some(0.5)), (Some(3.0), Some(1.0))), none],
+            ),
+            row(
+                2,
+                a,
+                0,
+                0,
+                1.0,
+                None,
+                [audit(0, (Some(9.0), Some(4.0)), (Some(9.0), Some(4.0))), none],
+            ),
+            row(
+                4,
+                ("g", "rigid", "cbf"),
+                0,
+                1,
+                2.0,
+                Some(4.0),
+                [none, audit(1, (Some(-0.5), None), (None, None))],
+            ),
+        ];
+        let meta = Meta {
+            suite: "s".into(),
+            suite_hash: "0".into(),
+            seed: 1,
+            total_trials: 5,
+            shard: None,
+            cell_layout: None,
+        };
+        aggregate(meta, &rows)
+    }
+
+    /// Round 6: pooling ignores groups of no observations (even with a
+    /// mean and sd) and pools the rest by hand: groups (2, 1, 1) and
+    /// (2, 3, 1) have mean 2 and Σ(n−1)s² + n(m − 2)² = 1 + 2 + 1 + 2 = 6,
+    /// sd √(6/3) = √2; a lone observation has no sd.
+    #[test]
+    fn pooling_skips_empty_groups() {
+        let (m, sd) = pool(&[
+            (0, Some(9.0), Some(4.0)),
+            (2, Some(1.0), Some(1.0)),
+            (2, Some(3.0), Some(1.0)),
+        ]);
+        assert_eq!(m, Some(2.0));
+        assert!((sd.unwrap() - 2f64.sqrt()).abs() < 1e-15, "{sd:?}");
+        assert_eq!(pool(&[(0, Some(1.0), Some(1.0))]), (None, None));
+        assert_eq!(
+            pool(&[(1, Some(-0.5), None), (0, Some(3.0), Some(2.0))]),
+            (Some(-0.5), None)
+        );
+    }
+
+    /// Round 6: summary.csv's audit columns per cell. A's (20) audit by
+    /// hand: 4 predictions; distance mean (2·0.25 + 2·0.75)/4 = 0.5, ss =
+    /// 0.25 + 2·0.0625 + 0.25 + 2·0.0625 = 0.75, sd √(0.75/3) = 0.5; time
+    /// mean 2, sd √2 (as in `pooling_skips_empty_groups`); its rigid audit
+    /// has no predictions: "0" and four empty cells. B's rigid audit: one
+    /// prediction, bias −0.5, no sd, no time.
+    #[test]
+    fn summary_csv_writes_the_pooled_audits() {
+        let csv = summary_csv(&two_cells());
+        let lines: Vec<&str> = csv.lines().collect();
+        assert_eq!(lines.len(), 3, "{csv}");
+        let header: Vec<&str> = lines[0].split(',').collect();
+        assert_eq!(header.len(), 32);
+        assert_eq!(
+            &header[22..],
+            [
+                "audit_straight_n",
+                "audit_straight_distance_bias",
+                "audit_straight_distance_sd",
+                "audit_straight_time_bias",
+                "audit_straight_time_sd",
+                "audit_rigid_n",
+                "audit_rigid_distance_bias",
+                "audit_rigid_distance_sd",
+                "audit_rigid_time_bias",
+                "audit_rigid_time_sd"
+            ]
+        );
+        let a: Vec<&str> = lines[1].split(',').collect();
+        let b: Vec<&str> = lines[2].split(',').collect();
+        assert_eq!((a.len(), b.len()), (32, 32), "{csv}");
+        assert_eq!(&a[..5], ["f", "integrator", "none", "4", "1"]);
+        let sqrt2 = 2f64.sqrt().to_string();
+        assert_eq!(&a[22..], ["4", "0.5", "0.5", "2", sqrt2.as_str(), "0", "", "", "", ""]);
+        assert_eq!(&b[..5], ["g", "rigid", "cbf", "1", "0"]);
+        assert_eq!(&b[22..], ["0", "", "", "", "", "1", "-0.5", "", "", ""]);
+    }
+
+    /// Round 6: the Markdown table, one row per cell in first-trial order,
+    /// the numbers by hand. A: 1 of 4 collided, 0.250 with Wilson [0.046,
+    /// 0.699] (p = 1/4, z² = 3.8415: centre 0.7302/1.9604 = 0.3725, half
+    /// 0.9998·√(0.046875 + 0.060023) = 0.3269); 8/4 = 2.00 predicted per
+    /// trial; 3/4 converged; nearest-rank median of (1.25, 2, 3.5, ∞) is
+    /// the 2nd, 2.00, the p95 the 4th, ∞ → "—"; separations (0.25, 0.5,
+    /// 0.75, 1): 0.500. B: 0 of 1, Wilson [0, 0.793] (centre = half =
+    /// 1.9207/4.8415 = 0.3967), 1.00, 1/1, 4.00, 4.00, 2.000.
+    fn cols(l: &str) -> Vec<&str> {
+        l.split('|').map(str::trim).collect()
+    }
+
+    #[test]
+    fn the_table_has_a_row_per_cell_with_the_hand_numbers() {
+        let t = table(&two_cells());
+        let lines: Vec<&str> = t.lines().collect();
+        assert_eq!(lines.len(), 4, "{t}");
+        let head = cols(lines[0]);
+        assert_eq!(head.len(), 12, "{t}");
+        assert_eq!(&head[1..5], ["family", "dynamics", "strategy", "trials"]);
+        assert!(
+            head[5].starts_with("collision rate") && head[10].starts_with("min sep"),
+            "{t}"
+        );
+        assert_eq!(lines[1], "|---|---|---|---:|---|---:|---:|---:|---:|---:|");
+        assert_eq!(
+            cols(lines[2]),
+            [
+                "",
+                "f",
+                "integrator",
+                "none",
+                "4",
+                "0.250 [0.046, 0.699]",
+                "2.00",
+                "3/4",
+                "2.00",
+                "—",
+                "0.500",
+                ""
+            ]
+        );
+        assert_eq!(
+            cols(lines[3]),
+            [
+                "",
+                "g",
+                "rigid",
+                "cbf",
+                "1",
+                "0.000 [0.000, 0.793]",
+                "1.00",
+                "1/1",
+                "4.00",
+                "4.00",
+                "2.000",
+                ""
+            ]
+        );
+    }
 }
