@@ -304,6 +304,18 @@ mod tests {
         assert!((moment(2, 0.0) - 1.0 / 3.0).abs() < 1e-15);
     }
 
+    /// Round 6: x = 0.5 is on the closed-form side of the switch, where
+    /// (1 − e^{−x})/x is accurate: ∫₀¹ e^{−u/2} du = 2(1 − e^{−1/2}) =
+    /// 0.786938680574733152792… (mpmath, 30 digits), and moment(0, 0.5) is
+    /// that to within one ulp (2⁻⁵³ here). The 30-term series summed at x =
+    /// 0.5 lands 3 ulp off (0x1.92e9a0720d3e9p-1 against …3ecp-1).
+    #[test]
+    fn at_the_switch_the_closed_form_is_within_an_ulp() {
+        let exact = 0.786_938_680_574_733_152_792_4_f64;
+        let got = moment(0, 0.5);
+        assert!((got - exact).abs() <= 2f64.powi(-53), "{got:e} vs {exact:e}");
+    }
+
     #[test]
     fn constant_and_gust() {
         let mut c = Wind::new(WindModel::Constant(Vector3::new(1.0, 2.0, 0.0)), 1e-3);
