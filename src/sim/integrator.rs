@@ -306,4 +306,14 @@ mod tests {
         assert!(pointlike.contact_source().is_none());
         assert_eq!(w.contact_source().map(|c| c.contact_label()), Some("overlap"));
     }
+
+    /// A single integrator has no acceleration state: whatever the buffer
+    /// held, the accelerations are zero.
+    #[test]
+    fn the_integrator_has_zero_accelerations() {
+        let m = Integrator::new(&[Vector3::x(), Vector3::y()], None, 0.0, None);
+        let mut a = [Vector3::repeat(f64::NAN); 2];
+        m.accelerations(&mut a);
+        assert_eq!(a, [Vector3::zeros(); 2]);
+    }
 }

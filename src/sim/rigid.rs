@@ -82,3 +82,26 @@ impl Dynamics for RigidWorld {
         })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Through the dynamics seam a rigid world writes every robot's
+    /// acceleration (thrust, drag and gravity): at the hover start they are
+    /// finite and below 2 g, whatever the buffer held.
+    #[test]
+    fn rigid_accelerations_are_written_through_the_seam() {
+        let src = "(name: \"t\", duration: 0.1, dt: 0.001, dynamics: Rigid(vehicle: \"vehicles/crazyflie.ron\"),
+             formation: Tetrahedron(radius: 1.0), target: Static((0.0, 0.0, 0.0)),
+             robots: Positions([(2.0, 0.0, 0.0), (0.0, 2.0, 0.0), (0.0, 0.0, 2.0), (-2.0, -2.0, 0.0)]))";
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+        let s = crate::scenario::Scenario::from_source(&root.join("t.ron"), src).expect("valid test world");
+        let d = super::super::models::build(&s);
+        let mut a = [Vector3::repeat(f64::NAN); 4];
+        d.accelerations(&mut a);
+        for a in a {
+            assert!(a.iter().all(|x| x.is_finite()) && a.norm() < 2.0 * 9.81, "{a:?}");
+        }
+    }
+}

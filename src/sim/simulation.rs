@@ -751,3 +751,241 @@ fn to_world(frames: &[Matrix3<f64>], cmds: &mut [Vector3<f64>]) {
         *u = p.transpose() * *u;
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn world(body: &str) -> Scenario {
+        let src = format!("(name: \"t\", {body})");
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+        Scenario::from_source(&root.join("t.ron"), &src).expect("valid test world")
+    }
+
+    /// Two robots 4 m apart on x, a static target between them.
+    fn pair(extra: &str) -> Scenario {
+        world(&format!(
+            "dt: 0.01, {extra} formation: Offsets([(0.5, 0.0, 0.0), (-0.5, 0.0, 0.0)]),
+             target: Static((0.0, 0.0, 0.0)), robots: Positions([(2.0, 0.0, 0.0), (-2.0, 0.0, 0.0)])"
+        ))
+    }
+
+    /// The mean of `rows[from..]`'s γ, by hand.
+    fn mean_from(rows: &[Row], from: usize) -> f64 {
+        let tail = &rows[from..];
+        tail.iter().map(|r| r.gamma).sum::<f64>() / tail.len() as f64
+    }
+
+    /// The documented path models: straight for the integrator; for the
+    /// Crazyflie K_v = 4 /s and τ = K_d/K_p = 28/400 = 0.07 s.
+    #[test]
+    fn path_models_are_straight_or_the_vehicles_gain_and_lag() {
+        assert!(matches!(path_model(&DynamicsModel::Integrator), PathModel::Straight));
+        let s = world(
+            "duration: 0.1, dt: 0.001, dynamics: Rigid(vehicle: \"vehicles/crazyflie.ron\"),
+             formation: Tetrahedron(radius: 1.0), target: Static((0.0, 0.0, 0.0)),
+             robots: Positions([(2.0, 0.0, 0.0), (0.0, 2.0, 0.0), (0.0, 0.0, 2.0), (-2.0, -2.0, 0.0)])",
+        );
+        match path_model(&s.dynamics) {
+            PathModel::Rigid { velocity_gain, lag } => {
+                assert_eq!(velocity_gain, 4.0);
+                assert!((lag - 0.07).abs() < 1e-15, "{lag}");
+            }
+            m => panic!("{m:?}"),
+        }
+    }
+
+    /// Events are kept only with a view, and at most MAX_VIEW_EVENTS.
+    #[test]
+    fn events_are_kept_with_a_view_up_to_the_cap() {
+        let e = ViewEvent {
+            t: 0.0,
+            a: crate::agent::Agent::Robot(0),
+            b: crate::agent::Agent::Robot(1),
+            predicted: None,
+        };
+        let mut none = Vec::new();
+        for _ in 0..5 {
+            keep_event(&mut none, false, e);
+        }
+        assert!(none.is_empty());
+        let mut kept = Vec::new();
+        for _ in 0..MAX_VIEW_EVENTS + 3 {
+            keep_event(&mut kept, true, e);
+        }
+        assert_eq!(kept.len(), MAX_VIEW_EVENTS);
+    }
+
+    /// The paper's Controller is refused only on a world with `comms`.
+    #[test]
+    fn the_paper_controller_flies_a_world_without_comms() {
+        let s = pair("duration: 0.05,");
+        let law = Controller::new(s.controller.clone(), s.law, s.offsets.clone());
+        let mut sim = Simulation::with_law(&s, Box::new(law)).expect("no comms: the Controller is fine");
+        assert!(sim.step());
+    }
+
+    /// The state accessors of an external integrator run: after 3 steps of
+    /// u = (1, 0.5, 0) at dt = 0.01, t = 0.03, the robots moved by 0.03·u,
+    /// move at u (the integrator obeys), have no attitude (identity), and
+    /// the overlap counter and prediction audit are there.
+    #[test]
+    fn accessors_report_the_state_after_k_steps() {
+        let s = pair("duration: 0.2, robot_radius: 0.1, count_predictions: true,");
+        let mut sim = Simulation::external(&s).unwrap();
+        let u = Vector3::new(1.0, 0.5, 0.0);
+        sim.set_commands(&[u, -u]).unwrap();
+        assert_eq!((sim.time(), sim.steps_taken()), (0.0, 0));
+        for _ in 0..3 {
+            assert!(sim.step());
+        }
+        assert!((sim.time() - 0.03).abs() < 1e-15, "{}", sim.time());
+        assert_eq!(sim.steps_taken(), 3);
+        assert_eq!(sim.commands(), &[u, -u]);
+        assert_eq!(sim.velocities(), vec![u, -u]);
+        assert_eq!(sim.attitudes(), vec![UnitQuaternion::identity(); 2]);
+        let p = sim.positions();
+        assert!((p[0] - Vector3::new(2.0, 0.0, 0.0) - 0.03 * u).norm() < 1e-12);
+        assert_eq!(sim.contacts().expect("robots with a radius").source, "overlap");
+        assert!(sim.predictions().is_some());
+    }
+
+    /// A run stopped at t = 0.30 (non-finite commands at step 30) recorded
+    /// rows t = 0, 0.01, …, 0.29; the last third of what happened is
+    /// t ≥ 0.29·2/3 = 0.1933: rows 20..29, and its γ mean is theirs.
+    #[test]
+    fn an_early_stop_averages_the_last_third_of_its_rows() {
+        let s = pair("duration: 1.0, record: (every: 0.01),");
+        let mut sim = Simulation::external(&s).unwrap();
+        let u = Vector3::new(1.0, 0.3, 0.0);
+        sim.set_commands(&[u, -u]).unwrap();
+        for _ in 0..30 {
+            assert!(sim.step());
+        }
+        sim.set_commands(&[Vector3::new(f64::NAN, 0.0, 0.0), u]).unwrap();
+        assert!(!sim.step());
+        let r = sim.finish_run();
+        assert!(
+            matches!(r.outcome, Outcome::NonFinite { robot: 0, .. }),
+            "{:?}",
+            r.outcome
+        );
+        let rows = &r.trajectory.rows;
+        assert_eq!(rows.len(), 30);
+        assert!((r.simulated_time - 0.29).abs() < 1e-12);
+        assert!(rows[0].gamma != rows[29].gamma);
+        let got = r.metrics.gamma_mean_last_third.expect("rows in the last third");
+        assert!(
+            (got - mean_from(rows, 20)).abs() < 1e-12,
+            "{got} vs {}",
+            mean_from(rows, 20)
+        );
+    }
+
+    /// A complete 0.25 s run (rows t = 0, …, 0.25) averages γ over
+    /// t ≥ 0.25·2/3 = 0.1667: rows 17..25. A streamed recorder that keeps
+    /// only the first and the last row gives the same mean (the tracker
+    /// saw every row).
+    #[test]
+    fn a_complete_run_averages_the_last_third_of_every_row() {
+        let s = pair("duration: 0.25, record: (every: 0.01),");
+        let u = Vector3::new(1.0, 0.3, 0.0);
+        let run = |sim: Simulation| {
+            let mut sim = sim;
+            sim.set_commands(&[u, -u]).unwrap();
+            sim.finish_run()
+        };
+        let all = run(Simulation::external(&s).unwrap());
+        let rows = &all.trajectory.rows;
+        assert_eq!(rows.len(), 26);
+        let want = mean_from(rows, 17);
+        let got = all.metrics.gamma_mean_last_third.unwrap();
+        assert!((got - want).abs() < 1e-12, "{got} vs {want}");
+        let path = std::env::temp_dir().join(format!("dronesim-sim-test-{}.csv", std::process::id()));
+        let file = std::fs::File::create(&path).unwrap();
+        let streamed = run(Simulation::external(&s)
+            .unwrap()
+            .with_recorder(Recorder::streaming(file, 1 << 30, 2)));
+        std::fs::remove_file(&path).ok();
+        assert!(streamed.thinned);
+        assert_eq!((streamed.rows_recorded, streamed.trajectory.rows.len()), (26, 2));
+        let got = streamed.metrics.gamma_mean_last_third.unwrap();
+        assert!((got - want).abs() < 1e-12, "{got} vs {want}");
+    }
+
+    /// Rigid dynamics observe at control ticks (100 Hz: every 10th 1 ms
+    /// step) but record every `record.every` = 2 ms: 0.02 s gives the 11
+    /// rows t = 0, 0.002, …, 0.02.
+    #[test]
+    fn rigid_rows_come_at_the_record_rate_between_control_ticks() {
+        let s = world(
+            "duration: 0.02, dt: 0.001, control_rate: 100.0, record: (every: 0.002),
+             dynamics: Rigid(vehicle: \"vehicles/crazyflie.ron\"),
+             formation: Tetrahedron(radius: 1.0), target: Static((0.0, 0.0, 0.0)),
+             robots: Positions([(2.0, 0.0, 0.0), (0.0, 2.0, 0.0), (0.0, 0.0, 2.0), (-2.0, -2.0, 0.0)])",
+        );
+        let r = Simulation::new(&s).finish_run();
+        let t: Vec<f64> = r.trajectory.rows.iter().map(|r| r.t).collect();
+        assert_eq!(t.len(), 11, "{t:?}");
+        for (i, t) in t.iter().enumerate() {
+            assert!((t - 0.002 * i as f64).abs() < 1e-12, "{i}: {t}");
+        }
+    }
+
+    /// The last step records the final state without a control update:
+    /// commands given before it are never in force.
+    #[test]
+    fn the_last_step_makes_no_control_update() {
+        let s = pair("duration: 0.05,");
+        let mut sim = Simulation::external(&s).unwrap();
+        let u = Vector3::new(1.0, 0.0, 0.0);
+        sim.set_commands(&[u, -u]).unwrap();
+        for _ in 0..5 {
+            assert!(sim.step());
+        }
+        assert_eq!(sim.steps_taken(), 5);
+        sim.set_commands(&[-u, u]).unwrap();
+        assert!(!sim.step());
+        assert_eq!(sim.commands(), &[u, -u]);
+        assert_eq!(sim.velocities(), vec![u, -u]);
+    }
+
+    /// Contacts are counted with the target where it is after the step: a
+    /// target moving at 1 m/s along x from the origin meets a robot held
+    /// at x = 1.005 (radii 0.1 + 0.1) once t > 0.805, so first at the step
+    /// ending at t = 0.81.
+    #[test]
+    fn contacts_use_the_target_at_the_end_of_the_step() {
+        let s = world(
+            "duration: 1.0, dt: 0.01, robot_radius: 0.1, target_radius: 0.1,
+             formation: Offsets([(0.5, 0.0, 0.0), (-0.5, 0.0, 0.0)]),
+             target: Waypoints(points: [(0.0, 0.0, 0.0), (10.0, 0.0, 0.0)], speed: 1.0),
+             robots: Positions([(1.005, 0.0, 0.0), (-5.0, 0.0, 0.0)])",
+        );
+        let r = Simulation::external(&s).unwrap().finish_run();
+        let c = r.contacts.unwrap();
+        assert_eq!((c.robot_robot, c.robot_target), (0, 1));
+        let t = c.first_contact_time.unwrap();
+        assert!((t - 0.81).abs() < 1e-9, "{t}");
+    }
+
+    /// With sensing noise the robots are controlled on noisy measurements,
+    /// but every recorded row's R and γ are those of the true positions.
+    #[test]
+    fn noisy_sensing_leaves_the_metrics_on_the_true_positions() {
+        let s = world(
+            "duration: 0.1, dt: 0.01, control_rate: 100.0, sensing: (noise_std: 0.05, seed: 7),
+             formation: Tetrahedron(radius: 1.0), target: Static((0.0, 0.0, 0.0)),
+             robots: Positions([(2.0, 0.0, 0.0), (0.0, 2.0, 0.0), (0.0, 0.0, 2.0), (-2.0, -2.0, 0.0)])",
+        );
+        let r = Simulation::new(&s).finish_run();
+        let cost = FormationCost::new(s.law, s.offsets.clone());
+        assert_eq!(r.trajectory.rows.len(), 11);
+        for row in &r.trajectory.rows {
+            let truth = cost.rotation(&row.robots, row.target).rotation;
+            assert!((row.rotation - truth).norm() < 1e-12, "R at t = {}", row.t);
+            let g = cost.cost(&row.robots, row.target, &truth);
+            assert!((row.gamma - g).abs() <= 1e-12 * g.max(1.0), "γ at t = {}", row.t);
+        }
+    }
+}
