@@ -469,3 +469,248 @@ fn sampled_stability(
     }
     Ok(warnings)
 }
+
+#[cfg(test)]
+mod tests {
+    //! Issue 29 item 4 (round 6): the load-time checks of this file called
+    //! directly, each against a hand-derived expectation.
+    use super::*;
+    use crate::aero::downwash::DownwashParams;
+    use crate::aero::wind::WindModel;
+    use crate::avoidance::gain_modulation::GainModulation;
+    use crate::scenario::validate::InFile;
+    use nalgebra::Vector3;
+    use std::path::Path;
+
+    /// Every field the checks locate is on its own line (1-based):
+    /// control_rate 2, controller 3, avoidance 4, aero 5, sensing 6.
+    const SRC: &str = "(name: \"w\",\n control_rate: 10.0,\n controller: (gain: 1.0, cyclic_pursuit: 1.0),\n avoidance: GainModulation(sidestep: 1.0),\n aero: (downwash: true),\n sensing: (noise_std: 0.1),\n)";
+
+    fn checked<R>(f: impl FnOnce(&Checker) -> R) -> R {
+        let loc = InFile {
+            path: Path::new("w.ron"),
+            source: SRC,
+        };
+        f(&Checker { loc: &loc })
+    }
+
+    fn gm(factor: f64, sidestep: f64) -> Strategy {
+        Strategy::GainModulation(GainModulation {
+            factor,
+            sidestep,
+            ..GainModulation::default()
+        })
+    }
+
+    fn pursuit(gain: f64, kp: f64) -> ControllerParams {
+        ControllerParams {
+            cyclic_pursuit: kp,
+            ..ControllerParams::law_only(gain)
+        }
+    }
+
+    /// `sampled_stability` (rate not set: located at `controller.gain`, line 3).
+    fn sampled(
+        gain: f64,
+        kp: f64,
+        law: Law,
+        robots: usize,
+        h: f64,
+        avoidance: &Strategy,
+    ) -> Result<Vec<String>, String> {
+        checked(|c| sampled_stability(c, false, &pursuit(gain, kp), law, robots, h, avoidance))
+            .map_err(|e| e.to_string())
+    }
+
+    /// Gain modulation with factor 2 doubles the K that counts: law (6),
+    /// K = 1 1/s, h = 0.75 s gives K·h = 2·0.75 = 1.5 ∈ (1, 2): the
+    /// sign-alternating warning, naming the raise, with 1 − K·h = −0.5 and
+    /// the deadbeat rate K_raised = 2 Hz. Unraised (factor ignored) K·h
+    /// would be 0.75: no warning.
+    /// Kills 381:40 (guard → false), 381:49 (`>` → `==`, `<`), 390:27 (`>` → `<`).
+    #[test]
+    fn gain_modulation_above_one_raises_the_sampled_gain() {
+        let w = sampled(1.0, 0.0, Law::Enclosing, 6, 0.75, &gm(2.0, 0.0)).unwrap();
+        assert_eq!(w.len(), 1, "{w:?}");
+        assert!(w[0].starts_with("w.ron:3:"), "{}", w[0]);
+        assert!(
+            w[0].contains("K·h = 1.5 (with gain modulation raising K by 2): every error is multiplied by 1 − K·h = -0.5 each control period"),
+            "{}",
+            w[0]
+        );
+        assert!(w[0].contains("(control_rate ≥ 2 Hz)"), "{}", w[0]);
+    }
+
+    /// A factor below 1 slows the yielding robot and does not lower the K
+    /// that counts: K = 1, h = 1.5 gives K·h = 1.5 (warned, no "raising");
+    /// taking the factor 0.5 would give 0.75 (no warning).
+    /// Kills 381:40 (guard → true).
+    #[test]
+    fn gain_modulation_below_one_does_not_lower_the_sampled_gain() {
+        let w = sampled(1.0, 0.0, Law::Enclosing, 6, 1.5, &gm(0.5, 0.0)).unwrap();
+        assert_eq!(w.len(), 1, "{w:?}");
+        assert!(w[0].contains("K·h = 1.5: every error"), "{}", w[0]);
+        assert!(!w[0].contains("raising"), "{}", w[0]);
+    }
+
+    /// Law (23) with M = 3 robots: K(N−1)·h = K·factor·M·h. K = 1, factor 2,
+    /// h = 0.25: 1·2·3·0.25 = 1.5 (warned; deadbeat at K·2·3 = 6 Hz);
+    /// h = 0.5: 3 ≥ 2, rejected with 1 − 3 = −2, help control_rate > 3 Hz
+    /// (≥ 6 Hz) or gain < 2/(2·3·0.5) = 0.666667. Dividing by the factor
+    /// (0.375, 0.75) or by M (0.1667, 0.333) gives neither.
+    /// Kills 384:15 and 384:23 (`*` → `/`).
+    #[test]
+    fn formation_only_sampled_gain_is_k_times_factor_times_robots() {
+        let w = sampled(1.0, 0.0, Law::FormationOnly, 3, 0.25, &gm(2.0, 0.0)).unwrap();
+        assert_eq!(w.len(), 1, "{w:?}");
+        assert!(
+            w[0].contains("K(N−1)·h = 1.5 (with gain modulation raising K by 2): every error is multiplied by 1 − K(N−1)·h = -0.5"),
+            "{}",
+            w[0]
+        );
+        assert!(w[0].contains("(control_rate ≥ 6 Hz)"), "{}", w[0]);
+        let e = sampled(1.0, 0.0, Law::FormationOnly, 3, 0.5, &gm(2.0, 0.0)).unwrap_err();
+        assert!(e.starts_with("w.ron:3:"), "{e}");
+        assert!(
+            e.contains("K(N−1)·h = 3 ≥ 2 (with gain modulation raising K by 2), so every error is multiplied by 1 − K(N−1)·h = -2 each control period (h = 0.5 s)"),
+            "{e}"
+        );
+        assert!(
+            e.contains("use control_rate > 3 Hz (≥ 6 Hz for errors that do not alternate in sign), or controller.gain < 0.666667 1/s"),
+            "{e}"
+        );
+    }
+
+    /// Sidestep: a yielding robot's error is multiplied by
+    /// 1 − K_i h (1 ± iλ), |·|² = 1 − 2 K_i h + (K_i h)²(1 + λ²), < 1 iff
+    /// K_i h (1 + λ²) < 2. Law (23), M = 4, K = 0.25, factor 0.5, h = 0.5:
+    /// K_i h = 0.25·0.5·4·0.5 = 0.25, so the limit is λ < √7 = 2.645751:
+    /// λ = 2.6 loads (K·h = 0.5, no warning), λ = 2.7 is refused at
+    /// `avoidance` (line 4) with modulus √(0.75² + 0.675²) = 1.009022.
+    /// Kills 413:20 (`*` → `+`: K_i h = 1.25), 413:31 (`*` → `+`: 2.125;
+    /// `/`: 0.015625), 414:43 (`+` → `-`, `*`), 414:49 (`*` → `/`),
+    /// 415:23 (`>` → `==`, `<`).
+    #[test]
+    fn sampled_sidestep_is_stable_below_k_h_one_plus_lambda_squared_two() {
+        assert_eq!(
+            sampled(0.25, 0.0, Law::FormationOnly, 4, 0.5, &gm(0.5, 2.6)),
+            Ok(vec![])
+        );
+        let e = sampled(0.25, 0.0, Law::FormationOnly, 4, 0.5, &gm(0.5, 2.7)).unwrap_err();
+        assert!(e.starts_with("w.ron:4:"), "{e}");
+        assert!(
+            e.contains("the sampled sidestep diverges: a yielding robot's error is multiplied by 1 − K_i·h·(1 ± iλ), of modulus 1.009022 ≥ 1 (K_i·h = 0.25, λ = 2.7)"),
+            "{e}"
+        );
+        assert!(e.contains("lower sidestep below 2.645751 or raise control_rate"), "{e}");
+    }
+
+    /// Cyclic pursuit, law (6), N = 4 robots, K = 1, h = 0.1: mode θ_k =
+    /// 2πk/4 is multiplied by 1 − K h + h K_p (e^{iθ_k} − 1). θ = π gives
+    /// 0.9 − 0.2 K_p, θ = ±π/2 gives |0.9 − 0.1 K_p ± 0.1 i K_p| (< 1 for
+    /// K_p < 9.95), θ = 0 gives 0.9; so the limit is K_p < 9.5: 9.4 loads
+    /// (ρ = 0.98), 9.6 is refused with ρ = |0.9 − 1.92| = 1.02 at
+    /// `controller` (line 3). Law (23) with M = 4, K = 0.25 has the same
+    /// K·M·h = 0.1 and the same modes θ = π/2, π, 3π/2 (k ≥ 1): same limit.
+    /// Kills 432:11 (`!=` → `==`), 432:28 (`>` → `==`, `<`), 433:20
+    /// (`*` → `+`, `/`), 437:51 (`*` → `+`, `/`), 437:62 (`/` → `%`, `*`),
+    /// 438:35 (`+` → `*`), 438:39 (`*` → `+`, `/`).
+    #[test]
+    fn sampled_cyclic_pursuit_limit_is_set_by_the_alternating_mode() {
+        for (law, gain) in [(Law::Enclosing, 1.0), (Law::FormationOnly, 0.25)] {
+            assert_eq!(sampled(gain, 9.4, law, 4, 0.1, &Strategy::None), Ok(vec![]), "{law:?}");
+            let e = sampled(gain, 9.6, law, 4, 0.1, &Strategy::None).unwrap_err();
+            assert!(e.starts_with("w.ron:3:"), "{e}");
+            assert!(
+                e.contains("the sampled controller with cyclic pursuit diverges: its slowest error mode is multiplied by 1.02 ≥ 1 each control period (h = 0.1 s)"),
+                "{law:?}: {e}"
+            );
+        }
+    }
+
+    /// The smallest positive gain (5e-324 1/s, accepted by `controller`)
+    /// with h = 0.1 s: every multiplier is 1 − K·h·(…) with K·h > 0 (it
+    /// rounds to 0 in f64), so nothing diverges — law (6) with one robot
+    /// and pursuit, law (23) with two robots without pursuit, or with
+    /// pursuit (its one mode θ = π: 1 − 0.2 = 0.8), and a sidestep of 0.
+    /// Each mutant below checks a mode whose multiplier then rounds to
+    /// exactly 1 and calls it divergent.
+    /// Kills 432:18 (`&&` → `||`), 432:28 (`>` → `>=`), 434:28
+    /// (`==` → `!=`), 415:23 (`>` → `>=`).
+    #[test]
+    fn the_smallest_positive_gain_is_stable() {
+        let k = f64::from_bits(1);
+        assert!(k > 0.0 && k * 0.1 == 0.0);
+        assert_eq!(sampled(k, 1.0, Law::Enclosing, 1, 0.1, &Strategy::None), Ok(vec![]));
+        assert_eq!(sampled(k, 0.0, Law::FormationOnly, 2, 0.1, &Strategy::None), Ok(vec![]));
+        assert_eq!(sampled(k, 1.0, Law::FormationOnly, 2, 0.1, &Strategy::None), Ok(vec![]));
+        assert_eq!(sampled(k, 0.0, Law::Enclosing, 6, 0.1, &gm(0.5, 0.0)), Ok(vec![]));
+    }
+
+    fn downwash() -> DownwashParams {
+        DownwashParams {
+            air_density: 1.225,
+            rotor_disk_area: 0.01,
+            drag_area: 0.002,
+            spread: 0.2,
+            range: 1.0,
+        }
+    }
+
+    /// The theory warning comes with downwash, with wind, with both, and
+    /// not with neither or without `aero`; it is located at `aero` (line 5).
+    /// Kills 338:5 (→ None), 339:27 (`||` → `&&`), 339:37 (`!=` → `==`).
+    #[test]
+    fn aero_warning_comes_with_downwash_or_wind() {
+        let wind = WindModel::Constant(Vector3::new(1.0, 0.0, 0.0));
+        let warn = |downwash: Option<DownwashParams>, wind: WindModel| {
+            checked(|c| aero_warning(c, Some(&AeroConfig { downwash, wind })))
+        };
+        for w in [
+            warn(Some(downwash()), WindModel::None),
+            warn(None, wind),
+            warn(Some(downwash()), wind),
+        ] {
+            let w = w.expect("warned");
+            assert!(w.starts_with("w.ron:5:"), "{w}");
+            assert!(
+                w.contains("aerodynamics on: `theory` (the rigid linearised loop) neglects downwash and wind"),
+                "{w}"
+            );
+        }
+        assert_eq!(warn(None, WindModel::None), None);
+        assert_eq!(checked(|c| aero_warning(c, None)), None);
+    }
+
+    /// A name is a plain file name of 1..=200 bytes: no separator, not `.`
+    /// or `..`, no control character.
+    /// Kills 116:9, 117:9, 118:9 (`||` → `&&`), 120:23 (`>` → `==`, `>=`).
+    #[test]
+    fn check_name_accepts_plain_names_up_to_200_bytes() {
+        let ok = |n: &str| checked(|c| check_name(c, n)).is_ok();
+        assert!(ok("paper_fig-3"));
+        assert!(ok(&"a".repeat(200)));
+        assert!(ok("..a"));
+        for bad in ["", "a/b", "a\\b", ".", "..", "a\tb", "a\u{7f}"] {
+            assert!(!ok(bad), "{bad:?} accepted");
+        }
+        assert!(!ok(&"a".repeat(201)));
+        let e = checked(|c| check_name(c, "a/b")).unwrap_err().to_string();
+        assert!(e.contains("at most 200 bytes") && e.contains("got \"a/b\""), "{e}");
+    }
+
+    /// Noise needs a sampled controller; zero noise needs nothing.
+    /// Kills 248:14 (`>` → `<`).
+    #[test]
+    fn sensing_noise_needs_a_sampled_controller() {
+        let noise = |n: f64, stride: Option<usize>| checked(|c| sensing_noise(c, n, stride)).map_err(|e| e.to_string());
+        assert_eq!(noise(0.0, None), Ok(0.0));
+        assert_eq!(noise(0.1, Some(10)), Ok(0.1));
+        let e = noise(0.1, None).unwrap_err();
+        assert!(
+            e.starts_with("w.ron:6:") && e.contains("sensing noise needs a sampled controller"),
+            "{e}"
+        );
+        assert!(noise(-0.1, Some(10)).is_err());
+    }
+}
