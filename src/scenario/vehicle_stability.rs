@@ -71,3 +71,66 @@ pub fn check(
         Finding::Unstable(msg, help) => Err(c.err(&field, msg, &help)),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    //! Issue 29 item 4 (round 6): gain modulation's raise in the vehicle check.
+    use super::*;
+    use crate::avoidance::gain_modulation::GainModulation;
+    use crate::scenario::validate::InFile;
+    use std::path::{Path, PathBuf};
+
+    /// The Crazyflie under law (6) at 100 Hz: its loop's limit is
+    /// κ ≈ 12.9 1/s (`vehicle::stability`'s doc), so K = 5 is stable with
+    /// margin (1.25·5 < 12.9) and κ = 20 diverges, reported as "K = 20 1/s".
+    fn crazyflie_check(gain: f64, avoidance: &Strategy) -> Result<Option<String>, String> {
+        let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("vehicles/crazyflie.ron");
+        let vehicle = crate::vehicle::params::load_vehicle(&path).expect("crazyflie");
+        let dynamics = DynamicsModel::Rigid {
+            vehicle_path: path,
+            vehicle,
+        };
+        let src = "(\n controller: (gain: 1.0),\n)";
+        let loc = InFile {
+            path: Path::new("w.ron"),
+            source: src,
+        };
+        let c = Checker { loc: &loc };
+        check(
+            &c,
+            &LawChoice::Aranda,
+            &dynamics,
+            &ControllerParams::law_only(gain),
+            Law::Enclosing,
+            6,
+            Some(0.01),
+            avoidance,
+        )
+        .map_err(|e| e.to_string())
+    }
+
+    fn gm(factor: f64) -> Strategy {
+        Strategy::GainModulation(GainModulation {
+            factor,
+            sidestep: 0.0,
+            ..GainModulation::default()
+        })
+    }
+
+    /// A factor 4 > 1 raises K = 5 to the diverging κ = 20; a factor 0.25
+    /// < 1 leaves K = 20 diverging (it does not lower the largest gain).
+    /// Kills 64:40 (guard → true, → false), 64:49 (`>` → `==`, `<`),
+    /// 68:47 (`*` → `/`).
+    #[test]
+    fn gain_modulation_raises_but_never_lowers_the_vehicle_loop_gain() {
+        assert_eq!(crazyflie_check(5.0, &Strategy::None), Ok(None));
+        for (gain, avoidance) in [(5.0, gm(4.0)), (20.0, gm(0.25)), (20.0, Strategy::None)] {
+            let e = crazyflie_check(gain, &avoidance).unwrap_err();
+            assert!(e.starts_with("w.ron:2:"), "{e}");
+            assert!(
+                e.contains("cannot fly this gain") && e.contains("K = 20 1/s gives a per-period eigenvalue"),
+                "{e}"
+            );
+        }
+    }
+}
