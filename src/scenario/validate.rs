@@ -805,3 +805,316 @@ impl Checker<'_> {
         Ok((duration, dt))
     }
 }
+
+#[cfg(test)]
+mod tests {
+    //! Exact ties on, and values just past, the documented limits of the
+    //! checks (issue 29 item 4): each limit is inclusive as documented.
+    use super::*;
+    use crate::vehicle::builtin;
+
+    /// Runs `f` on a checker over the world text `source` (read as `w.ron`).
+    fn with<R>(source: &str, f: impl FnOnce(&Checker) -> R) -> R {
+        let file = InFile {
+            path: Path::new("w.ron"),
+            source,
+        };
+        f(&Checker { loc: &file })
+    }
+
+    /// The 1-based line an error points at.
+    fn line(e: &InputError) -> usize {
+        e.location.as_ref().expect("a located error").line
+    }
+
+    fn crazyflie() -> VehicleParams {
+        let b = builtin::find("crazyflie").unwrap();
+        crate::vehicle::params::parse_vehicle(&builtin::display_path(b.name), b.source).unwrap()
+    }
+
+    #[test]
+    fn positions_may_sit_exactly_on_max_coordinate() {
+        // "|x| ≤ max on every axis": ±1e6 m itself is allowed.
+        with("(\n  target: Static((1e6, -1e6, 0.0)),\n)", |c| {
+            let p = c.position3(&["target"], "target", &[1e6, -1e6, 0.0]).unwrap();
+            assert_eq!(p, Vector3::new(1e6, -1e6, 0.0));
+            let past = 1e6 * (1.0 + f64::EPSILON);
+            let e = c.position3(&["target"], "target", &[0.0, past, 0.0]).unwrap_err();
+            assert!(
+                e.message.starts_with("`target` must be within ±1e6 m on every axis"),
+                "{}",
+                e.message
+            );
+            assert_eq!(line(&e), 2);
+        });
+    }
+
+    #[test]
+    fn stride_tolerance_is_inclusive_and_relative() {
+        with("()", |c| {
+            // dt = 1e9 / 2^30 exactly, so fl(1e-9 · dt) = 2^-30 exactly; a
+            // period 2^-30 short of dt (exact: Sterbenz) is off by exactly the
+            // tolerance 1e-9 · max(period, dt): accepted as one step.
+            let dt = 1e9 / 1073741824.0;
+            let t = 1.0 / 1073741824.0;
+            assert_eq!(1e-9 * dt, t);
+            assert_eq!(c.stride(&["record", "every"], "every", dt - t, dt).unwrap(), 1);
+            // The tolerance scales with the period: 1e-7 s off 1000 s is
+            // within 1e-9 · 1000 s = 1e-6 s.
+            assert_eq!(
+                c.stride(&["record", "every"], "every", 1000.0 + 1e-7, 1.0).unwrap(),
+                1000
+            );
+            // ... and 1e-8 s off 1 ms (dt 1 µs) is past 1e-9 · 1e-3 s = 1e-12 s.
+            let e = c.stride(&["record", "every"], "every", 1e-3 + 1e-8, 1e-6).unwrap_err();
+            assert!(
+                e.message.contains("is not a whole multiple of dt = 1e-6 s"),
+                "{}",
+                e.message
+            );
+        });
+    }
+
+    /// `n` points in general position (no three collinear, no four coplanar, almost surely).
+    fn cloud(n: usize) -> Vec<Vector3<f64>> {
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        (0..n)
+            .map(|_| Vector3::from_fn(|_, _| rng.random_range(-1.0..1.0)))
+            .collect()
+    }
+
+    #[test]
+    fn given_graph_checked_up_to_max_rigidity_check_agents() {
+        let src = "(\n  controller: (\n    law: Distance(graph: Edges([(0, 1)])),\n  ),\n)";
+        let c_file = ControllerFile {
+            law: LawFile::Distance {
+                graph: GraphFile::Edges(vec![(0, 1)]),
+            },
+            ..Default::default()
+        };
+        with(src, |c| {
+            // 200 agents: checked (one edge is far from rigid: 3·200 − 6 = 594 needed).
+            let e = c.law(&c_file, &cloud(MAX_RIGIDITY_CHECK), false).unwrap_err();
+            assert!(
+                e.message
+                    .contains("not infinitesimally rigid on this formation (1 edges on 200 agents"),
+                "{}",
+                e.message
+            );
+            // 199 robots and the target: also 200 agents.
+            let e = c.law(&c_file, &cloud(MAX_RIGIDITY_CHECK - 1), true).unwrap_err();
+            assert!(e.message.contains("on 200 agents"), "{}", e.message);
+            // 201 agents: refused as too large, at the graph.
+            let e = c.law(&c_file, &cloud(MAX_RIGIDITY_CHECK + 1), false).unwrap_err();
+            assert_eq!(
+                e.message,
+                "a given graph on 201 agents is too large to check for rigidity (at most 200)"
+            );
+            assert_eq!(line(&e), 3);
+        });
+    }
+
+    #[test]
+    fn random_robots_count_up_to_max_robots_and_flat_boxes() {
+        let src = "(\n  robots: Random(\n    count: 100001,\n  ),\n)";
+        with(src, |c| {
+            let r = |count, half_extent| RobotsFile::Random {
+                count,
+                seed: 3,
+                center: [1.0, 2.0, 3.0],
+                half_extent,
+            };
+            assert_eq!(c.robots(&r(MAX_ROBOTS, [1.0, 1.0, 1.0])).unwrap().len(), MAX_ROBOTS);
+            let e = c.robots(&r(MAX_ROBOTS + 1, [1.0, 1.0, 1.0])).unwrap_err();
+            assert_eq!(e.message, "`robots.count` must be between 1 and 100000, got 100001");
+            assert_eq!(line(&e), 3);
+            // half_extent ≥ 0: a zero axis is a flat box, every robot at the centre's z.
+            let ps = c.robots(&r(5, [1.0, 1.0, 0.0])).unwrap();
+            assert_eq!(ps.len(), 5);
+            assert!(ps
+                .iter()
+                .all(|p| p.z == 3.0 && (p.x - 1.0).abs() <= 1.0 && (p.y - 2.0).abs() <= 1.0));
+        });
+    }
+
+    #[test]
+    fn ring_count_between_one_and_max_robots() {
+        let src = "(\n  formation: Ring(\n    radius: 1.0,\n    count: 0,\n  ),\n)";
+        with(src, |c| {
+            let ring = |count| FormationFile::Ring { radius: 1.0, count };
+            let (offsets, _) = c.formation(&ring(MAX_ROBOTS), MAX_ROBOTS, false).unwrap();
+            assert_eq!(offsets.len(), MAX_ROBOTS);
+            for (count, robots) in [(0, 0), (MAX_ROBOTS + 1, MAX_ROBOTS + 1)] {
+                let e = c.formation(&ring(count), robots, false).unwrap_err();
+                assert_eq!(
+                    e.message,
+                    format!("`formation.count` must be between 1 and 100000, got {count}")
+                );
+                assert_eq!(line(&e), 4);
+            }
+        });
+    }
+
+    #[test]
+    fn offsets_sum_tolerance_is_inclusive_and_relative() {
+        let src = "(\n  formation: Offsets([(1.0, 0.0, 0.0)]),\n)";
+        with(src, |c| {
+            let offs = |v: Vec<Vec3File>| FormationFile::Offsets(v);
+            // Norms below 1: scale 1, sum (1e-9, 0, 0) exactly; |sum| = 1e-9 is
+            // the tolerance itself, accepted.
+            assert!(c.formation(&offs(vec![[1e-9, 0.0, 0.0], [0.0; 3]]), 2, true).is_ok());
+            // Scale 1000: |sum| ≈ 5e-7 is within 1e-9 · 1000 = 1e-6.
+            assert!(c
+                .formation(&offs(vec![[1000.0, 0.0, 0.0], [-1000.0 + 5e-7, 0.0, 0.0]]), 2, true)
+                .is_ok());
+            // ... 2e-6 is not.
+            let e = c
+                .formation(&offs(vec![[1000.0, 0.0, 0.0], [-1000.0 + 2e-6, 0.0, 0.0]]), 2, true)
+                .unwrap_err();
+            assert!(
+                e.message.starts_with("formation offsets must sum to zero"),
+                "{}",
+                e.message
+            );
+            assert_eq!(line(&e), 2);
+        });
+    }
+
+    #[test]
+    fn given_pursuit_order_accepts_a_permutation() {
+        let src = "(\n  controller: (\n    pursuit_order: Given([2, 0, 1]),\n  ),\n)";
+        with(src, |c| {
+            let shape = Shape::Octahedron { radius: 1.0 };
+            let given = |v: Vec<usize>| PursuitOrderFile::Given(v);
+            assert_eq!(
+                c.pursuit_order(&given(vec![2, 0, 1]), &shape, 3).unwrap(),
+                vec![2, 0, 1]
+            );
+            for bad in [vec![2, 0], vec![2, 0, 3], vec![2, 0, 2], vec![2, 0, 1, 0]] {
+                let e = c.pursuit_order(&given(bad.clone()), &shape, 3).unwrap_err();
+                assert!(
+                    e.message
+                        .contains("must list each of the 3 robot indices 0..2 exactly once"),
+                    "{bad:?}: {}",
+                    e.message
+                );
+                assert_eq!(line(&e), 3);
+            }
+        });
+    }
+
+    fn aero_file(wind: WindFile) -> AeroFile {
+        AeroFile {
+            downwash: false,
+            air_density: 1.225,
+            downwash_range: 1.5,
+            wind,
+        }
+    }
+
+    #[test]
+    fn dryden_bounds_intensity_not_scale_length() {
+        let src = "(\n  aero: (\n    wind: Dryden(\n      intensity: (121.0, 1.0, 1.0),\n    ),\n  ),\n)";
+        let v = crazyflie();
+        with(src, |c| {
+            let dryden = |intensity, scale_length| {
+                aero_file(WindFile::Dryden {
+                    mean: [3.0, 0.0, 0.0],
+                    intensity,
+                    scale_length,
+                    seed: 1,
+                })
+            };
+            // Scale lengths are metres (MIL-F-8785C uses hundreds), not a wind speed.
+            let a = c.aero(
+                &dryden([1.0, 1.0, 0.5], [200.0, 200.0, 50.0]),
+                Path::new("v.ron"),
+                &v,
+                0.01,
+            );
+            assert!(a.is_ok(), "{:?}", a.err());
+            let e = c
+                .aero(
+                    &dryden([121.0, 1.0, 1.0], [200.0, 200.0, 50.0]),
+                    Path::new("v.ron"),
+                    &v,
+                    0.01,
+                )
+                .unwrap_err();
+            assert_eq!(
+                e.message,
+                "`aero.wind.intensity` must be within ±120 m/s on every axis, got 121"
+            );
+            assert_eq!(line(&e), 4);
+        });
+    }
+
+    #[test]
+    fn gust_period_may_be_exactly_dt() {
+        let v = crazyflie();
+        with("()", |c| {
+            let gust = |period| {
+                aero_file(WindFile::Gust {
+                    mean: [0.0; 3],
+                    amplitude: [1.0, 0.0, 0.0],
+                    period,
+                })
+            };
+            assert!(c.aero(&gust(0.01), Path::new("v.ron"), &v, 0.01).is_ok());
+            let e = c.aero(&gust(0.005), Path::new("v.ron"), &v, 0.01).unwrap_err();
+            assert_eq!(
+                e.message,
+                "`aero.wind.period` must be at least the step dt = 0.01 s, got 0.005 s"
+            );
+        });
+    }
+
+    #[test]
+    fn drag_time_constant_may_equal_dt() {
+        let mut v = crazyflie();
+        // m = 0.5 kg, c = 64 N·s/m: m/c = 1/128 s (all exact in binary).
+        v.mass = 0.5;
+        v.drag_coefficient = 64.0;
+        with("(\n  dynamics: Rigid(vehicle: \"v.ron\"),\n)", |c| {
+            let f = &["dynamics", "vehicle"];
+            // c·dt/m = 1 exactly: the time constant is one step, allowed.
+            assert!(c.drag_fits_step(f, Path::new("v.ron"), &v, 1.0 / 128.0).is_ok());
+            // dt = 1/64 s: c·dt/m = 2 > 1.
+            let e = c.drag_fits_step(f, Path::new("v.ron"), &v, 1.0 / 64.0).unwrap_err();
+            assert!(
+                e.message.starts_with(
+                    "v.ron: `drag_coefficient` 64 N·s/m on 0.5 kg gives a drag time constant m/c = 0.00781"
+                ),
+                "{}",
+                e.message
+            );
+            assert!(
+                e.message.ends_with("shorter than the step dt = 0.015625 s"),
+                "{}",
+                e.message
+            );
+            assert_eq!(line(&e), 2);
+        });
+    }
+
+    #[test]
+    fn duration_and_dt_limits_are_inclusive() {
+        let src = "(\n  duration: 5e8,\n  dt: 0.5,\n)";
+        with(src, |c| {
+            // 5e8 / 0.5 = 1e9 steps exactly: MAX_STEPS itself is allowed.
+            assert_eq!(c.duration_and_dt(5e8, 0.5).unwrap(), (5e8, 0.5));
+            let e = c.duration_and_dt(5e8, 0.25).unwrap_err();
+            assert!(
+                e.message.starts_with("`duration` / `dt` = 2.000e9 steps"),
+                "{}",
+                e.message
+            );
+            assert_eq!(line(&e), 2);
+            // dt = duration: one step, allowed; dt > duration is not.
+            assert_eq!(c.duration_and_dt(0.5, 0.5).unwrap(), (0.5, 0.5));
+            let e = c.duration_and_dt(0.25, 0.5).unwrap_err();
+            assert_eq!(e.message, "`dt` = 0.5 s is longer than `duration` = 0.25 s");
+            assert_eq!(line(&e), 3);
+        });
+    }
+}
