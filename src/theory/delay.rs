@@ -330,4 +330,41 @@ mod tests {
         assert!(at > 0.0 && at.is_finite());
         assert_eq!(sampled_gamma_rate(kh / h, h, MAX_SPECTRAL_PERIODS + 1), None);
     }
+
+    /// W₀ where only some of the start formulas lead Halley's iteration to
+    /// the principal branch: inside the branch-point region, x = −0.415
+    /// (|e x + 1| = 0.128 < 0.5: the series start −1 + p − p²/3 + 11p³/72,
+    /// p = √(2(e x + 1)) = i 0.506, against the bisection root); and far
+    /// out, |x| = 1e120 and 1e150 (start ln x − ln ln x), checked through
+    /// the log form of w e^w = x, w + ln w = ln x (principal logs: for
+    /// x > 0, w real; for x < 0, Im w ∈ (0, π) and Im(w + ln w) = π).
+    #[test]
+    fn lambert_w_principal_branch_inside_the_series_region_and_far_out() {
+        let x = -0.415;
+        let (w, want) = (lambert_w0(x), w0_complex_by_bisection(x));
+        assert!((w - want).norm() < 1e-12, "x {x}: {w} vs {want}");
+        for x in [1e120, 1e150, -1e120, -1e150] {
+            let w = lambert_w0(x);
+            let ln_x = Complex::new(x, 0.0).ln();
+            let r = w + w.ln() - ln_x;
+            assert!(r.norm() < 1e-13 * ln_x.norm(), "x {x}: w {w}, residual {r}");
+            if x > 0.0 {
+                assert!(w.im == 0.0 && w.re > 0.0, "x {x}: {w}");
+            } else {
+                assert!(w.im > 0.0 && w.im < PI, "x {x}: {w}");
+            }
+        }
+    }
+
+    /// No gain, nothing decays: the continuous root is s* = W₀(0)/d = 0
+    /// (Re s* = 0 is not a decay), and the undelayed hold's characteristic
+    /// polynomial z − 1 has its root at exactly 1 (ρ = 1: γ is constant).
+    /// Neither model gives a rate.
+    #[test]
+    fn without_gain_there_is_no_decay_rate() {
+        assert_eq!(rightmost_root(0.0, 0.5), Complex::new(0.0, 0.0));
+        assert_eq!(continuous_gamma_rate(0.0, 0.5), None);
+        assert_eq!(sampled_spectral_radius(0.0, 0), 1.0);
+        assert_eq!(sampled_gamma_rate(0.0, 0.05, 0), None);
+    }
 }
