@@ -85,3 +85,28 @@ fn consensus(s: &Scenario) -> Result<(String, f64), String> {
         }
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The consensus octahedron (integrator, K = 1, 6 robots, law (6),
+    /// static target): a rate of 2K·λ_min(L + I) = 2, and the run's
+    /// saturation is passed through, as on the branch with no rate
+    /// (the distance law).
+    #[test]
+    fn classical_laws_keep_the_saturation() {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("worlds/laws/octahedron_consensus.ron");
+        let mut s = Scenario::from_file(&path).unwrap_or_else(|e| panic!("{e}"));
+        let sat = Saturation {
+            rotor_fraction: 0.25,
+            tilt_fraction: 0.5,
+        };
+        let th = classical(&s, Some(sat)).expect("a classical law");
+        assert_eq!(th.gamma_rate, Some(2.0));
+        assert_eq!(th.saturation, Some(sat));
+        s.control_law = LawChoice::Distance { edges: vec![(0, 1)] };
+        let th = classical(&s, Some(sat)).expect("a classical law");
+        assert_eq!((th.gamma_rate, th.saturation), (None, Some(sat)));
+    }
+}
