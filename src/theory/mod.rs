@@ -296,3 +296,93 @@ impl Context {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::metrics::tail::TailFit;
+
+    fn world(name: &str) -> Scenario {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("worlds")
+            .join(name);
+        Scenario::from_file(&path).unwrap_or_else(|e| panic!("{e}"))
+    }
+
+    /// The octahedron world (integrator, continuous control, static
+    /// target, law (6), no avoidance, no max_speed, no feed-forward) has
+    /// the pursuit model only once it has a pursuit gain: without one there
+    /// is nothing to settle into a gyrating shape.
+    #[test]
+    fn the_pursuit_model_needs_a_pursuit_gain() {
+        let mut s = world("octahedron.ron");
+        assert_eq!(s.controller.cyclic_pursuit, 0.0);
+        assert!(!pursuit_applies(&s));
+        assert_eq!(pursuit(&s), None);
+        s.controller.cyclic_pursuit = 0.5;
+        assert!(pursuit_applies(&s));
+    }
+
+    /// A law-(6) layout collinear to 1e-9 relative is collinear: offsets
+    /// (10, 0, 0), (20, 0, 0), (30, 1e-4, 0) and the target's (0, 0, 0)
+    /// have, centred, Σx² = 500, Σy² = 7.5e-9, Σxy = 1.5e-3, so by hand
+    /// σ₁ ≈ 500 and σ₂ ≈ det/σ₁ = (500 · 7.5e-9 − 1.5e-3²)/500 = 3e-9
+    /// ≤ 1e-9 σ₁. R about that line does not matter, so robots starting on
+    /// a line through the target (A1 fails) are not a degenerate start.
+    #[test]
+    fn a_layout_collinear_to_1e_9_relative_is_collinear() {
+        let mut s = world("octahedron.ron");
+        s.offsets = vec![
+            Vector3::new(10.0, 0.0, 0.0),
+            Vector3::new(20.0, 0.0, 0.0),
+            Vector3::new(30.0, 1e-4, 0.0),
+        ];
+        let t = s.target.position(0.0).unwrap();
+        s.robots = (0..3).map(|i| t + Vector3::new(1.0 + i as f64, 0.0, 0.0)).collect();
+        assert_eq!(inapplicable(&s), None);
+        // Off the line by 1e-2 (σ₂/σ₁ ≈ 6e-8): the same start is degenerate.
+        s.offsets[2].y = 1e-2;
+        assert!(
+            inapplicable(&s).unwrap().contains("degenerate start"),
+            "{:?}",
+            inapplicable(&s)
+        );
+    }
+
+    /// `compare` fills a missing tail error from the run's tail rate:
+    /// 1.8 against a model rate of 2 is 1.8/2 − 1 = −0.1.
+    #[test]
+    fn compare_fills_the_tail_rate_error() {
+        let mut s = world("octahedron.ron");
+        s.duration = 0.05;
+        let mut m = crate::sim::run::run(&s).metrics;
+        m.tail_fit = Some(TailFit {
+            rate: 1.8,
+            t_first: 0.0,
+            t_last: 0.05,
+            samples: 5,
+            method: "least squares",
+        });
+        let t = Theory {
+            model: Some("a model".into()),
+            gamma_rate: Some(2.0),
+            ..Theory::none("")
+        };
+        let done = compare(t.clone(), &s, &m);
+        let e = done.tail_rate_error.unwrap();
+        assert!((e + 0.1).abs() < 1e-15, "{e}");
+        // The comparisons left null are listed with their reasons; with
+        // none left null there is no list.
+        let why = done.null_reasons.expect("two comparisons are null");
+        assert_eq!(
+            why.keys().copied().collect::<Vec<_>>(),
+            ["ln_gamma_rms_error", "t2_prime_gamma_rate"]
+        );
+        let full = Theory {
+            ln_gamma_rms_error: Some(0.1),
+            t2_prime_gamma_rate: Some(1.0),
+            ..t
+        };
+        assert_eq!(compare(full, &s, &m).null_reasons, None);
+    }
+}
