@@ -279,4 +279,97 @@ mod tests {
         )
         .is_some());
     }
+
+    /// The closed form of `the_octahedron_matches_its_closed_form` at other
+    /// scales and gains: y scales with the radius (1e-2 and 1e2 m) and ω
+    /// does not; gains from 1e-2 to 1e6 (ω = K_p sin 60°, the Newton steps
+    /// capped at ½(K + K_p), the finite-difference step ∝ K + K_p).
+    #[test]
+    fn the_octahedron_closed_form_at_any_scale_and_gain() {
+        let n = Vector3::new(1.0, 1.0, 1.0).normalize();
+        for (radius, k, kp) in [
+            (1e-2, 1.0, 0.5),
+            (1e2, 1.0, 0.5),
+            (1.0, 0.01, 0.01),
+            (1.0, 1e3, 5e2),
+            (1.0, 1e6, 5e5),
+        ] {
+            let shape = Shape::Octahedron { radius };
+            let c = shape.offsets();
+            let next = next_of(&shape.pursuit_order());
+            let (y, w) = solve(&c, &next, k, kp, false)
+                .unwrap_or_else(|| panic!("radius {radius}, K {k}, K_p {kp}: no equilibrium"));
+            let want = n * kp * 3f64.sqrt() / 2.0;
+            assert!((w - want).norm() < 1e-9 * kp, "radius {radius}, K {k}, K_p {kp}: ω {w}");
+            let (alpha, beta) = (k / (k + 2.0 * kp), k / (k + kp / 2.0));
+            for (yi, ci) in y.iter().zip(&c) {
+                let along = n * n.dot(ci);
+                let expected = along * alpha + (ci - along) * beta;
+                assert!(
+                    (yi - expected).norm() < 1e-9 * radius,
+                    "radius {radius}, K {k}, K_p {kp}: {yi} vs {expected}"
+                );
+            }
+        }
+    }
+
+    /// Without pursuit the tangent-only term changes nothing either, also
+    /// for a robot whose offset is 0 (no direction to project out: P = I):
+    /// y = c, ω = 0, so the summary has no turn (rate 0, axis 0, not NaN),
+    /// radii from 0 to the largest |c|, and γ = 0.
+    #[test]
+    fn without_pursuit_a_zero_offset_is_exact_too() {
+        let c = vec![
+            Vector3::new(1.0, 0.0, 0.0),
+            Vector3::new(0.0, 2.0, 0.0),
+            Vector3::new(0.0, 0.0, 0.0),
+            Vector3::new(0.0, 0.0, -1.5),
+        ];
+        let next = vec![1, 2, 3, 0];
+        let (y, w) = solve(&c, &next, 1.0, 0.0, true).expect("y = c solves");
+        assert!(w.norm() < 1e-12, "{w}");
+        for (a, b) in y.iter().zip(&c) {
+            assert!((a - b).norm() < 1e-12, "{a} vs {b}");
+        }
+        let eq = equilibrium(&c, &next, 1.0, 0.0, true).unwrap();
+        assert_eq!(eq.angular_rate, 0.0);
+        assert_eq!(eq.axis, Vector3::zeros());
+        assert!(
+            eq.radius_min.abs() < 1e-12 && (eq.radius_max - 2.0).abs() < 1e-12,
+            "{eq:?}"
+        );
+        assert!(eq.gamma.abs() < 1e-20, "{eq:?}");
+    }
+
+    /// The summary of a layout not centred on the target (offsets
+    /// (1, 0, 0), (0, 2, 0), (0, 0, 0.5), pursuing 0 → 1 → 2 → 0, K = 1,
+    /// K_p = 0.6), against its definitions: radii the smallest and largest
+    /// |y_i|, rate and axis |ω| and ω/|ω|, and γ the cost (2) over the
+    /// robots' errors x_i = y_i − c_i and the target's x = 0 written as the
+    /// sum over ordered pairs Σ_ij ‖x_i − x_j‖² (= 2n Σ‖x − x̄‖²); here
+    /// Σ x ≠ 0 (K Σ(y − c) = −ω × Σ y), so the mean matters.
+    #[test]
+    fn the_summary_of_an_off_centre_layout_follows_its_definitions() {
+        let c = vec![
+            Vector3::new(1.0, 0.0, 0.0),
+            Vector3::new(0.0, 2.0, 0.0),
+            Vector3::new(0.0, 0.0, 0.5),
+        ];
+        let next = vec![1, 2, 0];
+        let (y, w) = solve(&c, &next, 1.0, 0.6, false).expect("an equilibrium");
+        let eq = equilibrium(&c, &next, 1.0, 0.6, false).unwrap();
+        let mut xs: Vec<Vector3<f64>> = y.iter().zip(&c).map(|(yi, ci)| yi - ci).collect();
+        assert!(xs.iter().sum::<Vector3<f64>>().norm() > 1e-3, "the mean must matter");
+        xs.push(Vector3::zeros());
+        let pairs: f64 = xs
+            .iter()
+            .flat_map(|a| xs.iter().map(move |b| (a - b).norm_squared()))
+            .sum();
+        assert!((eq.gamma - pairs).abs() < 1e-12 * pairs, "{} vs {pairs}", eq.gamma);
+        let radii: Vec<f64> = y.iter().map(|v| v.norm()).collect();
+        assert_eq!(eq.radius_min, radii.iter().cloned().fold(f64::INFINITY, f64::min));
+        assert_eq!(eq.radius_max, radii.iter().cloned().fold(0.0, f64::max));
+        assert!((eq.angular_rate - w.norm()).abs() < 1e-15 && w.norm() > 0.1, "{eq:?}");
+        assert!((eq.axis - w / w.norm()).norm() < 1e-15, "{eq:?}");
+    }
 }
