@@ -463,4 +463,111 @@ mod tests {
             "measured {measured}, predicted {predicted}"
         );
     }
+
+    /// A Sinusoid target that does not move (no drift, no amplitude)
+    /// leaves no floor: the static target's rate is predicted, not a floor
+    /// of 0.
+    #[test]
+    fn a_target_that_does_not_move_leaves_no_floor() {
+        let (mut s, vehicle) = one_axis(0.3);
+        let m = crate::sim::run::run(&s).metrics;
+        let still = predict(&s, &super::super::Context::of(&s), &vehicle, &m, None, 0.3);
+        s.target = crate::target::TargetMotion::Sinusoid {
+            center: Vector3::zeros(),
+            drift: Vector3::zeros(),
+            amplitude: Vector3::zeros(),
+            omega: Vector3::new(0.5, 0.5, 0.5),
+            phase: Vector3::zeros(),
+        };
+        let c = super::super::Context::of(&s);
+        assert!(c.moving);
+        let th = predict(&s, &c, &vehicle, &m, None, 0.3);
+        assert_eq!(th.gamma_floor_mean, None, "{th:?}");
+        assert_eq!(th.gamma_rate, still.gamma_rate);
+        assert!(th.gamma_rate.is_some_and(|r| r > 0.0), "{th:?}");
+    }
+
+    /// With feed-forward the target's velocity is commanded, so the error
+    /// is the part the vehicle's velocity loop V does not follow:
+    /// e = −H v_N with H = (1 − V)/(s + κV) per axis, and (T4) with no drift
+    /// gives the floor 2M Σ_a ½ (A_a ω_a)² |H_a(iω_a)|² (6 robots, K = 1,
+    /// the cube_moving_rigid target's amplitudes and frequencies); below a tenth of
+    /// the floor without feed-forward, 2M Σ_a ½ (A_a ω_a)² |1/(iω_a + κV_a)|².
+    #[test]
+    fn the_feedforward_floor_is_what_the_velocity_loop_misses() {
+        let (mut s, vehicle) = one_axis(0.3);
+        let m = crate::sim::run::run(&s).metrics;
+        let (amp, omega) = ([1.0, 0.8, 0.3], [0.2, 0.3, 0.25]);
+        s.target = crate::target::TargetMotion::Sinusoid {
+            center: Vector3::zeros(),
+            drift: Vector3::zeros(),
+            amplitude: Vector3::from(amp),
+            omega: Vector3::from(omega),
+            phase: Vector3::new(0.0, 1.0, 0.5),
+        };
+        let lin = VehicleLinearisation::new(&vehicle);
+        let floor_with = |ff: f64| -> f64 {
+            (0..3)
+                .map(|a| {
+                    let sw = Complex::new(0.0, omega[a]);
+                    let v = lin.axes()[a].velocity_response(sw);
+                    let h = (Complex::new(1.0, 0.0) - v * ff) / (sw + v);
+                    0.5 * (amp[a] * omega[a]).powi(2) * h.norm_sqr()
+                })
+                .sum::<f64>()
+                * 2.0
+                * 6.0
+        };
+        for (ff, want) in [(false, floor_with(0.0)), (true, floor_with(1.0))] {
+            s.controller.target_feedforward = ff;
+            let th = predict(&s, &super::super::Context::of(&s), &vehicle, &m, None, 30.0);
+            let got = th.gamma_floor_mean.unwrap_or_else(|| panic!("ff {ff}: {th:?}"));
+            assert!((got / want - 1.0).abs() < 1e-9, "ff {ff}: {got} vs {want}");
+        }
+        assert!(floor_with(1.0) < 0.1 * floor_with(0.0));
+    }
+
+    /// The 2e6 robot-update limit is inclusive: 8 robots (the rigid cube,
+    /// its target held still) × 250 000 ticks (n = 249 999: the last row at
+    /// 2499.99 s, h = 0.01 s) is exactly 2e6 and is computed; one tick more
+    /// is not.
+    #[test]
+    fn the_curve_work_limit_is_inclusive() {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("worlds/cube_moving_rigid.ron");
+        let mut s = Scenario::from_file(&path).unwrap_or_else(|e| panic!("{e}"));
+        s.target = crate::target::TargetMotion::Static(Vector3::new(0.0, 0.0, 1.0));
+        s.duration = 0.02;
+        let vehicle = match &s.dynamics {
+            DynamicsModel::Rigid { vehicle, .. } => vehicle.clone(),
+            _ => unreachable!(),
+        };
+        let mut m = crate::sim::run::run(&s).metrics;
+        let (lin, h) = (VehicleLinearisation::new(&vehicle), period(&s));
+        assert_eq!((s.robot_count(), h), (8, 0.01));
+        let g0 = m.gamma_series[0].1;
+        m.gamma_series = vec![(0.0, g0), (249_999.0 * h, 1.0)];
+        assert!(whole_curve_error(&s, &lin, h, &m).is_some());
+        m.gamma_series = vec![(0.0, g0), (250_000.0 * h, 1.0)];
+        assert_eq!(whole_curve_error(&s, &lin, h, &m), None);
+    }
+
+    /// The row threshold is relative to γ₀ (here γ₀ < 1, so 1e-12 γ₀ and
+    /// 1e-12/γ₀ differ): a row at 2e-12 γ₀ is compared (it changes the
+    /// rms), one at 0.5e-12 γ₀ is not.
+    #[test]
+    fn rows_down_to_1e_12_gamma0_are_compared() {
+        let (s, vehicle) = one_axis(0.3);
+        let m = crate::sim::run::run(&s).metrics;
+        let (lin, h) = (VehicleLinearisation::new(&vehicle), period(&s));
+        let g0 = m.gamma_series[0].1;
+        assert!(g0 < 0.5, "γ₀ {g0}");
+        let base = whole_curve_error(&s, &lin, h, &m).unwrap();
+        let with = |g: f64| {
+            let mut p = m.clone();
+            p.gamma_series.push((0.305, g));
+            whole_curve_error(&s, &lin, h, &p).unwrap()
+        };
+        assert_eq!(with(0.5e-12 * g0), base);
+        assert!((with(2e-12 * g0) - base).abs() > 1e-3 * base, "{base}");
+    }
 }
