@@ -372,4 +372,62 @@ mod tests {
         assert!((eq.angular_rate - w.norm()).abs() < 1e-15 && w.norm() > 0.1, "{eq:?}");
         assert!((eq.axis - w / w.norm()).norm() < 1e-15, "{eq:?}");
     }
+
+    /// Generic layouts (random offsets within ±2 m, the cycle
+    /// 0 → 1 → … → 0; one with the paper's term at K = 2.31, K_p = 5.68, one
+    /// tangent-only at K = 3.28, K_p = 6.53, where the capped Newton steps
+    /// must be shortened by the line search): the equilibrium found solves
+    /// its defining equations, ω × y_i + K (y_i − c_i) + K_p P_i (y_i − y_next)
+    /// = 0 for every robot and Σ c_i y_iᵀ symmetric positive definite (the
+    /// Kabsch rotation of the settled shape is I).
+    #[test]
+    fn generic_layouts_solve_the_defining_equations() {
+        for (c, k, kp, tangent) in [
+            (
+                vec![
+                    Vector3::new(0.3409337209751544, -1.044199370175059, -0.9900309391205782),
+                    Vector3::new(-0.3143828602010834, -0.7298280983267054, 0.8136706098141504),
+                    Vector3::new(1.0592764904793976, 1.986292762301281, 0.3262929366275129),
+                    Vector3::new(-0.3815108152711031, 0.40428833601358694, 0.5129048726114811),
+                    Vector3::new(1.1585554181755708, -1.2985810982462986, -0.25671849657308243),
+                    Vector3::new(-0.2950081620214431, -0.7013139790212244, -1.0396228190092702),
+                ],
+                2.313815074885963,
+                5.681329140779509,
+                false,
+            ),
+            (
+                vec![
+                    Vector3::new(0.4454755002193447, -0.986474514761793, -1.3478482629875046),
+                    Vector3::new(-0.4720053502685859, 1.0924202944690924, 0.5118021243780735),
+                    Vector3::new(1.8083018032973834, 1.7144569005527397, -0.42846312919892116),
+                    Vector3::new(1.9936257769261099, 0.4845736619775578, -0.28564626271005755),
+                    Vector3::new(-0.17572283779145836, -1.3214161964634585, 1.8200282629306077),
+                    Vector3::new(-0.031964768126784726, 1.189126734924209, 0.5091485370784534),
+                    Vector3::new(-1.9298736132460323, 1.3688835877599494, 0.8497181492386554),
+                ],
+                3.280711110504026,
+                6.529374954066931,
+                true,
+            ),
+        ] {
+            let m = c.len();
+            let next: Vec<usize> = (0..m).map(|i| (i + 1) % m).collect();
+            let (y, w) = solve(&c, &next, k, kp, tangent).unwrap_or_else(|| panic!("{m} robots: no equilibrium"));
+            for i in 0..m {
+                let p = if tangent {
+                    let u = c[i].normalize();
+                    Matrix3::identity() - u * u.transpose()
+                } else {
+                    Matrix3::identity()
+                };
+                let r = w.cross(&y[i]) + (y[i] - c[i]) * k + p * (y[i] - y[next[i]]) * kp;
+                assert!(r.norm() < 1e-9, "{m} robots, robot {i}: residual {r}");
+            }
+            let a: Matrix3<f64> = c.iter().zip(&y).map(|(ci, yi)| ci * yi.transpose()).sum();
+            assert!((a - a.transpose()).norm() < 1e-9, "{m} robots: {a}");
+            let ev = a.symmetric_eigenvalues();
+            assert!(ev.iter().all(|&l| l > 0.0), "{m} robots: eigenvalues {ev}");
+        }
+    }
 }
