@@ -376,7 +376,9 @@ mod tests {
     /// Generic layouts (random offsets within ±2 m, the cycle
     /// 0 → 1 → … → 0; one with the paper's term at K = 2.31, K_p = 5.68, one
     /// tangent-only at K = 3.28, K_p = 6.53, where the capped Newton steps
-    /// must be shortened by the line search): the equilibrium found solves
+    /// must be shortened by the line search; and four offsets within ±0.13 m
+    /// at K = 1165, K_p = 47164, |ω| ≈ 4e4, where the finite-difference step
+    /// must stay small against ω): the equilibrium found solves
     /// its defining equations, ω × y_i + K (y_i − c_i) + K_p P_i (y_i − y_next)
     /// = 0 for every robot and Σ c_i y_iᵀ symmetric positive definite (the
     /// Kabsch rotation of the settled shape is I).
@@ -410,8 +412,20 @@ mod tests {
                 6.529374954066931,
                 true,
             ),
+            (
+                vec![
+                    Vector3::new(0.026949100908071184, 0.05755304414252403, -0.10839070969876301),
+                    Vector3::new(0.01063309373316188, 0.07909637597027663, -0.12378224674803741),
+                    Vector3::new(0.10190272948148263, -0.08813587059586975, 0.08674382403918691),
+                    Vector3::new(0.07034690270149252, 0.10528408825131268, 0.03245407848029455),
+                ],
+                1165.1934037252934,
+                47163.934121814294,
+                false,
+            ),
         ] {
             let m = c.len();
+            let size = c.iter().map(|v| v.norm()).fold(0.0, f64::max);
             let next: Vec<usize> = (0..m).map(|i| (i + 1) % m).collect();
             let (y, w) = solve(&c, &next, k, kp, tangent).unwrap_or_else(|| panic!("{m} robots: no equilibrium"));
             for i in 0..m {
@@ -422,10 +436,14 @@ mod tests {
                     Matrix3::identity()
                 };
                 let r = w.cross(&y[i]) + (y[i] - c[i]) * k + p * (y[i] - y[next[i]]) * kp;
-                assert!(r.norm() < 1e-9, "{m} robots, robot {i}: residual {r}");
+                assert!(
+                    r.norm() < 1e-12 * size * (k + kp + w.norm()),
+                    "{m} robots, robot {i}: residual {r}"
+                );
             }
             let a: Matrix3<f64> = c.iter().zip(&y).map(|(ci, yi)| ci * yi.transpose()).sum();
-            assert!((a - a.transpose()).norm() < 1e-9, "{m} robots: {a}");
+            let scale: f64 = c.iter().map(|v| v.norm_squared()).sum();
+            assert!((a - a.transpose()).norm() < 1e-11 * scale, "{m} robots: {a}");
             let ev = a.symmetric_eigenvalues();
             assert!(ev.iter().all(|&l| l > 0.0), "{m} robots: eigenvalues {ev}");
         }
