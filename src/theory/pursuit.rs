@@ -279,4 +279,173 @@ mod tests {
         )
         .is_some());
     }
+
+    /// The closed form of `the_octahedron_matches_its_closed_form` at other
+    /// scales and gains: y scales with the radius (1e-2 and 1e2 m) and ω
+    /// does not; gains from 1e-2 to 1e6 (ω = K_p sin 60°, the Newton steps
+    /// capped at ½(K + K_p), the finite-difference step ∝ K + K_p).
+    #[test]
+    fn the_octahedron_closed_form_at_any_scale_and_gain() {
+        let n = Vector3::new(1.0, 1.0, 1.0).normalize();
+        for (radius, k, kp) in [
+            (1e-2, 1.0, 0.5),
+            (1e2, 1.0, 0.5),
+            (1.0, 0.01, 0.01),
+            (1.0, 1e3, 5e2),
+            (1.0, 1e6, 5e5),
+        ] {
+            let shape = Shape::Octahedron { radius };
+            let c = shape.offsets();
+            let next = next_of(&shape.pursuit_order());
+            let (y, w) = solve(&c, &next, k, kp, false)
+                .unwrap_or_else(|| panic!("radius {radius}, K {k}, K_p {kp}: no equilibrium"));
+            let want = n * kp * 3f64.sqrt() / 2.0;
+            assert!((w - want).norm() < 1e-9 * kp, "radius {radius}, K {k}, K_p {kp}: ω {w}");
+            let (alpha, beta) = (k / (k + 2.0 * kp), k / (k + kp / 2.0));
+            for (yi, ci) in y.iter().zip(&c) {
+                let along = n * n.dot(ci);
+                let expected = along * alpha + (ci - along) * beta;
+                assert!(
+                    (yi - expected).norm() < 1e-9 * radius,
+                    "radius {radius}, K {k}, K_p {kp}: {yi} vs {expected}"
+                );
+            }
+        }
+    }
+
+    /// Without pursuit the tangent-only term changes nothing either, also
+    /// for a robot whose offset is 0 (no direction to project out: P = I):
+    /// y = c, ω = 0, so the summary has no turn (rate 0, axis 0, not NaN),
+    /// radii from 0 to the largest |c|, and γ = 0.
+    #[test]
+    fn without_pursuit_a_zero_offset_is_exact_too() {
+        let c = vec![
+            Vector3::new(1.0, 0.0, 0.0),
+            Vector3::new(0.0, 2.0, 0.0),
+            Vector3::new(0.0, 0.0, 0.0),
+            Vector3::new(0.0, 0.0, -1.5),
+        ];
+        let next = vec![1, 2, 3, 0];
+        let (y, w) = solve(&c, &next, 1.0, 0.0, true).expect("y = c solves");
+        assert!(w.norm() < 1e-12, "{w}");
+        for (a, b) in y.iter().zip(&c) {
+            assert!((a - b).norm() < 1e-12, "{a} vs {b}");
+        }
+        let eq = equilibrium(&c, &next, 1.0, 0.0, true).unwrap();
+        assert_eq!(eq.angular_rate, 0.0);
+        assert_eq!(eq.axis, Vector3::zeros());
+        assert!(
+            eq.radius_min.abs() < 1e-12 && (eq.radius_max - 2.0).abs() < 1e-12,
+            "{eq:?}"
+        );
+        assert!(eq.gamma.abs() < 1e-20, "{eq:?}");
+    }
+
+    /// The summary of a layout not centred on the target (offsets
+    /// (1, 0, 0), (0, 2, 0), (0, 0, 0.5), pursuing 0 → 1 → 2 → 0, K = 1,
+    /// K_p = 0.6), against its definitions: radii the smallest and largest
+    /// |y_i|, rate and axis |ω| and ω/|ω|, and γ the cost (2) over the
+    /// robots' errors x_i = y_i − c_i and the target's x = 0 written as the
+    /// sum over ordered pairs Σ_ij ‖x_i − x_j‖² (= 2n Σ‖x − x̄‖²); here
+    /// Σ x ≠ 0 (K Σ(y − c) = −ω × Σ y), so the mean matters.
+    #[test]
+    fn the_summary_of_an_off_centre_layout_follows_its_definitions() {
+        let c = vec![
+            Vector3::new(1.0, 0.0, 0.0),
+            Vector3::new(0.0, 2.0, 0.0),
+            Vector3::new(0.0, 0.0, 0.5),
+        ];
+        let next = vec![1, 2, 0];
+        let (y, w) = solve(&c, &next, 1.0, 0.6, false).expect("an equilibrium");
+        let eq = equilibrium(&c, &next, 1.0, 0.6, false).unwrap();
+        let mut xs: Vec<Vector3<f64>> = y.iter().zip(&c).map(|(yi, ci)| yi - ci).collect();
+        assert!(xs.iter().sum::<Vector3<f64>>().norm() > 1e-3, "the mean must matter");
+        xs.push(Vector3::zeros());
+        let pairs: f64 = xs
+            .iter()
+            .flat_map(|a| xs.iter().map(move |b| (a - b).norm_squared()))
+            .sum();
+        assert!((eq.gamma - pairs).abs() < 1e-12 * pairs, "{} vs {pairs}", eq.gamma);
+        let radii: Vec<f64> = y.iter().map(|v| v.norm()).collect();
+        assert_eq!(eq.radius_min, radii.iter().cloned().fold(f64::INFINITY, f64::min));
+        assert_eq!(eq.radius_max, radii.iter().cloned().fold(0.0, f64::max));
+        assert!((eq.angular_rate - w.norm()).abs() < 1e-15 && w.norm() > 0.1, "{eq:?}");
+        assert!((eq.axis - w / w.norm()).norm() < 1e-15, "{eq:?}");
+    }
+
+    /// Generic layouts (random offsets within ±2 m, the cycle
+    /// 0 → 1 → … → 0; one with the paper's term at K = 2.31, K_p = 5.68, one
+    /// tangent-only at K = 3.28, K_p = 6.53, where the capped Newton steps
+    /// must be shortened by the line search; and four offsets within ±0.13 m
+    /// at K = 1165, K_p = 47164, |ω| ≈ 4e4, where the finite-difference step
+    /// must stay small against ω): the equilibrium found solves
+    /// its defining equations, ω × y_i + K (y_i − c_i) + K_p P_i (y_i − y_next)
+    /// = 0 for every robot and Σ c_i y_iᵀ symmetric positive definite (the
+    /// Kabsch rotation of the settled shape is I).
+    #[test]
+    fn generic_layouts_solve_the_defining_equations() {
+        for (c, k, kp, tangent) in [
+            (
+                vec![
+                    Vector3::new(0.3409337209751544, -1.044199370175059, -0.9900309391205782),
+                    Vector3::new(-0.3143828602010834, -0.7298280983267054, 0.8136706098141504),
+                    Vector3::new(1.0592764904793976, 1.986292762301281, 0.3262929366275129),
+                    Vector3::new(-0.3815108152711031, 0.40428833601358694, 0.5129048726114811),
+                    Vector3::new(1.1585554181755708, -1.2985810982462986, -0.25671849657308243),
+                    Vector3::new(-0.2950081620214431, -0.7013139790212244, -1.0396228190092702),
+                ],
+                2.313815074885963,
+                5.681329140779509,
+                false,
+            ),
+            (
+                vec![
+                    Vector3::new(0.4454755002193447, -0.986474514761793, -1.3478482629875046),
+                    Vector3::new(-0.4720053502685859, 1.0924202944690924, 0.5118021243780735),
+                    Vector3::new(1.8083018032973834, 1.7144569005527397, -0.42846312919892116),
+                    Vector3::new(1.9936257769261099, 0.4845736619775578, -0.28564626271005755),
+                    Vector3::new(-0.17572283779145836, -1.3214161964634585, 1.8200282629306077),
+                    Vector3::new(-0.031964768126784726, 1.189126734924209, 0.5091485370784534),
+                    Vector3::new(-1.9298736132460323, 1.3688835877599494, 0.8497181492386554),
+                ],
+                3.280711110504026,
+                6.529374954066931,
+                true,
+            ),
+            (
+                vec![
+                    Vector3::new(0.026949100908071184, 0.05755304414252403, -0.10839070969876301),
+                    Vector3::new(0.01063309373316188, 0.07909637597027663, -0.12378224674803741),
+                    Vector3::new(0.10190272948148263, -0.08813587059586975, 0.08674382403918691),
+                    Vector3::new(0.07034690270149252, 0.10528408825131268, 0.03245407848029455),
+                ],
+                1165.1934037252934,
+                47163.934121814294,
+                false,
+            ),
+        ] {
+            let m = c.len();
+            let size = c.iter().map(|v| v.norm()).fold(0.0, f64::max);
+            let next: Vec<usize> = (0..m).map(|i| (i + 1) % m).collect();
+            let (y, w) = solve(&c, &next, k, kp, tangent).unwrap_or_else(|| panic!("{m} robots: no equilibrium"));
+            for i in 0..m {
+                let p = if tangent {
+                    let u = c[i].normalize();
+                    Matrix3::identity() - u * u.transpose()
+                } else {
+                    Matrix3::identity()
+                };
+                let r = w.cross(&y[i]) + (y[i] - c[i]) * k + p * (y[i] - y[next[i]]) * kp;
+                assert!(
+                    r.norm() < 1e-12 * size * (k + kp + w.norm()),
+                    "{m} robots, robot {i}: residual {r}"
+                );
+            }
+            let a: Matrix3<f64> = c.iter().zip(&y).map(|(ci, yi)| ci * yi.transpose()).sum();
+            let scale: f64 = c.iter().map(|v| v.norm_squared()).sum();
+            assert!((a - a.transpose()).norm() < 1e-11 * scale, "{m} robots: {a}");
+            let ev = a.symmetric_eigenvalues();
+            assert!(ev.iter().all(|&l| l > 0.0), "{m} robots: eigenvalues {ev}");
+        }
+    }
 }
