@@ -455,6 +455,30 @@ mod tests {
         assert_eq!(max_speed, orig);
     }
 
+    /// An override before an earlier one moves that one's stretch by its
+    /// length change. An edit covers `key: value`: `b=22222` then `a=100`
+    /// (+2 bytes) give `(a: 100, b: 22222, c: 3)` with a's stretch at 1..7
+    /// and b's at 9..17 (7..15 before a's edit); the `, ` between them (7,
+    /// 8) is the original file's bytes 5 and 6, both ends of b's stretch
+    /// are in b's `--set`, and the `,` after it (17) is the original's 11.
+    /// Kills overrides.rs:170:21 (delete field `start`: the later edit
+    /// keeps its unshifted start, so 7 lands in b and 16 past it).
+    #[test]
+    fn an_earlier_override_shifts_the_later_ones_stretch() {
+        let p = Path::new("w.ron");
+        let text = "(a: 1, b: 2, c: 3)";
+        let o = Overridden::apply(p, text, &[set("b=22222"), set("a=100")]).unwrap();
+        assert_eq!(o.edited, "(a: 100, b: 22222, c: 3)");
+        let file = |off: usize| crate::error::offset_to_location(p, text, off);
+        assert_eq!(o.location_of(7), file(5));
+        assert_eq!(o.location_of(8), file(6));
+        assert_eq!(o.location_of(9).to_string(), "--set b=22222");
+        assert_eq!(o.location_of(16).to_string(), "--set b=22222");
+        assert_eq!(o.location_of(17), file(11));
+        assert_eq!(o.location_of(1).to_string(), "--set a=100");
+        assert_eq!(o.location_of(0), file(0));
+    }
+
     #[test]
     fn a_set_into_a_unit_value_is_refused_with_the_way_to_set_it_whole() {
         let e = Overridden::apply(Path::new("w.ron"), WORLD, &[set("dynamics.vehicle=\"x500\"")]).unwrap_err();
