@@ -311,7 +311,8 @@ mod tests {
     /// 0.5 lands 3 ulp off (0x1.92e9a0720d3e9p-1 against …3ecp-1).
     #[test]
     fn at_the_switch_the_closed_form_is_within_an_ulp() {
-        let exact = 0.786_938_680_574_733_152_792_4_f64;
+        // 0.786938680574733152792… rounded to the nearest f64.
+        let exact = 0.786_938_680_574_733_2_f64;
         let got = moment(0, 0.5);
         assert!((got - exact).abs() <= 2f64.powi(-53), "{got:e} vs {exact:e}");
     }
