@@ -346,32 +346,9 @@ mod tests {
         assert_eq!(whole_curve_error(&s, &lin, h, &long), None);
     }
 
-    /// σ of (T2′)'s cubic τs³ + s² + K_v s + K_v κ by bisection on its
-    /// real root and the deflated quadratic (as in `t2_prime`'s tests).
-    fn t2_sigma(kv: f64, kappa: f64, tau: f64) -> f64 {
-        let p = |s: f64| ((tau * s + 1.0) * s + kv) * s + kv * kappa;
-        let (mut lo, mut hi) = (-1.0, 0.0);
-        while p(lo) > 0.0 {
-            lo *= 2.0;
-        }
-        for _ in 0..200 {
-            let mid = 0.5 * (lo + hi);
-            if p(mid) > 0.0 {
-                hi = mid;
-            } else {
-                lo = mid;
-            }
-        }
-        let r = 0.5 * (lo + hi);
-        let (b, c) = (1.0 + tau * r, kv + r * (1.0 + tau * r));
-        let disc = b * b - 4.0 * tau * c;
-        let pair = if disc < 0.0 {
-            b / (2.0 * tau)
-        } else {
-            (b - disc.sqrt()) / (2.0 * tau)
-        };
-        (-r).min(pair)
-    }
+    // σ of (T2′)'s cubic τs³ + s² + K_v s + K_v κ by bisection on its
+    // real root and the deflated quadratic: `t2_prime`'s own test helper.
+    use super::super::t2_prime::tests::sigma_by_bisection as t2_sigma;
 
     /// `predict` on the one-axis world: (T2′)'s rate is 2σ of its cubic with
     /// τ = K_d/K_p (bisection here); ζ and ω_n are those of the slowest

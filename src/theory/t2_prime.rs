@@ -185,7 +185,7 @@ impl std::ops::SubAssign for Complex {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
     /// Without the attitude lag φ has closed forms: (1 + 2t)e^{−2t} for
@@ -265,7 +265,7 @@ mod tests {
     /// other two are complex), the remaining pair from the deflated
     /// quadratic τs² + (1 + τ r)s + (K_v + r(1 + τ r)) (synthetic division),
     /// σ the smallest of −r and −Re(pair); τ = 0: the quadratic's roots.
-    fn sigma_by_bisection(kv: f64, kappa: f64, tau: f64) -> f64 {
+    pub(crate) fn sigma_by_bisection(kv: f64, kappa: f64, tau: f64) -> f64 {
         let quad_sigma = |a: f64, b: f64, c: f64| {
             let disc = b * b - 4.0 * a * c;
             if disc < 0.0 {
