@@ -366,10 +366,13 @@ fn value_span(bytes: &[u8], from: usize, to: usize) -> (usize, usize) {
         while i < to && bytes[i].is_ascii_whitespace() {
             i += 1;
         }
-        match (i < to).then(|| skip_comment_or_string(bytes, i)).flatten() {
-            Some(j) if i < to && bytes[i] == b'/' => i = j,
-            _ => break,
+        if i < to && bytes[i] == b'/' {
+            if let Some(j) = skip_comment_or_string(bytes, i) {
+                i = j;
+                continue;
+            }
         }
+        break;
     }
     let start = i;
     let mut end = i;
