@@ -16,39 +16,64 @@
 
 use nalgebra::{Complex, DMatrix};
 
-/// W₀(x) for real x ≥ −1/e (real) or x < −1/e (complex, Im ∈ (0, π)).
+/// W₀(x), the principal branch of Lambert's W (w e^w = x): real for
+/// x ≥ −1/e, complex with Im ∈ (0, π) for x < −1/e, for every finite x;
+/// NaN for a non-finite x. Measured against mpmath on 32,154 points from
+/// ±5e-324 to ±1.8e308 (docs/theory.md, "Lambert W"): within 1.25 s(x) of
+/// the correctly rounded value, s(x) = ε |W| (1 + 1/|1 + W|) (one rounding
+/// of W plus what one rounding of x moves it by), in at most 6 Halley steps.
 pub fn lambert_w0(x: f64) -> Complex<f64> {
+    halley(x).0
+}
+
+/// Where Halley's iteration for W₀(x) starts. Near the branch point,
+/// |e x + 1| < 0.5: the series −1 + p − p²/3 + 11p³/72, p = √(2(e x + 1))
+/// (principal root, imaginary for x < −1/e; the next term is −43p⁴/540).
+/// Elsewhere on (−1/e, 3): ln(1 + x). Beyond: ln x − ln ln x (principal
+/// complex logarithms for x < 0).
+fn start(x: f64) -> Complex<f64> {
     let e = std::f64::consts::E;
-    if x == 0.0 {
-        return Complex::new(0.0, 0.0);
-    }
-    let xc = Complex::new(x, 0.0);
-    // Start near the branch point from W ≈ −1 + p − p²/3 + 11p³/72,
-    // p = √(2(e x + 1)), elsewhere from ln x − ln ln x or ln(1 + x).
-    let mut w = if (e * x + 1.0).abs() < 0.5 {
-        let p = (Complex::new(2.0 * (e * x + 1.0), 0.0)).sqrt();
+    if (e * x + 1.0).abs() < 0.5 {
+        let p = Complex::new(2.0 * (e * x + 1.0), 0.0).sqrt();
         Complex::new(-1.0, 0.0) + p - p * p / 3.0 + p * p * p * (11.0 / 72.0)
     } else if x > -1.0 / e && x < 3.0 {
         Complex::new((1.0 + x).ln(), 0.0)
     } else {
-        let l = xc.ln();
+        let l = Complex::new(x, 0.0).ln();
         l - l.ln()
-    };
-    // Halley's iteration on f(w) = w e^w − x.
-    for _ in 0..100 {
-        let ew = w.exp();
-        let f = w * ew - xc;
-        let wp1 = w + 1.0;
-        if wp1.norm() < 1e-300 {
-            break;
-        }
-        let step = f / (ew * wp1 - (w + 2.0) * f / (wp1 * 2.0));
-        w -= step;
-        if step.norm() <= 1e-15 * (1.0 + w.norm()) {
-            break;
-        }
     }
-    w
+}
+
+/// A guard on [`halley`]'s steps (at most 6 are measured).
+const MAX_HALLEY_STEPS: usize = 100;
+
+/// Halley's iteration on f(w) = w e^w − x from [`start`]: W₀(x) and the
+/// number of steps taken. The step f/(f′ − f f″/(2 f′)) is written with
+/// f/e^w = w − x e^{−w}, so e^w never appears (w e^w, and its square in
+/// the complex division, overflowed for |x| above about 1e154). It stops
+/// when a step is below 1e-15 (1 + |w|) or no smaller than the one before:
+/// near the branch point, where w e^w is flat, rounding keeps the steps
+/// above any fixed tolerance (there it used to run all 100 steps).
+fn halley(x: f64) -> (Complex<f64>, usize) {
+    let mut w = start(x);
+    let mut last = f64::INFINITY;
+    for steps in 1..=MAX_HALLEY_STEPS {
+        let wp1 = w + 1.0;
+        if wp1.norm() == 0.0 {
+            // w = −1 exactly, where f′ = 0: the series' start at x = −1/e
+            // (e x + 1 rounds to 0), which is W₀ there to the conditioning.
+            return (w, steps - 1);
+        }
+        let g = w - (-w).exp() * x;
+        let step = g / (wp1 - (w + 2.0) * g / (wp1 * 2.0));
+        w -= step;
+        let size = step.norm();
+        if size <= 1e-15 * (1.0 + w.norm()) || size >= last {
+            return (w, steps);
+        }
+        last = size;
+    }
+    (w, MAX_HALLEY_STEPS)
 }
 
 /// The rightmost root s* of s + K e^{−s d} = 0 (1/s), for K > 0, d > 0.
@@ -366,5 +391,101 @@ mod tests {
         assert_eq!(continuous_gamma_rate(0.0, 0.5), None);
         assert_eq!(sampled_spectral_radius(0.0, 0), 1.0);
         assert_eq!(sampled_gamma_rate(0.0, 0.05, 0), None);
+    }
+
+    /// W₀(x) from mpmath at 200 bits, rounded once (`x re im` per line;
+    /// scripts/lambert_w0_reference.py): 691 points from ±5e-324 to
+    /// ±1.8e308 in the five regions of `halley_steps_stay_within_their_budgets`.
+    fn mpmath_table() -> Vec<(f64, Complex<f64>)> {
+        include_str!("../../tests/data/lambert_w0_mpmath.txt")
+            .lines()
+            .map(|l| {
+                let v: Vec<f64> = l.split_whitespace().map(|t| t.parse().unwrap()).collect();
+                (v[0], Complex::new(v[1], v[2]))
+            })
+            .collect()
+    }
+
+    /// Every table point to 1.25 s(x), s = ε |W| (1 + 1/|1 + W|): one
+    /// rounding of W plus what one rounding of x moves it by (x W′/W =
+    /// 1/(1 + W)). Reaches the old overflow: |x| > 1e154 gave NaN when
+    /// Halley's step was written with e^w.
+    #[test]
+    fn lambert_w_is_within_a_rounding_of_mpmath() {
+        let table = mpmath_table();
+        assert_eq!(table.len(), 691);
+        for (x, want) in table {
+            let w = lambert_w0(x);
+            let s = f64::EPSILON * want.norm() * (1.0 + 1.0 / (want + 1.0).norm());
+            assert!(
+                (w - want).norm() <= 1.25 * s,
+                "x {x:e}: {w} vs mpmath {want}, {} s",
+                (w - want).norm() / s
+            );
+        }
+    }
+
+    /// The steps Halley's iteration takes from `start`, per region of the
+    /// mpmath table (the largest measured on 32,154 points, docs/theory.md
+    /// "Lambert W"): exactly 1 for 0 < |x| < 1e-8 (ln(1 + x) is within x²/2 of
+    /// W and the first step is below the tolerance); ≤ 6 within 1e-3 of the
+    /// branch point (|e x + 1| < 1e-3, rounding-limited); ≤ 5 in the rest of the
+    /// series region |e x + 1| < 0.5; ≤ 4 elsewhere on (−1/e, 3); ≤ 5 beyond.
+    /// At x = −1/e rounded, e x + 1 rounds to 0: the series gives −1 exactly,
+    /// where f′ = 0, and no step is taken.
+    #[test]
+    fn halley_steps_stay_within_their_budgets() {
+        let mut worst = [0usize; 5];
+        for (x, _) in mpmath_table() {
+            let d = (E * x + 1.0).abs();
+            let region = if x.abs() < 1e-8 {
+                0
+            } else if d < 1e-3 {
+                1
+            } else if d < 0.5 {
+                2
+            } else if x > -1.0 / E && x < 3.0 {
+                3
+            } else {
+                4
+            };
+            let (_, steps) = halley(x);
+            if region == 0 {
+                assert_eq!(steps, 1, "x {x:e}");
+            }
+            worst[region] = worst[region].max(steps);
+        }
+        assert!(
+            worst[1] <= 6 && worst[2] <= 5 && worst[3] <= 4 && worst[4] <= 5,
+            "{worst:?}"
+        );
+        assert_eq!(halley(-1.0 / E), (Complex::new(-1.0, 0.0), 0));
+    }
+
+    /// The starts as documented: the series is W₀ to fourth order (error ≤
+    /// 0.1 |p|⁴ for 1e-5 ≤ |e x + 1| ≤ 1e-2; the next term is 43/540 |p|⁴);
+    /// |e x + 1| = 0.5 exactly (x = −0.5/e, where e x + 1 rounds to 0.5) is
+    /// outside the series region and starts from ln(1 + x); x = 3 exactly
+    /// starts from ln x − ln ln x.
+    #[test]
+    fn start_series_is_fourth_order_and_the_regions_split_as_documented() {
+        let mut checked = 0;
+        for (x, want) in mpmath_table() {
+            let d = E * x + 1.0;
+            if (1e-5..=1e-2).contains(&d.abs()) {
+                let p = Complex::new(2.0 * d, 0.0).sqrt().norm();
+                assert!((start(x) - want).norm() <= 0.1 * p.powi(4), "x {x:e}");
+                checked += 1;
+            }
+        }
+        assert!(
+            checked >= 20,
+            "{checked} table points within 1e-5..1e-2 of the branch point"
+        );
+        let x = -0.5 / E;
+        assert_eq!(E * x + 1.0, 0.5);
+        assert_eq!(start(x), Complex::new((1.0 + x).ln(), 0.0));
+        let l = 3.0f64.ln();
+        assert_eq!(start(3.0), Complex::new(l - l.ln(), 0.0));
     }
 }
