@@ -430,17 +430,20 @@ fn sampled_stability(
     }
     let kp = controller.cyclic_pursuit;
     if kp != 0.0 && robots > 1 {
-        let f0 = k * m * h;
+        // Mode θ is multiplied by 1 + h (q + i r), q = −K m − K_p (1 − cos θ),
+        // r = K_p sin θ: it decays iff |·|² < 1, i.e. 2q + h (q² + r²) < 0.
+        // Decided in that form, not on the modulus: 1 + h q rounds to 1 when
+        // K h is below ε (or underflows to 0), and the mode still decays.
         let first = if law == Law::FormationOnly { 1 } else { 0 };
-        let rho = (first..robots)
+        let (growth, rho) = (first..robots)
             .map(|j| {
                 let theta = std::f64::consts::TAU * j as f64 / robots as f64;
-                let re = 1.0 - f0 + h * kp * (theta.cos() - 1.0);
-                let im = h * kp * theta.sin();
-                re.hypot(im)
+                let q = -k * m - 2.0 * kp * (theta / 2.0).sin().powi(2);
+                let r = kp * theta.sin();
+                (2.0 * q + h * (q * q + r * r), (1.0 + h * q).hypot(h * r))
             })
-            .fold(0.0, f64::max);
-        if rho >= 1.0 {
+            .fold((f64::NEG_INFINITY, 0.0f64), |(g, p), (gj, pj)| (g.max(gj), p.max(pj)));
+        if growth >= 0.0 {
             return Err(c.err(
                 &["controller", "cyclic_pursuit"],
                 format!(
@@ -637,10 +640,28 @@ mod tests {
     /// exactly 1 and calls it divergent.
     /// Kills 432:18 (`&&` → `||`), 432:28 (`>` → `>=`), 434:28
     /// (`==` → `!=`), 415:23 (`>` → `>=`).
+    /// Law (6) with pursuit and two robots has the mode θ = 0, multiplied by
+    /// 1 − K h alone: it decays for every K h ∈ (0, 2), also when 1 − K h
+    /// rounds to 1 (K = 1e-20) or K h underflows (K = 5e-324). Both were
+    /// refused as diverging (ρ = 1) until the decision moved to
+    /// 2q + h (q² + r²) < 0.
     #[test]
     fn the_smallest_positive_gain_is_stable() {
         let k = f64::from_bits(1);
         assert!(k > 0.0 && k * 0.1 == 0.0);
+        assert_eq!(1.0 - 1e-20 * 0.1, 1.0, "1 − K h rounds to 1 at K = 1e-20");
+        for gain in [k, 1e-20] {
+            assert_eq!(
+                sampled(gain, 1.0, Law::Enclosing, 2, 0.1, &Strategy::None),
+                Ok(vec![]),
+                "K {gain:e}"
+            );
+            assert_eq!(
+                sampled(gain, 0.5, Law::Enclosing, 5, 0.1, &Strategy::None),
+                Ok(vec![]),
+                "K {gain:e}"
+            );
+        }
         assert_eq!(sampled(k, 1.0, Law::Enclosing, 1, 0.1, &Strategy::None), Ok(vec![]));
         assert_eq!(sampled(k, 0.0, Law::FormationOnly, 2, 0.1, &Strategy::None), Ok(vec![]));
         assert_eq!(sampled(k, 1.0, Law::FormationOnly, 2, 0.1, &Strategy::None), Ok(vec![]));
