@@ -163,3 +163,14 @@ pub fn stdout(o: &std::process::Output) -> String {
 pub fn stderr(o: &std::process::Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
+
+/// A valid six-robot octahedron world (law (6), static target, 1,000 steps):
+/// the base the input tests perturb one field at a time.
+pub const GOOD: &str = r#"(
+    name: "ok",
+    duration: 1.0,
+    dt: 0.001,
+    formation: Octahedron(radius: 1.0),
+    target: Static((2.0, 1.0, 0.0)),
+    robots: Positions([(0.0, 0.0, 0.0), (1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0), (1.0, 1.0, 0.0), (1.0, 0.0, 1.0)]),
+)"#;

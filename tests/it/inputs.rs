@@ -3,15 +3,6 @@
 use crate::common::*;
 use std::path::Path;
 
-const GOOD: &str = r#"(
-    name: "ok",
-    duration: 1.0,
-    dt: 0.001,
-    formation: Octahedron(radius: 1.0),
-    target: Static((2.0, 1.0, 0.0)),
-    robots: Positions([(0.0, 0.0, 0.0), (1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0), (1.0, 1.0, 0.0), (1.0, 0.0, 1.0)]),
-)"#;
-
 #[test]
 fn the_reference_world_is_accepted() {
     let s = scenario(GOOD);

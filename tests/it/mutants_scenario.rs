@@ -4,7 +4,7 @@
 //! it) and checks the located error (`file:line:col` of the field and the
 //! `help:` line), or checks an invariant computed independently here.
 
-use crate::common::{load_error, scenario};
+use crate::common::{load_error, scenario, GOOD};
 use dronesim::scenario::overrides::{Overridden, SetArg};
 use dronesim::scenario::validate::Locate;
 use dronesim::scenario::Scenario;
@@ -185,15 +185,6 @@ fn mutants_scenario_a_delay_is_a_whole_number_of_periods_to_one_part_in_1e9() {
     );
 }
 
-const PLAIN: &str = r#"(
-    name: "plain",
-    duration: 1.0,
-    dt: 0.001,
-    formation: Octahedron(radius: 1.0),
-    target: Static((2.0, 1.0, 0.0)),
-    robots: Positions([(0.0, 0.0, 0.0), (1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0), (1.0, 1.0, 0.0), (1.0, 0.0, 1.0)]),
-)"#;
-
 /// `recorded_values` bounds what a run that keeps its rows holds: each row
 /// is the time, 3 coordinates per robot and the target's 3. It must never
 /// count fewer values than the run records (it guards memory), and counts
@@ -204,7 +195,7 @@ const PLAIN: &str = r#"(
 #[test]
 fn mutants_scenario_recorded_values_bound_the_rows_a_run_keeps() {
     for stride in [1, 7, 10, 30, 100, 150] {
-        let mut s = scenario(PLAIN);
+        let mut s = scenario(GOOD);
         s.duration = 0.1;
         s.record_stride = stride;
         assert_eq!(s.step_count(), 100);
@@ -225,7 +216,7 @@ fn mutants_scenario_recorded_values_bound_the_rows_a_run_keeps() {
 /// Kills mod.rs:220:19 (`>` → `>=`, `>` → `==`), 219:9 (→ `Ok(())`).
 #[test]
 fn mutants_scenario_memory_bound_is_inclusive() {
-    let mut s = scenario(PLAIN);
+    let mut s = scenario(GOOD);
     s.robots.truncate(2);
     s.dt = 1.0;
     s.record_stride = 1;
@@ -235,7 +226,7 @@ fn mutants_scenario_memory_bound_is_inclusive() {
     s.duration = 24_999_999.0;
     let e = s.check_fits_in_memory().unwrap_err().to_string();
     assert!(
-        e.starts_with("plain: the run would keep 2.500e8 recorded values in memory, more than 2.5e8"),
+        e.starts_with("ok: the run would keep 2.500e8 recorded values in memory, more than 2.5e8"),
         "{e}"
     );
     assert!(e.contains("help: record less often"), "{e}");
@@ -246,7 +237,7 @@ fn mutants_scenario_memory_bound_is_inclusive() {
 /// Kills mod.rs:238:46 (`||` → `&&`).
 #[test]
 fn mutants_scenario_with_starts_needs_one_finite_start_per_robot() {
-    let s = scenario(PLAIN);
+    let s = scenario(GOOD);
     let starts: Vec<_> = (0..6).map(|i| nalgebra::Vector3::new(i as f64, 2.0, -1.0)).collect();
     let t = s.clone().with_starts("trial".into(), starts.clone()).unwrap();
     assert_eq!((t.name.as_str(), &t.robots), ("trial", &starts));
@@ -269,7 +260,7 @@ fn mutants_scenario_with_starts_needs_one_finite_start_per_robot() {
 /// 259:43 (`/` → `%`, `*`), 259:53 (`>` → `>=`, `==`).
 #[test]
 fn mutants_scenario_with_duration_bounds_are_one_step_and_1e9_steps() {
-    let s = scenario(&PLAIN.replace("dt: 0.001,", "dt: 0.5,\n    record: (every: 0.5),"));
+    let s = scenario(&GOOD.replace("dt: 0.001,", "dt: 0.5,\n    record: (every: 0.5),"));
     assert_eq!(s.dt, 0.5);
     for d in [0.5, 5e8, 3.0] {
         let t = s.clone().with_duration(d).unwrap_or_else(|e| panic!("{d}: {e}"));
@@ -296,8 +287,8 @@ fn mutants_scenario_with_duration_bounds_are_one_step_and_1e9_steps() {
 /// Kills mod.rs:86:9 (→ `false`, → `true`).
 #[test]
 fn mutants_scenario_expectations_are_empty_only_without_checks() {
-    assert!(scenario(PLAIN).expect.is_empty());
-    let s = scenario(&PLAIN.replace("dt: 0.001,", "dt: 0.001,\n    expect: (converged_by: 5.0),"));
+    assert!(scenario(GOOD).expect.is_empty());
+    let s = scenario(&GOOD.replace("dt: 0.001,", "dt: 0.001,\n    expect: (converged_by: 5.0),"));
     assert_eq!(s.expect.converged_by, Some(5.0));
     assert!(!s.expect.is_empty());
 }
