@@ -429,13 +429,14 @@ fn sampled_stability(
         }
     }
     let kp = controller.cyclic_pursuit;
-    if kp != 0.0 && robots > 1 {
-        // Mode θ is multiplied by 1 + h (q + i r), q = −K m − K_p (1 − cos θ),
-        // r = K_p sin θ: it decays iff |·|² < 1, i.e. 2q + h (q² + r²) < 0.
+    if kp != 0.0 {
+        // The pursuit modes θ_j = 2πj/N, j = 1 … N − 1 (θ = 0 is 1 − K m h
+        // alone, checked above; law (23) has no such mode): mode θ is
+        // multiplied by 1 + h (q + i r), q = −K m − K_p (1 − cos θ),
+        // r = K_p sin θ, and decays iff |·|² < 1, i.e. 2q + h (q² + r²) < 0.
         // Decided in that form, not on the modulus: 1 + h q rounds to 1 when
-        // K h is below ε (or underflows to 0), and the mode still decays.
-        let first = if law == Law::FormationOnly { 1 } else { 0 };
-        let (growth, rho) = (first..robots)
+        // K h and K_p h are below ε, and the mode still decays.
+        let (growth, rho) = (1..robots)
             .map(|j| {
                 let theta = std::f64::consts::TAU * j as f64 / robots as f64;
                 let q = -k * m - 2.0 * kp * (theta / 2.0).sin().powi(2);
@@ -631,20 +632,35 @@ mod tests {
         }
     }
 
+    /// Three robots, law (6), K = 1, h = 0.1: the pursuit modes θ = ±2π/3
+    /// are complex, 1 − K h + h K_p (e^{iθ} − 1) = 0.9 − 0.15 K_p ± 0.0866 i K_p,
+    /// so their imaginary part decides: |·|² < 1 iff 0.3 K_p² − 2.7 K_p − 1.9
+    /// < 0, i.e. K_p < (2.7 + √9.57)/0.6 = 9.656. 9.6 loads; 9.7 is refused
+    /// with the modulus |−0.555 + 0.840 i| = 1.0068 (without the imaginary
+    /// part, 0.555, it would load).
+    #[test]
+    fn sampled_cyclic_pursuit_complex_modes_decide_with_three_robots() {
+        assert_eq!(sampled(1.0, 9.6, Law::Enclosing, 3, 0.1, &Strategy::None), Ok(vec![]));
+        let e = sampled(1.0, 9.7, Law::Enclosing, 3, 0.1, &Strategy::None).unwrap_err();
+        let (re, im) = (0.9 - 0.15 * 9.7, 0.1 * 9.7 * (3.0f64.sqrt() / 2.0));
+        assert_eq!(format!("{:.4}", (re * re + im * im).sqrt()), "1.0068");
+        assert!(e.starts_with("w.ron:3:"), "{e}");
+        assert!(e.contains("its slowest error mode is multiplied by 1.0068"), "{e}");
+    }
+
     /// The smallest positive gain (5e-324 1/s, accepted by `controller`)
     /// with h = 0.1 s: every multiplier is 1 − K·h·(…) with K·h > 0 (it
     /// rounds to 0 in f64), so nothing diverges — law (6) with one robot
     /// and pursuit, law (23) with two robots without pursuit, or with
     /// pursuit (its one mode θ = π: 1 − 0.2 = 0.8), and a sidestep of 0.
-    /// Each mutant below checks a mode whose multiplier then rounds to
-    /// exactly 1 and calls it divergent.
-    /// Kills 432:18 (`&&` → `||`), 432:28 (`>` → `>=`), 434:28
-    /// (`==` → `!=`), 415:23 (`>` → `>=`).
-    /// Law (6) with pursuit and two robots has the mode θ = 0, multiplied by
-    /// 1 − K h alone: it decays for every K h ∈ (0, 2), also when 1 − K h
-    /// rounds to 1 (K = 1e-20) or K h underflows (K = 5e-324). Both were
-    /// refused as diverging (ρ = 1) until the decision moved to
-    /// 2q + h (q² + r²) < 0.
+    /// (Round 6 it killed mutants that checked a mode whose multiplier then
+    /// rounds to exactly 1; round 7 removed that rounding from the decision.)
+    /// Law (6) with pursuit and two or more robots: the mode θ = 0 is
+    /// multiplied by 1 − K h alone and decays for every K h ∈ (0, 2), also
+    /// when 1 − K h rounds to 1 (K = 1e-20) or K h underflows (K = 5e-324);
+    /// the pursuit modes decay too when K_p h is below ε (K = K_p = 1e-20).
+    /// All were refused as diverging (ρ rounded to 1) until the decision
+    /// moved to 2q + h (q² + r²) < 0 over the pursuit modes.
     #[test]
     fn the_smallest_positive_gain_is_stable() {
         let k = f64::from_bits(1);
@@ -662,6 +678,14 @@ mod tests {
                 "K {gain:e}"
             );
         }
+        assert_eq!(
+            sampled(1e-20, 1e-20, Law::Enclosing, 3, 0.1, &Strategy::None),
+            Ok(vec![])
+        );
+        assert_eq!(
+            sampled(1e-20, -1e-20, Law::FormationOnly, 3, 0.1, &Strategy::None),
+            Ok(vec![])
+        );
         assert_eq!(sampled(k, 1.0, Law::Enclosing, 1, 0.1, &Strategy::None), Ok(vec![]));
         assert_eq!(sampled(k, 0.0, Law::FormationOnly, 2, 0.1, &Strategy::None), Ok(vec![]));
         assert_eq!(sampled(k, 1.0, Law::FormationOnly, 2, 0.1, &Strategy::None), Ok(vec![]));
