@@ -5,7 +5,8 @@ src/theory/delay.rs (tests/data/lambert_w0_mpmath.txt).
 Each line is `x re im`: x a double, re and im the real and imaginary parts of
 W0(x) computed by mpmath.lambertw at 200 bits and rounded once to the nearest
 double. The points are drawn (fixed seed) in the five regions whose step
-budgets the tests check: |x| < 1e-6; within 1e-3 of the branch point -1/e
+budgets the tests check (drawn: |x| in 1e-14..1e-6, of which the test's
+one-step region is |x| < 1e-8); within 1e-3 of the branch point -1/e
 (both sides); the rest of |e x + 1| < 0.5; the rest of (-1/e, 3); and far out,
 x >= 3 or x <= -1.5/e up to the largest doubles.
 

@@ -17,11 +17,14 @@
 use nalgebra::{Complex, DMatrix};
 
 /// W₀(x), the principal branch of Lambert's W (w e^w = x): real for
-/// x ≥ −1/e, complex with Im ∈ (0, π) for x < −1/e, for every finite x;
-/// NaN for a non-finite x. Measured against mpmath on 32,154 points from
-/// ±5e-324 to ±1.8e308 (docs/theory.md, "Lambert W"): within 1.25 s(x) of
-/// the correctly rounded value, s(x) = ε |W| (1 + 1/|1 + W|) (one rounding
-/// of W plus what one rounding of x moves it by), in at most 6 Halley steps.
+/// x ≥ −1/e, complex with Im ∈ (0, π) for x < −1/e, for every finite x
+/// (at the double nearest −1/e, 1.2e-17 below it, the result is −1
+/// exactly, 8e-9 from W₀ there: within the conditioning); NaN for a
+/// non-finite x. Measured against mpmath on 32,154 points from ±5e-324 to
+/// ±1.8e308 (docs/theory.md, "Lambert W"): within 1.25 s(x) of the
+/// correctly rounded value, s(x) = ε |W| (1 + 1/|1 + W|) (one rounding of W
+/// plus what one rounding of x moves it by); at most 5 Halley steps on
+/// those points and on 4 million more.
 pub fn lambert_w0(x: f64) -> Complex<f64> {
     halley(x).0
 }
@@ -44,19 +47,23 @@ fn start(x: f64) -> Complex<f64> {
     }
 }
 
-/// A guard on [`halley`]'s steps (at most 6 are measured).
+/// A guard on [`halley`]'s steps (at most 5 are measured).
 const MAX_HALLEY_STEPS: usize = 100;
 
 /// Halley's iteration on f(w) = w e^w − x from [`start`]: W₀(x) and the
-/// number of steps taken. The step f/(f′ − f f″/(2 f′)) is written with
-/// f/e^w = w − x e^{−w}, so e^w never appears (w e^w, and its square in
-/// the complex division, overflowed for |x| above about 1e154). It stops
-/// when a step is below 1e-15 (1 + |w|) or no smaller than the one before:
-/// near the branch point, where w e^w is flat, rounding keeps the steps
-/// above any fixed tolerance (there it used to run all 100 steps).
+/// number of steps taken (0 for a non-finite x, which gives NaN). The step
+/// f/(f′ − f f″/(2 f′)) is written with f/e^w = w − x e^{−w}, so e^w never
+/// appears (w e^w, and its square in the complex division, overflowed for
+/// |x| above about 1e154). It stops when a step is below
+/// 1e-15 (1 + |w|)(1 + 1/|1 + w|): rounding alone moves a step by about
+/// ε |w|/|1 + w| (the residual's rounding over f′/e^w = 1 + w), so near the
+/// branch point, where w e^w is flat, a fixed tolerance is never met (the
+/// iteration used to run all 100 steps there).
 fn halley(x: f64) -> (Complex<f64>, usize) {
+    if !x.is_finite() {
+        return (Complex::new(f64::NAN, f64::NAN), 0);
+    }
     let mut w = start(x);
-    let mut last = f64::INFINITY;
     for steps in 1..=MAX_HALLEY_STEPS {
         let wp1 = w + 1.0;
         if wp1.norm() == 0.0 {
@@ -67,11 +74,9 @@ fn halley(x: f64) -> (Complex<f64>, usize) {
         let g = w - (-w).exp() * x;
         let step = g / (wp1 - (w + 2.0) * g / (wp1 * 2.0));
         w -= step;
-        let size = step.norm();
-        if size <= 1e-15 * (1.0 + w.norm()) || size >= last {
+        if step.norm() <= 1e-15 * (1.0 + w.norm()) * (1.0 + 1.0 / wp1.norm()) {
             return (w, steps);
         }
-        last = size;
     }
     (w, MAX_HALLEY_STEPS)
 }
@@ -426,13 +431,15 @@ mod tests {
     }
 
     /// The steps Halley's iteration takes from `start`, per region of the
-    /// mpmath table (the largest measured on 32,154 points, docs/theory.md
-    /// "Lambert W"): exactly 1 for 0 < |x| < 1e-8 (ln(1 + x) is within x²/2 of
-    /// W and the first step is below the tolerance); ≤ 6 within 1e-3 of the
-    /// branch point (|e x + 1| < 1e-3, rounding-limited); ≤ 5 in the rest of the
-    /// series region |e x + 1| < 0.5; ≤ 4 elsewhere on (−1/e, 3); ≤ 5 beyond.
-    /// At x = −1/e rounded, e x + 1 rounds to 0: the series gives −1 exactly,
-    /// where f′ = 0, and no step is taken.
+    /// mpmath table (the largest measured on 32,154 mpmath points and 4
+    /// million more, docs/theory.md "Lambert W"): exactly 1 for 0 < |x| <
+    /// 1e-8 (ln(1 + x) is within x²/2 of W and the first step is below the
+    /// tolerance); ≤ 2 within 1e-3 of the branch point (|e x + 1| < 1e-3: the
+    /// series is within 0.08 |p|⁴ and the tolerance grows as 1/|1 + w|); ≤ 4
+    /// in the rest of the series region |e x + 1| < 0.5 and elsewhere on
+    /// (−1/e, 3); ≤ 5 beyond. At x = −1/e rounded, e x + 1 rounds to 0: the
+    /// series gives −1 exactly, where f′ = 0, and no step is taken. A
+    /// non-finite x takes none either and gives NaN.
     #[test]
     fn halley_steps_stay_within_their_budgets() {
         let mut worst = [0usize; 5];
@@ -456,10 +463,17 @@ mod tests {
             worst[region] = worst[region].max(steps);
         }
         assert!(
-            worst[1] <= 6 && worst[2] <= 5 && worst[3] <= 4 && worst[4] <= 5,
+            worst[1] <= 2 && worst[2] <= 4 && worst[3] <= 4 && worst[4] <= 5,
             "{worst:?}"
         );
         assert_eq!(halley(-1.0 / E), (Complex::new(-1.0, 0.0), 0));
+        for x in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            let (w, steps) = halley(x);
+            assert!(
+                w.re.is_nan() && w.im.is_nan() && steps == 0,
+                "x {x}: {w}, {steps} steps"
+            );
+        }
     }
 
     /// The starts as documented: the series is W₀ to fourth order (error ≤
