@@ -436,15 +436,17 @@ fn sampled_stability(
         // r = K_p sin θ, and decays iff |·|² < 1, i.e. 2q + h (q² + r²) < 0.
         // Decided in that form, not on the modulus: 1 + h q rounds to 1 when
         // K h and K_p h are below ε, and the mode still decays.
-        let (growth, rho) = (1..robots)
+        let modes: Vec<(f64, f64)> = (1..robots)
             .map(|j| {
                 let theta = std::f64::consts::TAU * j as f64 / robots as f64;
                 let q = -k * m - 2.0 * kp * (theta / 2.0).sin().powi(2);
                 let r = kp * theta.sin();
                 (2.0 * q + h * (q * q + r * r), (1.0 + h * q).hypot(h * r))
             })
-            .fold((f64::NEG_INFINITY, 0.0f64), |(g, p), (gj, pj)| (g.max(gj), p.max(pj)));
-        if growth >= 0.0 {
+            .collect();
+        let rho = modes.iter().map(|&(_, rho)| rho).fold(0.0, f64::max);
+        // NaN (q overflows: |K_p| near f64::MAX) is refused too.
+        if modes.iter().any(|&(growth, _)| growth.is_nan() || growth >= 0.0) {
             return Err(c.err(
                 &["controller", "cyclic_pursuit"],
                 format!(
@@ -646,6 +648,22 @@ mod tests {
         assert_eq!(format!("{:.4}", (re * re + im * im).sqrt()), "1.0068");
         assert!(e.starts_with("w.ron:3:"), "{e}");
         assert!(e.contains("its slowest error mode is multiplied by 1.0068"), "{e}");
+    }
+
+    /// A K_p so large that 2 K_p sin²(θ/2) overflows to ∞ makes the growth
+    /// NaN (−∞ + ∞): refused, as its modulus (∞) says. (From c8a51cd to this
+    /// fix a `max` over the modes dropped the NaN and accepted it; the old
+    /// modulus check refused it.) Laws (6) and (23).
+    #[test]
+    fn a_cyclic_pursuit_gain_whose_modes_overflow_is_refused() {
+        for (kp, law, n) in [(1e308, Law::Enclosing, 2), (1.5e308, Law::FormationOnly, 3)] {
+            let e = sampled(1.0, kp, law, n, 0.1, &Strategy::None).unwrap_err();
+            assert!(e.starts_with("w.ron:3:"), "{e}");
+            assert!(
+                e.contains("the sampled controller with cyclic pursuit diverges"),
+                "K_p {kp:e}: {e}"
+            );
+        }
     }
 
     /// The smallest positive gain (5e-324 1/s, accepted by `controller`)
