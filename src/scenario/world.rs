@@ -434,8 +434,8 @@ fn sampled_stability(
         // alone, checked above; law (23) has no such mode): mode θ is
         // multiplied by 1 + h (q + i r), q = −K m − K_p (1 − cos θ),
         // r = K_p sin θ, and decays iff |·|² < 1, i.e. 2q + h (q² + r²) < 0.
-        // Decided in that form, not on the modulus: 1 + h q rounds to 1 when
-        // K h and K_p h are below ε, and the mode still decays.
+        // Decided in that form, not on the modulus, which rounds near 1 (K h,
+        // K_p h below ε; a K_p < 0 nearly cancelling K m): this form does not.
         let modes: Vec<(f64, f64)> = (1..robots)
             .map(|j| {
                 let theta = std::f64::consts::TAU * j as f64 / robots as f64;
@@ -445,7 +445,7 @@ fn sampled_stability(
             })
             .collect();
         let rho = modes.iter().map(|&(_, rho)| rho).fold(0.0, f64::max);
-        // NaN (q overflows: |K_p| near f64::MAX) is refused too.
+        // NaN (K_p near +f64::MAX: q = −∞, growth −∞ + ∞) is refused too.
         if modes.iter().any(|&(growth, _)| growth.is_nan() || growth >= 0.0) {
             return Err(c.err(
                 &["controller", "cyclic_pursuit"],
