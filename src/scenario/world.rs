@@ -528,6 +528,18 @@ mod tests {
             .map_err(|e| e.to_string())
     }
 
+    /// `sampled` refused at `controller` (line 3) by the cyclic-pursuit
+    /// check; the message, for the caller's own checks.
+    fn pursuit_refusal(gain: f64, kp: f64, law: Law, robots: usize, h: f64) -> String {
+        let e = sampled(gain, kp, law, robots, h, &Strategy::None).expect_err("refused by the cyclic-pursuit check");
+        assert!(e.starts_with("w.ron:3:"), "{e}");
+        assert!(
+            e.contains("the sampled controller with cyclic pursuit diverges: its slowest error mode is multiplied by "),
+            "K {gain}, K_p {kp:e}, {law:?}, N {robots}: {e}"
+        );
+        e
+    }
+
     /// Gain modulation with factor 2 doubles the K that counts: law (6),
     /// K = 1 1/s, h = 0.75 s gives K·h = 2·0.75 = 1.5 ∈ (1, 2): the
     /// sign-alternating warning, naming the raise, with 1 − K·h = −0.5 and
@@ -618,17 +630,16 @@ mod tests {
     /// (ρ = 0.98), 9.6 is refused with ρ = |0.9 − 1.92| = 1.02 at
     /// `controller` (line 3). Law (23) with M = 4, K = 0.25 has the same
     /// K·M·h = 0.1 and the same modes θ = π/2, π, 3π/2 (k ≥ 1): same limit.
-    /// Kills 432:11 (`!=` → `==`), 432:28 (`>` → `==`, `<`), 433:20
-    /// (`*` → `+`, `/`), 437:51 (`*` → `+`, `/`), 437:62 (`/` → `%`, `*`),
-    /// 438:35 (`+` → `*`), 438:39 (`*` → `+`, `/`).
+    /// Round 6 (the lines before c8a51cd): kills 432:11 (`!=` → `==`),
+    /// 432:28 (`>` → `==`, `<`), 433:20 (`*` → `+`, `/`), 437:51 (`*` → `+`,
+    /// `/`), 437:62 (`/` → `%`, `*`), 438:35 (`+` → `*`), 438:39 (`*` → `+`, `/`).
     #[test]
     fn sampled_cyclic_pursuit_limit_is_set_by_the_alternating_mode() {
         for (law, gain) in [(Law::Enclosing, 1.0), (Law::FormationOnly, 0.25)] {
             assert_eq!(sampled(gain, 9.4, law, 4, 0.1, &Strategy::None), Ok(vec![]), "{law:?}");
-            let e = sampled(gain, 9.6, law, 4, 0.1, &Strategy::None).unwrap_err();
-            assert!(e.starts_with("w.ron:3:"), "{e}");
+            let e = pursuit_refusal(gain, 9.6, law, 4, 0.1);
             assert!(
-                e.contains("the sampled controller with cyclic pursuit diverges: its slowest error mode is multiplied by 1.02 ≥ 1 each control period (h = 0.1 s)"),
+                e.contains("multiplied by 1.02 ≥ 1 each control period (h = 0.1 s)"),
                 "{law:?}: {e}"
             );
         }
@@ -643,10 +654,9 @@ mod tests {
     #[test]
     fn sampled_cyclic_pursuit_complex_modes_decide_with_three_robots() {
         assert_eq!(sampled(1.0, 9.6, Law::Enclosing, 3, 0.1, &Strategy::None), Ok(vec![]));
-        let e = sampled(1.0, 9.7, Law::Enclosing, 3, 0.1, &Strategy::None).unwrap_err();
+        let e = pursuit_refusal(1.0, 9.7, Law::Enclosing, 3, 0.1);
         let (re, im) = (0.9 - 0.15 * 9.7, 0.1 * 9.7 * (3.0f64.sqrt() / 2.0));
         assert_eq!(format!("{:.4}", (re * re + im * im).sqrt()), "1.0068");
-        assert!(e.starts_with("w.ron:3:"), "{e}");
         assert!(e.contains("its slowest error mode is multiplied by 1.0068"), "{e}");
     }
 
@@ -657,12 +667,7 @@ mod tests {
     #[test]
     fn a_cyclic_pursuit_gain_whose_modes_overflow_is_refused() {
         for (kp, law, n) in [(1e308, Law::Enclosing, 2), (1.5e308, Law::FormationOnly, 3)] {
-            let e = sampled(1.0, kp, law, n, 0.1, &Strategy::None).unwrap_err();
-            assert!(e.starts_with("w.ron:3:"), "{e}");
-            assert!(
-                e.contains("the sampled controller with cyclic pursuit diverges"),
-                "K_p {kp:e}: {e}"
-            );
+            pursuit_refusal(1.0, kp, law, n, 0.1);
         }
     }
 
